@@ -1,0 +1,331 @@
+"""Column declarations of the PST/PAT data matrices.
+
+Each PST matrix (``bus``, ``line``, ``mac_con``, ...) is declared once here: its columns
+in PST order with a short name, unit, meaning, default (used when a file gives fewer
+columns) and the checks that apply (``positive``, ``nonnegative``, ``integer``).  The
+reader pads short rows from these defaults, :mod:`synergrid.case.validate` derives its
+range checks from them, and ``docs/models.md`` tables are generated from them.
+
+Bases: network quantities (``bus``, ``line``, ``load_con``, ``sw_con``) are per unit on
+the system base ``basmva`` (100 MVA unless the file says otherwise); machine, exciter,
+PSS, governor and induction-machine quantities are per unit on the device's own MVA
+base (``mac_con`` column 3, ``ind_con`` column 3).  Angles in data files are degrees;
+time constants are seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a PST matrix."""
+
+    name: str
+    unit: str
+    meaning: str
+    default: float = 0.0
+    positive: bool = False      #: must be > 0
+    nonnegative: bool = False   #: must be >= 0
+    integer: bool = False       #: must be a whole number (bus/device numbers, types)
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """Declaration of one PST matrix: its columns and how many a row must give."""
+
+    name: str
+    meaning: str
+    columns: tuple[Column, ...]
+    min_columns: int
+    vector: bool = False  #: a flag vector (``ibus_con``), not a table of rows
+    names: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "names", {c.name: i for i, c in enumerate(self.columns)})
+
+    @property
+    def width(self) -> int:
+        return len(self.columns)
+
+
+def _c(name, unit, meaning, default=0.0, **flags) -> Column:
+    return Column(name, unit, meaning, default, **flags)
+
+
+BUS = TableSpec(
+    "bus",
+    "buses: load-flow data and results (system base)",
+    (
+        _c("number", "-", "bus number", integer=True, positive=True),
+        _c("V", "pu", "voltage magnitude (initial guess or set point)", 1.0),
+        _c("angle", "deg", "voltage angle (initial guess)"),
+        _c("Pg", "pu", "active generation"),
+        _c("Qg", "pu", "reactive generation"),
+        _c("Pl", "pu", "active load"),
+        _c("Ql", "pu", "reactive load"),
+        _c("G", "pu", "shunt conductance"),
+        _c("B", "pu", "shunt susceptance (capacitive > 0)"),
+        _c("type", "-", "1 swing, 2 generator (PV), 3 load (PQ)", 3.0, integer=True),
+        _c("Qmax", "pu", "reactive generation upper limit", 9999.0),
+        _c("Qmin", "pu", "reactive generation lower limit", -9999.0),
+        _c("kV", "kV", "rated voltage"),
+        _c("Vmax", "pu", "voltage upper limit", 1.5),
+        _c("Vmin", "pu", "voltage lower limit", 0.5),
+    ),
+    min_columns=10,
+)
+
+LINE = TableSpec(
+    "line",
+    "lines and transformers (system base)",
+    (
+        _c("from_bus", "-", "from bus number", integer=True, positive=True),
+        _c("to_bus", "-", "to bus number", integer=True, positive=True),
+        _c("r", "pu", "series resistance", nonnegative=True),
+        _c("x", "pu", "series reactance"),
+        _c("b", "pu", "total line charging susceptance", nonnegative=True),
+        _c("tap", "-", "off-nominal tap ratio at the from end (0 means 1)"),
+        _c("phase", "deg", "phase-shift angle"),
+        _c("tapmax", "-", "maximum tap ratio"),
+        _c("tapmin", "-", "minimum tap ratio"),
+        _c("tapstep", "-", "tap step size"),
+    ),
+    min_columns=5,
+)
+
+MAC_CON = TableSpec(
+    "mac_con",
+    "synchronous machines (machine base)",
+    (
+        _c("number", "-", "machine number", integer=True, positive=True),
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("mva", "MVA", "machine base", 100.0, positive=True),
+        _c("xl", "pu", "leakage reactance", nonnegative=True),
+        _c("ra", "pu", "armature resistance", nonnegative=True),
+        _c("xd", "pu", "d-axis synchronous reactance (0: classical model)", nonnegative=True),
+        _c("xdp", "pu", "d-axis transient reactance", positive=True),
+        _c("xdpp", "pu", "d-axis subtransient reactance (0: no subtransient)", nonnegative=True),
+        _c("Tdop", "s", "d-axis open-circuit transient time constant", nonnegative=True),
+        _c("Tdopp", "s", "d-axis open-circuit subtransient time constant", nonnegative=True),
+        _c("xq", "pu", "q-axis synchronous reactance", nonnegative=True),
+        _c("xqp", "pu", "q-axis transient reactance", nonnegative=True),
+        _c("xqpp", "pu", "q-axis subtransient reactance", nonnegative=True),
+        _c("Tqop", "s", "q-axis open-circuit transient time constant", nonnegative=True),
+        _c("Tqopp", "s", "q-axis open-circuit subtransient time constant", nonnegative=True),
+        _c("H", "s", "inertia constant", positive=True),
+        _c("D", "pu", "damping coefficient d_o", nonnegative=True),
+        _c("D1", "pu", "damping coefficient d_1", nonnegative=True),
+        _c("bus2", "-", "bus number (repeated)", integer=True, nonnegative=True),
+        _c("S10", "pu", "saturation factor S(1.0)", nonnegative=True),
+        _c("S12", "pu", "saturation factor S(1.2)", nonnegative=True),
+        _c("p_frac", "-", "fraction of the bus active generation", 1.0, nonnegative=True),
+        _c("q_frac", "-", "fraction of the bus reactive generation", 1.0, nonnegative=True),
+    ),
+    min_columns=16,
+)
+
+EXC_CON = TableSpec(
+    "exc_con",
+    "exciters (machine base); columns 10-20 are read per exciter type",
+    (
+        _c("type", "-", "0 simple static (smpexc), 1 IEEE DC1, 2 IEEE DC2, 3 ST3, 4 smppi",
+           integer=True, nonnegative=True),
+        _c("machine", "-", "machine number", integer=True, positive=True),
+        _c("TR", "s", "voltage transducer time constant", nonnegative=True),
+        _c("KA", "pu", "voltage regulator gain"),
+        _c("TA", "s", "voltage regulator time constant", nonnegative=True),
+        _c("TB", "s", "transient gain reduction lag time constant", nonnegative=True),
+        _c("TC", "s", "transient gain reduction lead time constant", nonnegative=True),
+        _c("VRmax", "pu", "regulator output upper limit"),
+        _c("VRmin", "pu", "regulator output lower limit"),
+        _c("KE", "pu", "DC: exciter constant K_E; ST3: V_Imax"),
+        _c("TE", "s", "DC: exciter time constant T_E; ST3: V_Imin"),
+        _c("E1", "pu", "DC: saturation point E_1; ST3: K_J"),
+        _c("SE1", "pu", "DC: S_E(E_1); ST3: T_J"),
+        _c("E2", "pu", "DC: saturation point E_2; ST3: V_Gmax"),
+        _c("SE2", "pu", "DC: S_E(E_2); ST3: K_G"),
+        _c("KF", "pu", "DC: rate feedback gain K_F; ST3: K_P"),
+        _c("TF", "s", "DC: rate feedback time constant T_F; ST3: K_I"),
+        _c("c18", "-", "ST3: V_Bmax"),
+        _c("c19", "-", "ST3: K_C"),
+        _c("c20", "-", "ST3: X_L"),
+    ),
+    min_columns=9,
+)
+
+PSS_CON = TableSpec(
+    "pss_con",
+    "power system stabilisers (speed input)",
+    (
+        _c("type", "-", "1 speed input, 2 electrical-power input", 1.0, integer=True, positive=True),
+        _c("machine", "-", "machine number", integer=True, positive=True),
+        _c("K", "pu", "gain"),
+        _c("Tw", "s", "washout time constant", positive=True),
+        _c("T1", "s", "first lead time constant", nonnegative=True),
+        _c("T2", "s", "first lag time constant", nonnegative=True),
+        _c("T3", "s", "second lead time constant", nonnegative=True),
+        _c("T4", "s", "second lag time constant", nonnegative=True),
+        _c("Vmax", "pu", "output upper limit"),
+        _c("Vmin", "pu", "output lower limit"),
+    ),
+    min_columns=10,
+)
+
+TG_CON = TableSpec(
+    "tg_con",
+    "simple thermal turbine-governors (machine base)",
+    (
+        _c("type", "-", "turbine model number (1)", 1.0, integer=True, positive=True),
+        _c("machine", "-", "machine number", integer=True, positive=True),
+        _c("wf", "pu", "speed set point", 1.0),
+        _c("R_inv", "pu", "steady-state gain 1/R", nonnegative=True),
+        _c("Tmax", "pu", "maximum power order"),
+        _c("Ts", "s", "servo time constant", nonnegative=True),
+        _c("Tc", "s", "governor time constant", nonnegative=True),
+        _c("T3", "s", "transient gain time constant", nonnegative=True),
+        _c("T4", "s", "HP section time constant", nonnegative=True),
+        _c("T5", "s", "reheater time constant", nonnegative=True),
+    ),
+    min_columns=10,
+)
+
+SVC_CON = TableSpec(
+    "svc_con",
+    "PST static var compensators (susceptance regulator)",
+    (
+        _c("number", "-", "SVC number", integer=True, positive=True),
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("mva", "MVA", "SVC base", 100.0, positive=True),
+        _c("Bmax", "pu", "maximum susceptance (SVC base)"),
+        _c("Bmin", "pu", "minimum susceptance (SVC base)"),
+        _c("Kr", "pu", "regulator gain"),
+        _c("Tr", "s", "regulator time constant", nonnegative=True),
+        _c("Tb", "s", "lag time constant", nonnegative=True),
+        _c("Tc", "s", "lead time constant", nonnegative=True),
+    ),
+    min_columns=7,
+)
+
+SHC_CON = TableSpec(
+    "shc_con",
+    "the dissertation's thyristor-controlled SVC / STATCOM (PAT format)",
+    (
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("Vref", "pu", "reference |V| at the bus", 1.0),
+        _c("control", "-", "0 fixed reactance/voltage, 1 voltage magnitude control", integer=True),
+        _c("model", "-", "0 SVC, 1 STATCOM", integer=True, nonnegative=True),
+        _c("xt", "pu", "transformer reactance", nonnegative=True),
+        _c("Xc", "pu", "|Xc| capacitor reactance", positive=True),
+        _c("XlXc", "-", "ratio Xl/Xc", positive=True),
+        _c("lf", "-", "load-flow solution flag"),
+        _c("alpha_crit", "rad", "critical firing angle"),
+        _c("Cdc", "pu", "dc side capacitor (STATCOM)"),
+        _c("Vdc", "kV", "dc side voltage level (STATCOM)"),
+        _c("kV", "kV", "ac base voltage"),
+        _c("turns", "-", "transformer turns ratio"),
+    ),
+    min_columns=7,
+)
+
+SVCM_CTRL = TableSpec(
+    "svcm_ctrl",
+    "the dissertation's SVC internal PI regulator",
+    (
+        _c("number", "-", "SVC number", integer=True, positive=True),
+        _c("on", "-", "1 controller active, 0 inactive", 1.0, integer=True),
+        _c("Kp", "pu", "proportional gain"),
+        _c("Ki", "pu/s", "integral gain"),
+        _c("c5", "-", "unused"),
+        _c("c6", "-", "unused"),
+        _c("Ilim", "pu", "limit of the regulator current"),
+        _c("c8", "-", "unused"),
+    ),
+    min_columns=4,
+)
+
+IND_CON = TableSpec(
+    "ind_con",
+    "induction machines (motor base)",
+    (
+        _c("number", "-", "motor number", integer=True, positive=True),
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("mva", "MVA", "motor base", positive=True),
+        _c("rs", "pu", "stator resistance", nonnegative=True),
+        _c("xs", "pu", "stator leakage reactance", positive=True),
+        _c("Xm", "pu", "magnetising reactance", positive=True),
+        _c("rr", "pu", "rotor resistance", positive=True),
+        _c("xr", "pu", "rotor leakage reactance", positive=True),
+        _c("H", "s", "motor plus load inertia constant", positive=True),
+        _c("rr2", "pu", "second cage rotor resistance", nonnegative=True),
+        _c("xr2", "pu", "second cage rotor reactance", nonnegative=True),
+        _c("dbf", "-", "deep-bar factor", nonnegative=True),
+        _c("isat", "pu", "saturation current", nonnegative=True),
+        _c("c14", "-", "not used"),
+        _c("frac", "-", "fraction of the bus load taken by the motor", nonnegative=True),
+    ),
+    min_columns=9,
+)
+
+MLD_CON = TableSpec(
+    "mld_con",
+    "induction-motor load torque: T = f1 s^i1 + f2 (1 - s)^i2 (motor base)",
+    (
+        _c("number", "-", "motor number", integer=True, positive=True),
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("f1", "pu", "stiction load"),
+        _c("i1", "-", "stiction load exponent"),
+        _c("f2", "pu", "external load"),
+        _c("i2", "-", "external load exponent"),
+    ),
+    min_columns=6,
+)
+
+LOAD_CON = TableSpec(
+    "load_con",
+    "non-conforming loads: fractions of the bus load",
+    (
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("p_const_P", "-", "fraction of active load as constant power", nonnegative=True),
+        _c("q_const_P", "-", "fraction of reactive load as constant power", nonnegative=True),
+        _c("p_const_I", "-", "fraction of active load as constant current", nonnegative=True),
+        _c("q_const_I", "-", "fraction of reactive load as constant current", nonnegative=True),
+    ),
+    min_columns=5,
+)
+
+IBUS_CON = TableSpec(
+    "ibus_con",
+    "infinite-bus flags, one per machine (1: the machine is an infinite bus)",
+    (_c("flag", "-", "1 if the machine is an infinite bus", integer=True, nonnegative=True),),
+    min_columns=1,
+    vector=True,
+)
+
+SW_CON = TableSpec(
+    "sw_con",
+    "switching sequence: rows are times with an action and a new time step",
+    (
+        _c("t", "s", "time of the row", nonnegative=True),
+        _c("bus", "-", "fault bus (near end of the faulted line)", integer=True, nonnegative=True),
+        _c("far_bus", "-", "far end of the faulted line", integer=True, nonnegative=True),
+        _c("z0", "pu", "zero-sequence fault impedance"),
+        _c("z2", "pu", "negative-sequence fault impedance"),
+        _c("fault_type", "-", "0 three-phase, 1 LG, 2 LLG, 3 LL, 4 loss of line, "
+           "5 loss of load, 6 no fault, 7 three-phase without loss of line",
+           integer=True, nonnegative=True),
+        _c("dt", "s", "time step requested from this row on", nonnegative=True),
+    ),
+    min_columns=7,
+)
+
+#: Every matrix synergrid understands, by its PST variable name, in file order.
+SPECS: dict[str, TableSpec] = {
+    s.name: s
+    for s in (BUS, LINE, MAC_CON, EXC_CON, PSS_CON, TG_CON, SVC_CON, SHC_CON, SVCM_CTRL,
+              IND_CON, MLD_CON, LOAD_CON, IBUS_CON, SW_CON)
+}
+
+#: Scalar settings a PST file may assign, with their defaults.
+SCALARS: dict[str, float] = {"basmva": 100.0, "sys_freq": 60.0}

@@ -1,0 +1,55 @@
+"""The ``synergrid`` command line: thin subcommands over the public API.
+
+Each subcommand lives in its own module of this package and provides
+``add_parser(subparsers)`` (which registers its arguments and sets ``func``) so that a
+new command is a new module listed in :data:`COMMANDS`.  Errors synergrid raises on
+purpose (:class:`synergrid.errors.SynergridError`) end the command with a one-line
+message on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from synergrid import __version__
+from synergrid.errors import SynergridError
+
+#: Subcommand modules, in the order ``synergrid --help`` lists them.
+COMMANDS = ("cases", "powerflow", "simulate", "demo")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="synergrid",
+        description="Transient stability and decentralized synergetic excitation control.",
+    )
+    parser.add_argument("--version", action="version", version=f"synergrid {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"synergrid.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"synergrid.cli.{name}":
+                raise
+            continue
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 1
+    try:
+        return int(args.func(args) or 0)
+    except SynergridError as exc:
+        print(f"synergrid {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
