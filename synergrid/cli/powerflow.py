@@ -1,0 +1,48 @@
+"""``synergrid powerflow CASE_OR_FILE [--csv OUT]``: solve and print the bus table."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("powerflow", help="solve the power flow of a case and print the bus table")
+    p.add_argument("case", help="built-in case name or path to a PST/MATPOWER .m file")
+    p.add_argument("--csv", metavar="OUT", help="also write the bus table as CSV "
+                   "(the columns of PST reference load flows)")
+    p.add_argument("--tol", type=float, default=1e-8, help="mismatch tolerance in pu (default 1e-8)")
+    p.add_argument("--max-iter", type=int, default=30, help="iteration limit (default 30)")
+    p.add_argument("--no-q-limits", action="store_true", help="do not switch PV buses at Q limits")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synergrid.case import load_case
+    from synergrid.network import powerflow
+
+    case = load_case(args.case)
+    op = powerflow(case, tol=args.tol, max_iter=args.max_iter,
+                   enforce_q_limits=not args.no_q_limits)
+    print(format_bus_table(op))
+    print(f"\n{case.name}: converged in {op.iterations} iterations, "
+          f"largest mismatch {op.max_mismatch:.2e} pu, losses {op.losses.real:.4f} pu "
+          f"(base {case.basmva:g} MVA)")
+    if args.csv:
+        op.to_csv(args.csv)
+        print(f"bus table written to {args.csv}")
+    return 0
+
+
+def format_bus_table(op) -> str:
+    """The solved bus table as fixed-width text (system base, angles in degrees)."""
+    import numpy as np
+
+    kinds = {1: "swing", 2: "PV", 3: "PQ"}
+    lines = [f"{'bus':>6} {'type':>5} {'V (pu)':>9} {'angle (deg)':>12} {'Pg':>9} {'Qg':>9} "
+             f"{'Pl':>9} {'Ql':>9}"]
+    for k, n in enumerate(op.bus_numbers):
+        lines.append(
+            f"{int(n):>6} {kinds.get(int(op.bus_type[k]), '?'):>5} {op.V[k]:>9.5f} "
+            f"{np.degrees(op.theta[k]):>12.5f} {op.Pg[k]:>9.4f} {op.Qg[k]:>9.4f} "
+            f"{op.Pl[k]:>9.4f} {op.Ql[k]:>9.4f}")
+    return "\n".join(lines)
