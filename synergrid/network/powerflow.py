@@ -1,0 +1,399 @@
+"""Newton-Raphson power flow in polar form, with PST's conventions and reactive limits.
+
+The unknowns are the angles of every non-swing bus and the magnitudes of every PQ bus;
+the equations are the active-power balance at non-swing buses and the reactive-power
+balance at PQ buses,
+
+    P_i(V, theta) = Pg_i - Pl_i,   Q_i(V, theta) = Qg_i - Ql_i,
+    P_i + j Q_i = V_i conj(sum_k Y_ik V_k),
+
+solved with a sparse Jacobian.  What follows PST's ``loadflow`` (PST 3.0):
+
+- every bus of type 1 is a swing bus (its magnitude and angle, bus columns 2-3, are
+  held; no angle is reset to zero), type 2 holds Pg and |V|, type 3 holds P and Q;
+  generation given at a PQ bus counts as a negative load;
+- the initial guess is the voltage in bus columns 2-3 (unless ``flat_start``);
+- convergence is ``max|dP| + max|dQ| <= tol`` over the equations above;
+- a reactive limit of exactly 0 means "no limit" (PST replaces it by +-9999), so a PV
+  bus with Qmax = Qmin = 0 is unlimited, while Qmax = Qmin != 0 pins Qg at that value;
+- limits are checked after every Newton step: a PV bus whose Qg = Q + Ql leaves
+  [Qmin, Qmax] becomes PQ with Qg held at the violated limit.
+
+Where this departs from PST, on purpose: after a switch the mismatch is recomputed
+with the new bus type before convergence is tested (PST can stop with a bus switched
+but not re-solved); once converged, a switched bus whose voltage has moved to the side
+where the regulator would back off the limit (above the set point at Qmax, below it at
+Qmin) returns to PV, at most once per bus; taps stay as given (PST's ``lftap`` only acts
+when a voltage ends at its Vmin/Vmax, and PST clamps iterates to those bounds, which we
+do not: they are not constraints of the power-flow equations).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from synergrid.case.model import Case
+from synergrid.errors import CaseDataError, PowerFlowError
+from synergrid.network.ybus import BusIndex, branch_admittances, ybus
+
+SWING, PV, PQ = 1, 2, 3
+
+#: PST's stand-in for "no reactive limit" (a limit given as 0 becomes this).
+NO_Q_LIMIT = 9999.0
+
+#: Columns of PST reference load-flow tables (``*_loadflow.csv``), in order.
+TABLE_COLUMNS = ("bus", "V_pu", "angle_deg", "Pgen_pu", "Qgen_pu", "Pload_pu", "Qload_pu",
+                 "G_shunt_pu", "B_shunt_pu", "bus_type")
+
+
+def effective_q_limits(case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """Reactive generation limits (Qmax, Qmin) per bus as PST applies them (0 = none)."""
+    qmax = np.where(case.bus.Qmax == 0.0, NO_Q_LIMIT, case.bus.Qmax)
+    qmin = np.where(case.bus.Qmin == 0.0, -NO_Q_LIMIT, case.bus.Qmin)
+    return qmax, qmin
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A solved power flow: bus voltages and injections, branch flows, machine outputs.
+
+    Per-bus arrays are in ``case.bus`` row order, per-branch arrays in ``case.line`` row
+    order, per-machine arrays in ``case.mac_con`` row order; powers are per unit on the
+    system base, angles in radians.  ``Pg``/``Qg`` hold the solved generation of swing
+    and PV buses (and the limit value of a PV bus held at a reactive limit); ``Pl``,
+    ``Ql``, ``G``, ``B`` are the data.  ``P_from + j Q_from`` is the power entering each
+    branch at its from end, ``P_to + j Q_to`` at its to end; ``losses`` is their total
+    over all branches (complex: active + j reactive).  ``bus_type`` is the final type
+    after limit switching.  ``max_mismatch`` is the largest remaining bus power
+    mismatch (pu) over all equations solved.
+    """
+
+    case: Case
+    bus_numbers: np.ndarray
+    V: np.ndarray
+    theta: np.ndarray
+    Pg: np.ndarray
+    Qg: np.ndarray
+    Pl: np.ndarray
+    Ql: np.ndarray
+    G: np.ndarray
+    B: np.ndarray
+    bus_type: np.ndarray
+    iterations: int
+    max_mismatch: float
+    P_from: np.ndarray
+    Q_from: np.ndarray
+    P_to: np.ndarray
+    Q_to: np.ndarray
+    losses: complex
+    P_mach: np.ndarray
+    Q_mach: np.ndarray
+    index: BusIndex = field(repr=False, compare=False)
+
+    @property
+    def Vc(self) -> np.ndarray:
+        """Complex bus voltages V exp(j theta)."""
+        return self.V * np.exp(1j * self.theta)
+
+    def bus_index(self, number: float) -> int:
+        """0-based position of bus ``number``."""
+        return self.index.position(number)
+
+    def to_bus_matrix(self) -> np.ndarray:
+        """The PST ``bus`` matrix with the solution in it, as PST's ``loadflow`` returns it.
+
+        Columns 2-3 hold |V| and the angle in degrees, 4-5 the generation, 6-7 the load,
+        8-9 the shunts, 10 the final bus type and 11-12 the reactive limits as applied
+        (0 replaced by +-9999); further columns are copied from the case.
+        """
+        out = self.case.bus.array.copy()
+        qmax, qmin = effective_q_limits(self.case)
+        cols = (self.V, np.rad2deg(self.theta), self.Pg, self.Qg, self.Pl, self.Ql, self.G,
+                self.B, self.bus_type, qmax, qmin)
+        for k, values in enumerate(cols, start=1):
+            out[:, k] = values
+        return out
+
+    def table(self) -> np.ndarray:
+        """The bus solution as a structured array with the columns :data:`TABLE_COLUMNS`."""
+        dtype = [(name, np.int64 if name in ("bus", "bus_type") else float)
+                 for name in TABLE_COLUMNS]
+        out = np.empty(self.V.size, dtype=dtype)
+        values = (self.bus_numbers, self.V, np.rad2deg(self.theta), self.Pg, self.Qg, self.Pl,
+                  self.Ql, self.G, self.B, self.bus_type)
+        for name, v in zip(TABLE_COLUMNS, values):
+            out[name] = v
+        return out
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`table` as CSV in the layout of PST's reference load-flow files."""
+        table = self.table()
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(TABLE_COLUMNS)
+            for row in table:
+                writer.writerow([f"{row[name]:.10g}" if table.dtype[name].kind == "f"
+                                 else str(row[name]) for name in TABLE_COLUMNS])
+
+
+class Jacobian:
+    """Sparse power-flow Jacobian of one Y-bus for one set of bus types.
+
+    Unknowns ``x = [theta[pvpq], V[pq]]``, equations ``[P[pvpq], Q[pq]]``.  The sparsity
+    pattern and its CSC ordering are fixed at construction, so each evaluation is a few
+    vector operations over the nonzeros of Y:
+
+        dS_i/dtheta_k = -j V_i conj(Y_ik V_k)  (+ j V_i conj(I_i) on the diagonal),
+        dS_i/d|V_k|   = V_i conj(Y_ik V_k) / |V_k|  (+ V_i conj(I_i) / |V_i| on the diagonal).
+    """
+
+    def __init__(self, Y: sp.spmatrix, pvpq: np.ndarray, pq: np.ndarray):
+        n = Y.shape[0]
+        coo = _with_diagonal(Y).tocoo()
+        self.r, self.c, self.y = coo.row, coo.col, coo.data
+        self.diag = np.flatnonzero(self.r == self.c)[np.argsort(self.r[self.r == self.c])]
+        self.Y = sp.csr_matrix((self.y, (self.r, self.c)), shape=(n, n))
+        pos_a = np.full(n, -1)
+        pos_a[pvpq] = np.arange(pvpq.size)
+        pos_v = np.full(n, -1)
+        pos_v[pq] = pvpq.size + np.arange(pq.size)
+        ra, ca, rv, cv = pos_a[self.r], pos_a[self.c], pos_v[self.r], pos_v[self.c]
+        self.blocks = [(ra >= 0) & (ca >= 0), (ra >= 0) & (cv >= 0),
+                       (rv >= 0) & (ca >= 0), (rv >= 0) & (cv >= 0)]
+        rows = np.concatenate([ra[self.blocks[0]], ra[self.blocks[1]],
+                               rv[self.blocks[2]], rv[self.blocks[3]]])
+        cols = np.concatenate([ca[self.blocks[0]], cv[self.blocks[1]],
+                               ca[self.blocks[2]], cv[self.blocks[3]]])
+        self.size = pvpq.size + pq.size
+        order = sp.csc_matrix((np.arange(1.0, rows.size + 1), (rows, cols)),
+                              shape=(self.size, self.size))
+        self.perm = order.data.astype(np.int64) - 1
+        self.indices, self.indptr = order.indices, order.indptr
+
+    def __call__(self, V: np.ndarray, theta: np.ndarray) -> sp.csc_matrix:
+        """The Jacobian at (V, theta), as CSC."""
+        Vc = V * np.exp(1j * theta)
+        current = self.Y @ Vc
+        yv = self.y * Vc[self.c]
+        d_ang = -1j * Vc[self.r] * yv.conj()
+        d_ang[self.diag] += 1j * Vc * current.conj()
+        d_mag = Vc[self.r] * (yv / V[self.c]).conj()
+        d_mag[self.diag] += Vc * current.conj() / V
+        b = self.blocks
+        values = np.concatenate([d_ang.real[b[0]], d_mag.real[b[1]],
+                                 d_ang.imag[b[2]], d_mag.imag[b[3]]])
+        return sp.csc_matrix((values[self.perm], self.indices, self.indptr),
+                             shape=(self.size, self.size))
+
+
+def _with_diagonal(Y: sp.spmatrix) -> sp.csr_matrix:
+    """``Y`` as CSR with every diagonal entry stored (explicit zeros where absent)."""
+    n = Y.shape[0]
+    coo = sp.coo_matrix(Y)
+    rows = np.concatenate([coo.row, np.arange(n)])
+    cols = np.concatenate([coo.col, np.arange(n)])
+    data = np.concatenate([coo.data, np.zeros(n, dtype=complex)])
+    return sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+
+
+def injections(Y: sp.spmatrix, V: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Complex power injected at every bus, S = V conj(Y V)."""
+    Vc = V * np.exp(1j * theta)
+    return Vc * np.conj(Y @ Vc)
+
+
+class _State:
+    """Bus roles and scheduled injections during the iteration (changed by limit switching)."""
+
+    def __init__(self, case: Case, enforce: bool):
+        bus = case.bus
+        self.types = np.rint(bus.type).astype(np.int64)
+        self.P_spec = bus.Pg - bus.Pl
+        self.Qg = bus.Qg.copy()
+        self.Ql = bus.Ql
+        self.V_set = bus.V
+        self.qmax, self.qmin = effective_q_limits(case)
+        self.enforce = enforce
+        self.at_limit = np.zeros(self.types.size, dtype=np.int64)  # +1 Qmax, -1 Qmin
+        self.returned = np.zeros(self.types.size, dtype=bool)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        self.pvpq = np.flatnonzero(self.types != SWING)
+        self.pq = np.flatnonzero(self.types == PQ)
+
+    def mismatch(self, S: np.ndarray) -> tuple[np.ndarray, float]:
+        """Residual vector [dP[pvpq], dQ[pq]] and PST's measure max|dP| + max|dQ|."""
+        dP = S.real[self.pvpq] - self.P_spec[self.pvpq]
+        dQ = S.imag[self.pq] - (self.Qg[self.pq] - self.Ql[self.pq])
+        measure = (np.abs(dP).max() if dP.size else 0.0) + (np.abs(dQ).max() if dQ.size else 0.0)
+        return np.concatenate([dP, dQ]), float(measure)
+
+    def largest(self, S: np.ndarray) -> tuple[float, int, str]:
+        """The largest single-equation mismatch, its bus position and kind."""
+        dP = np.abs(S.real[self.pvpq] - self.P_spec[self.pvpq])
+        dQ = np.abs(S.imag[self.pq] - (self.Qg[self.pq] - self.Ql[self.pq]))
+        mp = dP.max() if dP.size else 0.0
+        mq = dQ.max() if dQ.size else 0.0
+        if mp >= mq:
+            return float(mp), int(self.pvpq[np.argmax(dP)]), "P"
+        return float(mq), int(self.pq[np.argmax(dQ)]), "Q"
+
+    def switch_violators(self, S: np.ndarray) -> bool:
+        """PV buses whose Qg = Q + Ql is outside its limits become PQ at that limit."""
+        if not self.enforce:
+            return False
+        gen = self.types == PV
+        qg = S.imag + self.Ql
+        over = gen & (qg > self.qmax)
+        under = gen & ~over & (qg < self.qmin)
+        if not (over.any() or under.any()):
+            return False
+        self.Qg[over] = self.qmax[over]
+        self.Qg[under] = self.qmin[under]
+        self.at_limit[over] = 1
+        self.at_limit[under] = -1
+        self.types[over | under] = PQ
+        self._refresh()
+        return True
+
+    def release(self, V: np.ndarray) -> bool:
+        """Buses held at a limit whose voltage says the limit no longer binds return to PV."""
+        if not self.enforce:
+            return False
+        free = (~self.returned) & (self.qmax > self.qmin) & (
+            ((self.at_limit == 1) & (V > self.V_set)) | ((self.at_limit == -1) & (V < self.V_set)))
+        if not free.any():
+            return False
+        V[free] = self.V_set[free]
+        self.types[free] = PV
+        self.at_limit[free] = 0
+        self.returned[free] = True
+        self._refresh()
+        return True
+
+
+def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
+              enforce_q_limits: bool = True, flat_start: bool = False) -> OperatingPoint:
+    """Solve the power flow of ``case`` by Newton-Raphson (see the module docstring).
+
+    Raises :class:`PowerFlowError` when the iteration does not converge in ``max_iter``
+    Newton steps (naming the largest mismatch and its bus) or when the Jacobian is
+    singular.
+    """
+    index = BusIndex.of(case)
+    _check_network(case, index)
+    Y = ybus(case)
+    state = _State(case, enforce_q_limits)
+    V = case.bus.V.copy()
+    theta = np.deg2rad(case.bus.angle)
+    if flat_start:
+        V = np.where(state.types == PQ, 1.0, V)
+        theta = np.where(state.types == SWING, theta, theta[state.types == SWING][0])
+    jac = Jacobian(Y, state.pvpq, state.pq)
+    iterations = 0
+    S = injections(Y, V, theta)
+    while True:
+        F, measure = state.mismatch(S)
+        if measure <= tol:
+            if not (state.switch_violators(S) or state.release(V)):
+                break
+            jac = Jacobian(Y, state.pvpq, state.pq)
+            S = injections(Y, V, theta)
+            continue
+        if iterations >= max_iter:
+            raise _not_converged(index, state, S, iterations)
+        step = _newton_step(jac(V, theta), F, index, state, S, iterations)
+        theta[state.pvpq] += step[:state.pvpq.size]
+        V[state.pq] += step[state.pvpq.size:]
+        iterations += 1
+        if not (np.all(np.isfinite(V)) and np.all(np.isfinite(theta))):
+            raise _not_converged(index, state, S, iterations, " (the iterate diverged)")
+        S = injections(Y, V, theta)
+        if state.switch_violators(S):
+            jac = Jacobian(Y, state.pvpq, state.pq)
+    return _operating_point(case, index, state, V, theta, S, iterations)
+
+
+def _newton_step(J: sp.csc_matrix, F: np.ndarray, index: BusIndex, state: _State,
+                 S: np.ndarray, iterations: int) -> np.ndarray:
+    """Solve J dx = -F; a singular Jacobian is a PowerFlowError."""
+    try:
+        step = spla.splu(J).solve(-F)
+    except RuntimeError:
+        step = np.full(F.shape, np.nan)
+    if not np.all(np.isfinite(step)):
+        mis, pos, _ = state.largest(S)
+        raise PowerFlowError(
+            f"power flow Jacobian is singular at iteration {iterations + 1} "
+            f"(largest mismatch {mis:.3g} pu at bus {int(index.numbers[pos])}); "
+            f"check for buses with no path to a swing bus or a voltage collapsed to zero",
+            bus=int(index.numbers[pos]), mismatch=mis)
+    return step
+
+
+def _not_converged(index: BusIndex, state: _State, S: np.ndarray, iterations: int,
+                   why: str = "") -> PowerFlowError:
+    """The error for an iteration that ran out of steps (or diverged)."""
+    mis, pos, kind = state.largest(S)
+    bus = int(index.numbers[pos])
+    return PowerFlowError(
+        f"power flow did not converge in {iterations} iterations{why}; largest mismatch "
+        f"{mis:.3g} pu ({kind}) at bus {bus}", bus=bus, mismatch=mis)
+
+
+def _check_network(case: Case, index: BusIndex) -> None:
+    """What the Newton iteration itself needs: known bus types and a swing bus per island."""
+    types = np.rint(case.bus.type)
+    bad = np.flatnonzero(~np.isin(types, (SWING, PV, PQ)))
+    if bad.size:
+        k = int(bad[0])
+        raise CaseDataError(f"bus {int(index.numbers[k])} has type {case.bus.type[k]:g}; "
+                            f"the type (column 10) must be 1 swing, 2 PV or 3 PQ", table="bus",
+                            row=k + 1, file=case.source, line=case.line_of("bus", k))
+    n = len(index)
+    f = index.positions(case.line.from_bus, case=case, table="line")
+    t = index.positions(case.line.to_bus, case=case, table="line")
+    graph = sp.coo_matrix((np.ones(f.size), (f, t)), shape=(n, n))
+    count, label = sp.csgraph.connected_components(graph, directed=False)
+    has_swing = np.zeros(count, dtype=bool)
+    has_swing[label[types == SWING]] = True
+    if not has_swing.any():
+        raise CaseDataError("no swing bus: at least one bus must have type 1 (column 10)",
+                            table="bus", file=case.source)
+    if not has_swing.all():
+        island = np.flatnonzero(~has_swing[label])
+        names = ", ".join(str(int(b)) for b in index.numbers[island][:10])
+        more = f" and {island.size - 10} more" if island.size > 10 else ""
+        raise CaseDataError(f"buses {names}{more} form an island with no swing bus", table="bus",
+                            row=int(island[0]) + 1, file=case.source,
+                            line=case.line_of("bus", int(island[0])))
+
+
+def _operating_point(case: Case, index: BusIndex, state: _State, V: np.ndarray,
+                     theta: np.ndarray, S: np.ndarray, iterations: int) -> OperatingPoint:
+    """Assemble the result: solved generation, branch flows, machine outputs."""
+    bus = case.bus
+    solved = state.types != PQ
+    Pg = np.where(solved, S.real + bus.Pl, bus.Pg)
+    Qg = np.where(solved, S.imag + bus.Ql, state.Qg)
+    Vc = V * np.exp(1j * theta)
+    br = branch_admittances(case)
+    f = index.positions(case.line.from_bus)
+    t = index.positions(case.line.to_bus)
+    S_from = Vc[f] * np.conj(br.yff * Vc[f] + br.yft * Vc[t])
+    S_to = Vc[t] * np.conj(br.ytf * Vc[f] + br.ytt * Vc[t])
+    mac = index.positions(case.mac_con.bus, case=case, table="mac_con")
+    mismatch, _, _ = state.largest(S)
+    return OperatingPoint(
+        case=case, bus_numbers=index.numbers.copy(), V=V, theta=theta, Pg=Pg, Qg=Qg,
+        Pl=bus.Pl.copy(), Ql=bus.Ql.copy(), G=bus.G.copy(), B=bus.B.copy(),
+        bus_type=state.types.copy(), iterations=iterations, max_mismatch=mismatch,
+        P_from=S_from.real, Q_from=S_from.imag, P_to=S_to.real, Q_to=S_to.imag,
+        losses=complex(np.sum(S_from + S_to)), P_mach=Pg[mac] * case.mac_con.p_frac,
+        Q_mach=Qg[mac] * case.mac_con.q_frac, index=index)
