@@ -5,6 +5,8 @@ PST data files use and evaluates only plain arithmetic on numbers and matrices.
 """
 
 from synergrid.case.model import Case, Table, empty_table, pad_table
+from synergrid.case.pst import dumps_pst, parse_pst, read_pst, write_pst
 from synergrid.case.tables import SCALARS, SPECS, Column, TableSpec
 
-__all__ = ["Case", "Table", "Column", "TableSpec", "SPECS", "SCALARS", "empty_table", "pad_table"]
+__all__ = ["Case", "Table", "Column", "TableSpec", "SPECS", "SCALARS", "empty_table", "pad_table",
+           "read_pst", "parse_pst", "write_pst", "dumps_pst"]

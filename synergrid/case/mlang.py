@@ -1,0 +1,902 @@
+"""A tokenizer and evaluator for the MATLAB subset that case data files are written in.
+
+PST and MATPOWER case files are MATLAB scripts, but the data in them only ever need
+number and matrix literals, arithmetic, a few pure functions (``zeros``, ``length``...),
+indexed assignment and a plain ``if``.  This module parses exactly that subset into a
+small syntax tree and evaluates it on numpy arrays; anything else (a function call
+such as ``system('...')`` or ``eval``, a shell escape, a loop) is rejected as "not
+data" with a :class:`~synergrid.errors.CaseFormatError` naming the file and line.
+Nothing in a file is ever executed.
+
+Values follow MATLAB: every value is a 2-D float array (a scalar is 1 x 1, ``true``
+is 1.0), ``*`` is the matrix product unless one side is a scalar, indices are 1-based
+and column-major.  Inside ``[ ]`` whitespace separates elements, so ``[1 -2]`` has two
+elements and ``[1 - 2]`` one, and ``'`` after whitespace opens a string.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from synergrid.errors import CaseFormatError
+
+# ---------------------------------------------------------------------------------------
+# Tokens
+
+
+@dataclass(frozen=True)
+class Token:
+    """One lexical token: ``kind`` is num, id, str, op, punctuation or nl/eof."""
+
+    kind: str
+    text: str
+    line: int
+    space: bool  #: whitespace (or a continuation) came right before it
+    value: float = 0.0
+
+
+_NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_OPERATORS = ("==", "~=", "<=", ">=", "&&", "||", ".*", "./", ".^", ".'",
+              "+", "-", "*", "/", "^", "<", ">", "&", "|", "~")
+_PUNCT = "()[],;=:"
+_VALUE_END = ("num", "id", ")", "]", "'")
+
+
+def tokenize(text: str, file: str | None, fields: bool = False) -> list[Token]:
+    """Split ``text`` into tokens, dropping comments and joining ``...`` continuations.
+
+    ``fields=True`` (MATPOWER files) reads ``mpc.bus`` as one identifier.  Brackets
+    are matched here so that an unbalanced one is reported at the line it opened.
+    """
+    toks: list[Token] = []
+    stack: list[tuple[str, int]] = []  # open brackets with their lines
+    i, n, line = 0, len(text), 1
+    space = True
+
+    def fail(msg: str, at: int | None = None) -> CaseFormatError:
+        return CaseFormatError(msg, file, line if at is None else at)
+
+    while i < n:
+        c = text[i]
+        if c in " \t\r\f\v":
+            i += 1
+            space = True
+            continue
+        if c == "%":
+            while i < n and text[i] != "\n":
+                i += 1
+            continue
+        if c == "\n":
+            i += 1
+            toks.append(Token("nl", "\n", line, space))
+            line += 1
+            space = True
+            continue
+        if text.startswith("...", i):
+            while i < n and text[i] != "\n":
+                i += 1
+            i += 1
+            line += 1
+            space = True
+            continue
+        in_matrix = bool(stack) and stack[-1][0] == "["
+        prev = toks[-1] if toks else None
+        after_value = prev is not None and prev.kind in _VALUE_END and not (space and in_matrix)
+        if c in "'\"" and not (c == "'" and after_value):
+            j = i + 1
+            chars = []
+            while True:
+                if j >= n or text[j] == "\n":
+                    raise fail("unterminated string")
+                if text[j] == c:
+                    if j + 1 < n and text[j + 1] == c:
+                        chars.append(c)
+                        j += 2
+                        continue
+                    break
+                chars.append(text[j])
+                j += 1
+            toks.append(Token("str", "".join(chars), line, space))
+            i = j + 1
+            space = False
+            continue
+        if c == "'":
+            toks.append(Token("'", "'", line, space))
+            i += 1
+            space = False
+            continue
+        m = _NUMBER.match(text, i)
+        if m:
+            end = m.end()
+            lexeme = m.group()
+            if lexeme.endswith(".") and text.startswith("..", end) and not text.startswith("...", end):
+                # "0..." is the number 0 followed by a continuation; "0...." is "0." and one.
+                end -= 1
+                lexeme = lexeme[:-1]
+            elif lexeme.endswith(".") and end < n and text[end] in "*/^'":
+                end -= 1  # "2.*x": the dot belongs to the elementwise operator
+                lexeme = lexeme[:-1]
+            if end < n and (text[end].isalpha() or text[end] == "_"):
+                raise fail(f"malformed number {text[i:end + 1]!r}")
+            toks.append(Token("num", lexeme, line, space, float(lexeme)))
+            i = end
+            space = False
+            continue
+        m = _IDENT.match(text, i)
+        if m:
+            end = m.end()
+            while fields and end < n and text[end] == "." and _IDENT.match(text, end + 1):
+                end = _IDENT.match(text, end + 1).end()
+            toks.append(Token("id", text[i:end], line, space))
+            i = end
+            space = False
+            continue
+        if c == "!":
+            raise fail("shell escape '!': a case file must be data, not commands")
+        op = next((o for o in _OPERATORS if text.startswith(o, i)), None)
+        if op is not None:
+            toks.append(Token("'" if op == ".'" else "op", op, line, space))
+            i += len(op)
+            space = False
+            continue
+        if c in _PUNCT:
+            if c in "([":
+                stack.append((c, line))
+            elif c in ")]":
+                want = "(" if c == ")" else "["
+                if not stack:
+                    raise fail(f"unbalanced {c!r}: nothing to close")
+                if stack[-1][0] != want:
+                    raise fail(f"unbalanced brackets: {c!r} closes {stack[-1][0]!r} "
+                               f"opened at line {stack[-1][1]}")
+                stack.pop()
+            toks.append(Token(c, c, line, space))
+            i += 1
+            space = False
+            continue
+        raise fail(f"unexpected character {c!r}")
+    if stack:
+        kind, at = stack[-1]
+        closer = ")" if kind == "(" else "]"
+        raise CaseFormatError(f"unbalanced {kind!r}: opened here and never closed with "
+                              f"{closer!r}", file, at)
+    toks.append(Token("eof", "", line, True))
+    return toks
+
+
+# ---------------------------------------------------------------------------------------
+# Syntax tree
+
+
+@dataclass
+class Node:
+    line: int
+
+
+@dataclass
+class Num(Node):
+    value: float
+
+
+@dataclass
+class Str(Node):
+    text: str
+
+
+@dataclass
+class Name(Node):
+    name: str
+
+
+@dataclass
+class Colon(Node):
+    """A bare ``:`` inside an index: every row or column."""
+
+
+@dataclass
+class End(Node):
+    """``end`` inside an index: the size of the indexed dimension."""
+
+
+@dataclass
+class Unary(Node):
+    op: str
+    arg: Node
+
+
+@dataclass
+class Binary(Node):
+    op: str
+    left: Node
+    right: Node
+
+
+@dataclass
+class Transpose(Node):
+    arg: Node
+
+
+@dataclass
+class Range(Node):
+    start: Node
+    step: Node | None
+    stop: Node
+
+
+@dataclass
+class Apply(Node):
+    """``name(args)``: indexing a variable or calling a whitelisted function."""
+
+    name: str
+    args: list[Node]
+
+
+@dataclass
+class Matrix(Node):
+    rows: list[tuple[int, list[Node]]]  #: (line where the row starts, elements)
+
+
+@dataclass
+class Assign(Node):
+    name: str
+    index: list[Node] | None
+    expr: Node
+
+
+@dataclass
+class If(Node):
+    branches: list[tuple[Node, list[Node]]]
+    orelse: list[Node]
+
+
+@dataclass
+class Ignored(Node):
+    """``disp('...')`` / ``fprintf('...')``: prints in MATLAB, does nothing here."""
+
+
+_KEYWORDS = {"if", "elseif", "else", "end", "for", "while", "switch", "case", "otherwise",
+             "function", "return", "try", "catch", "break", "continue", "global",
+             "persistent", "parfor", "do", "until", "unwind_protect"}
+_PRINTING = {"disp", "fprintf", "display"}
+_BINARY_LEVELS: list[tuple[str, ...]] = [
+    ("||",), ("&&",), ("|",), ("&",), ("==", "~=", "<", "<=", ">", ">="),
+]
+
+
+class Parser:
+    """Recursive descent over the token list, building statements (no evaluation)."""
+
+    def __init__(self, toks: list[Token], file: str | None, allow_function_header: bool):
+        self.toks = toks
+        self.pos = 0
+        self.file = file
+        self.allow_header = allow_function_header
+        self.function_name: str | None = None
+
+    # -- helpers
+    @property
+    def tok(self) -> Token:
+        return self.toks[self.pos]
+
+    def peek(self, k: int = 1) -> Token:
+        return self.toks[min(self.pos + k, len(self.toks) - 1)]
+
+    def advance(self) -> Token:
+        t = self.toks[self.pos]
+        self.pos += 1
+        return t
+
+    def error(self, msg: str, tok: Token | None = None) -> CaseFormatError:
+        return CaseFormatError(msg, self.file, (tok or self.tok).line)
+
+    def expect(self, kind: str) -> Token:
+        if self.tok.kind != kind:
+            raise self.error(f"expected {kind!r}, found {self._describe(self.tok)}")
+        return self.advance()
+
+    @staticmethod
+    def _describe(t: Token) -> str:
+        if t.kind == "eof":
+            return "end of file"
+        if t.kind == "nl":
+            return "end of line"
+        return f"{t.text!r}"
+
+    # -- statements
+    def parse_program(self) -> list[Node]:
+        return self.parse_block(())
+
+    def parse_block(self, stops: tuple[str, ...]) -> list[Node]:
+        body: list[Node] = []
+        while True:
+            t = self.tok
+            if t.kind in ("nl", ";", ","):
+                self.advance()
+                continue
+            if t.kind == "eof" or (t.kind == "id" and t.text in stops):
+                return body
+            stmt = self.parse_statement()
+            self.allow_header = False
+            if stmt is not None:
+                body.append(stmt)
+            if self.tok.kind not in ("nl", ";", ",", "eof"):
+                raise self.error(f"unexpected {self._describe(self.tok)} after a statement")
+
+    def parse_statement(self) -> Node | None:
+        t = self.tok
+        if t.kind != "id":
+            raise self.error(f"a statement must be an assignment, found {self._describe(t)}")
+        if t.text == "if":
+            return self.parse_if()
+        if t.text == "function" and self.allow_header:
+            # MATPOWER's "function mpc = caseX": a header naming the case, not run.
+            self.advance()
+            while self.tok.kind not in ("nl", "eof"):
+                if self.tok.kind == "id":
+                    self.function_name = self.tok.text
+                self.advance()
+            return None
+        if t.text in _KEYWORDS:
+            raise self.error(f"'{t.text}' statements are not allowed: a case file must be data")
+        name = self.advance().text
+        index = None
+        if self.tok.kind == "(":
+            index = self.parse_args()
+        if self.tok.kind == "=":
+            self.advance()
+            return Assign(t.line, name, index, self.parse_expr(False))
+        if name in _PRINTING and index is not None:
+            return Ignored(t.line)
+        if index is not None:
+            raise self.error(f"calls function '{name}': a case file must be data, not code", t)
+        if self.tok.kind in ("nl", ";", ",", "eof"):
+            raise self.error(f"statement '{name}' is not an assignment: a case file must be "
+                             "data, not code", t)
+        raise self.error(f"command '{name}' is not allowed: a case file must be data, not code",
+                         t)
+
+    def parse_if(self) -> If:
+        line = self.advance().line
+        branches = []
+        cond = self.parse_expr(False)
+        body = self.parse_block(("elseif", "else", "end"))
+        branches.append((cond, body))
+        orelse: list[Node] = []
+        while True:
+            t = self.tok
+            if t.kind == "eof":
+                raise CaseFormatError("'if' without a matching 'end'", self.file, line)
+            self.advance()
+            if t.text == "elseif":
+                cond = self.parse_expr(False)
+                branches.append((cond, self.parse_block(("elseif", "else", "end"))))
+            elif t.text == "else":
+                orelse = self.parse_block(("end",))
+            else:
+                return If(line, branches, orelse)
+
+    # -- expressions; ``mat`` is True directly inside [ ] where whitespace separates
+    def parse_expr(self, mat: bool) -> Node:
+        return self.parse_binary(0, mat)
+
+    def parse_binary(self, level: int, mat: bool) -> Node:
+        if level == len(_BINARY_LEVELS):
+            return self.parse_range(mat)
+        left = self.parse_binary(level + 1, mat)
+        while self.tok.kind == "op" and self.tok.text in _BINARY_LEVELS[level]:
+            op = self.advance()
+            left = Binary(op.line, op.text, left, self.parse_binary(level + 1, mat))
+        return left
+
+    def parse_range(self, mat: bool) -> Node:
+        start = self.parse_additive(mat)
+        if self.tok.kind != ":":
+            return start
+        line = self.advance().line
+        mid = self.parse_additive(mat)
+        if self.tok.kind == ":":
+            self.advance()
+            return Range(line, start, mid, self.parse_additive(mat))
+        return Range(line, start, None, mid)
+
+    def _starts_element(self) -> bool:
+        """Inside [ ], ``a -b`` starts a new element: sign after a space, none after it."""
+        t = self.tok
+        return t.space and not self.peek().space
+
+    def parse_additive(self, mat: bool) -> Node:
+        left = self.parse_term(mat)
+        while self.tok.kind == "op" and self.tok.text in "+-":
+            if mat and self._starts_element():
+                break
+            op = self.advance()
+            left = Binary(op.line, op.text, left, self.parse_term(mat))
+        return left
+
+    def parse_term(self, mat: bool) -> Node:
+        left = self.parse_unary(mat)
+        while self.tok.kind == "op" and self.tok.text in ("*", "/", ".*", "./"):
+            op = self.advance()
+            left = Binary(op.line, op.text, left, self.parse_unary(mat))
+        return left
+
+    def parse_unary(self, mat: bool) -> Node:
+        t = self.tok
+        if t.kind == "op" and t.text in ("-", "+", "~"):
+            self.advance()
+            return Unary(t.line, t.text, self.parse_unary(mat))
+        return self.parse_power(mat)
+
+    def parse_power(self, mat: bool) -> Node:
+        base = self.parse_postfix(mat)
+        while self.tok.kind == "op" and self.tok.text in ("^", ".^"):
+            op = self.advance()
+            # MATLAB binds a sign to the exponent: 2^-1 is 0.5.
+            t = self.tok
+            if t.kind == "op" and t.text in ("-", "+", "~"):
+                self.advance()
+                exponent: Node = Unary(t.line, t.text, self.parse_postfix(mat))
+            else:
+                exponent = self.parse_postfix(mat)
+            base = Binary(op.line, op.text, base, exponent)
+        return base
+
+    def parse_postfix(self, mat: bool) -> Node:
+        node = self.parse_primary(mat)
+        while self.tok.kind == "'":
+            node = Transpose(self.advance().line, node)
+        return node
+
+    def parse_args(self) -> list[Node]:
+        self.expect("(")
+        args: list[Node] = []
+        if self.tok.kind == ")":
+            self.advance()
+            return args
+        while True:
+            if self.tok.kind == ":" and self.peek().kind in (",", ")"):
+                args.append(Colon(self.advance().line))
+            else:
+                args.append(self.parse_expr(False))
+            if self.tok.kind == ",":
+                self.advance()
+                continue
+            self.expect(")")
+            return args
+
+    def parse_primary(self, mat: bool) -> Node:
+        t = self.tok
+        if t.kind == "num":
+            self.advance()
+            return Num(t.line, t.value)
+        if t.kind == "str":
+            self.advance()
+            return Str(t.line, t.text)
+        if t.kind == "(":
+            self.advance()
+            inner = self.parse_expr(False)
+            self.expect(")")
+            return inner
+        if t.kind == "[":
+            return self.parse_matrix()
+        if t.kind == "id":
+            if t.text == "end":
+                self.advance()
+                return End(t.line)
+            if t.text in _KEYWORDS:
+                raise self.error(f"unexpected keyword '{t.text}'")
+            self.advance()
+            if self.tok.kind == "(" and not (mat and self.tok.space):
+                return Apply(t.line, t.text, self.parse_args())
+            return Name(t.line, t.text)
+        raise self.error(f"expected a number or a name, found {self._describe(t)}")
+
+    def parse_matrix(self) -> Matrix:
+        start = self.advance()
+        rows: list[tuple[int, list[Node]]] = []
+        row: list[Node] = []
+        row_line = start.line
+        while True:
+            t = self.tok
+            if t.kind == "]":
+                self.advance()
+                if row:
+                    rows.append((row_line, row))
+                return Matrix(start.line, rows)
+            if t.kind in (";", "nl"):
+                self.advance()
+                if row:
+                    rows.append((row_line, row))
+                row = []
+                continue
+            if t.kind == ",":
+                if not row:
+                    raise self.error("',' with no element before it")
+                self.advance()
+                continue
+            if row and not t.space and self.toks[self.pos - 1].kind != ",":
+                raise self.error(f"unexpected {self._describe(t)} in a matrix")
+            if not row:
+                row_line = t.line
+            row.append(self.parse_expr(True))
+
+
+# ---------------------------------------------------------------------------------------
+# Evaluation
+
+Array = np.ndarray
+
+
+def _scalar_int(a: Array, what: str) -> int:
+    if a.size != 1 or a.flat[0] != int(a.flat[0]) or a.flat[0] < 0:
+        raise ValueError(f"{what} needs a non-negative whole number")
+    return int(a.flat[0])
+
+
+def _dims(args: list[Array], fname: str) -> tuple[int, int]:
+    if not args:
+        return 1, 1
+    if len(args) == 1 and args[0].size == 2:
+        flat = args[0].ravel()
+        return _scalar_int(flat[:1], fname), _scalar_int(flat[1:], fname)
+    if len(args) == 1:
+        k = _scalar_int(args[0], fname)
+        return k, k
+    if len(args) == 2:
+        return _scalar_int(args[0], fname), _scalar_int(args[1], fname)
+    raise ValueError(f"{fname} takes at most two sizes")
+
+
+def _size(args: list[Array]) -> Array:
+    shape = np.array([args[0].shape], dtype=float)
+    if len(args) == 1:
+        return shape
+    d = _scalar_int(args[1], "size")
+    return np.array([[float(args[0].shape[d - 1]) if d in (1, 2) else 1.0]])
+
+
+def _length(args: list[Array]) -> Array:
+    a = args[0]
+    return np.array([[0.0 if a.size == 0 else float(max(a.shape))]])
+
+
+def _sqrt(args: list[Array]) -> Array:
+    if np.any(args[0] < 0):
+        raise ValueError("sqrt of a negative number (complex values are not case data)")
+    return np.sqrt(args[0])
+
+
+_FUNCTIONS: dict[str, tuple[int, int, Callable[[list[Array]], Array]]] = {
+    # name: (least, most arguments, implementation)
+    "zeros": (0, 2, lambda a: np.zeros(_dims(a, "zeros"))),
+    "ones": (0, 2, lambda a: np.ones(_dims(a, "ones"))),
+    "eye": (0, 2, lambda a: np.eye(*_dims(a, "eye"))),
+    "length": (1, 1, _length),
+    "size": (1, 2, _size),
+    "abs": (1, 1, lambda a: np.abs(a[0])),
+    "sqrt": (1, 1, _sqrt),
+}
+_CONSTANTS = {"pi": math.pi, "true": 1.0, "false": 0.0}
+_NON_FINITE = {"inf", "nan"}
+
+
+@dataclass
+class Script:
+    """What a case file defines: its variables in order of first assignment.
+
+    ``lines[name]`` gives, for each row of the final value, the 1-based line where
+    that row started in the file (rows built by an expression get the statement line).
+    """
+
+    values: dict[str, Array] = field(default_factory=dict)
+    lines: dict[str, list[int]] = field(default_factory=dict)
+    strings: dict[str, str] = field(default_factory=dict)
+    literal: set[str] = field(default_factory=set)
+    function_name: str | None = None
+
+
+class Evaluator:
+    """Runs the statement tree on numpy arrays, keeping each row's source line."""
+
+    def __init__(self, file: str | None, allow_strings: bool):
+        self.file = file
+        self.allow_strings = allow_strings
+        self.script = Script()
+        self.end_stack: list[int] = []
+
+    def error(self, msg: str, node: Node) -> CaseFormatError:
+        return CaseFormatError(msg, self.file, node.line)
+
+    # -- statements
+    def run(self, body: list[Node]) -> None:
+        for stmt in body:
+            if isinstance(stmt, Assign):
+                self.assign(stmt)
+            elif isinstance(stmt, If):
+                for cond, branch in stmt.branches:
+                    value = self.value(cond)
+                    if value.size and bool(np.all(value != 0)):
+                        self.run(branch)
+                        break
+                else:
+                    self.run(stmt.orelse)
+
+    def assign(self, stmt: Assign) -> None:
+        s = self.script
+        if stmt.index is None and isinstance(stmt.expr, Str) and self.allow_strings:
+            s.strings[stmt.name] = stmt.expr.text
+            return
+        if stmt.index is None:
+            value, lines = self.value_and_lines(stmt.expr)
+            if lines is None:
+                lines = [stmt.line] * value.shape[0]
+            if isinstance(stmt.expr, Matrix):
+                s.literal.add(stmt.name)
+        else:
+            value = self.indexed_store(stmt)
+            old = s.lines.get(stmt.name, [])
+            lines = (old + [stmt.line] * value.shape[0])[: value.shape[0]]
+        if not np.all(np.isfinite(value)):
+            raise self.error(f"'{stmt.name}' gets a non-finite value (a division by zero or "
+                             "a complex power)", stmt)
+        s.values[stmt.name] = value
+        s.lines[stmt.name] = lines
+
+    def indexed_store(self, stmt: Assign) -> Array:
+        target = self.script.values.get(stmt.name, np.zeros((0, 0)))
+        rhs = self.value(stmt.expr)
+        idx = self.indices(stmt.index, target, stmt, store=True)
+        out = target.copy()
+        try:
+            if len(idx) == 1:
+                (k,) = idx
+                need = int(k.max()) + 1 if k.size else 0
+                if need > out.size:
+                    out = self._grow_vector(out, need)
+                flat = out.ravel(order="F").copy()
+                flat[k] = self._fit(rhs, k.size)
+                out = flat.reshape(out.shape, order="F")
+            else:
+                r, c = idx
+                rows = max(out.shape[0], int(r.max()) + 1 if r.size else 0)
+                cols = max(out.shape[1], int(c.max()) + 1 if c.size else 0)
+                if (rows, cols) != out.shape:
+                    grown = np.zeros((rows, cols))
+                    grown[: out.shape[0], : out.shape[1]] = out
+                    out = grown
+                block = rhs if rhs.size == 1 else rhs.reshape(r.size, c.size) \
+                    if rhs.shape == (r.size, c.size) else None
+                if block is None:
+                    raise ValueError(f"cannot assign a {rhs.shape[0]}x{rhs.shape[1]} value "
+                                     f"to {r.size}x{c.size} elements")
+                out[np.ix_(r, c)] = block
+        except ValueError as exc:
+            raise self.error(f"{stmt.name}(...) = ...: {exc}", stmt) from None
+        return out
+
+    @staticmethod
+    def _grow_vector(vec: Array, size: int) -> Array:
+        """``vec`` lengthened with zeros, as ``v(k) = x`` beyond its end does in MATLAB."""
+        if vec.size and min(vec.shape) > 1:
+            raise ValueError("a single index cannot grow a matrix")
+        shape = (size, 1) if vec.size and vec.shape[1] == 1 and vec.shape[0] > 1 else (1, size)
+        grown = np.zeros(shape)
+        grown.reshape(-1)[: vec.size] = vec.reshape(-1)
+        return grown
+
+    @staticmethod
+    def _fit(rhs: Array, count: int) -> Array:
+        if rhs.size == 1:
+            return np.full(count, rhs.flat[0])
+        if rhs.size == count:
+            return rhs.ravel(order="F")
+        raise ValueError(f"cannot assign {rhs.size} values to {count} elements")
+
+    # -- expressions
+    def value(self, node: Node) -> Array:
+        return self.value_and_lines(node)[0]
+
+    def value_and_lines(self, node: Node) -> tuple[Array, list[int] | None]:
+        if isinstance(node, Matrix):
+            return self.matrix(node)
+        with np.errstate(all="ignore"):
+            return self.eval(node), None
+
+    def eval(self, node: Node) -> Array:
+        if isinstance(node, Num):
+            return np.array([[node.value]])
+        if isinstance(node, Matrix):
+            return self.matrix(node)[0]
+        if isinstance(node, Name):
+            return self.name(node)
+        if isinstance(node, Binary):
+            return self.binary(node)
+        if isinstance(node, Unary):
+            a = self.eval(node.arg)
+            if node.op == "-":
+                return -a
+            if node.op == "~":
+                return (a == 0).astype(float)
+            return a
+        if isinstance(node, Transpose):
+            return self.eval(node.arg).T.copy()
+        if isinstance(node, Range):
+            return self.range(node)
+        if isinstance(node, Apply):
+            return self.apply(node)
+        if isinstance(node, End):
+            if not self.end_stack:
+                raise self.error("'end' outside an index", node)
+            return np.array([[float(self.end_stack[-1])]])
+        if isinstance(node, Str):
+            raise self.error(f"non-numeric value '{node.text}' (a string)", node)
+        if isinstance(node, Colon):
+            raise self.error("':' outside an index", node)
+        raise self.error(f"unsupported expression {type(node).__name__}", node)
+
+    def name(self, node: Name) -> Array:
+        s = self.script
+        if node.name in s.values:
+            return s.values[node.name]
+        if node.name in _CONSTANTS:
+            return np.array([[_CONSTANTS[node.name]]])
+        if node.name.lower() in _NON_FINITE:
+            raise self.error(f"non-finite literal '{node.name}' is not case data", node)
+        if node.name in _FUNCTIONS:
+            return self.call(Apply(node.line, node.name, []))
+        raise self.error(f"undefined variable '{node.name}'", node)
+
+    def matrix(self, node: Matrix) -> tuple[Array, list[int]]:
+        blocks: list[Array] = []
+        lines: list[int] = []
+        for row_line, elements in node.rows:
+            parts = []
+            inner_lines: list[int] | None = None
+            for el in elements:
+                v, el_lines = self.value_and_lines(el)
+                if v.size == 0:
+                    continue
+                parts.append(v)
+                inner_lines = el_lines if len(elements) == 1 else None
+            if not parts:
+                continue
+            height = parts[0].shape[0]
+            for p in parts[1:]:
+                if p.shape[0] != height:
+                    raise CaseFormatError(
+                        f"elements with {height} and {p.shape[0]} rows side by side",
+                        self.file, row_line)
+            block = np.hstack(parts)
+            if blocks and block.shape[1] != blocks[0].shape[1]:
+                raise CaseFormatError(
+                    f"ragged matrix: this row has {block.shape[1]} columns, the row at line "
+                    f"{lines[0]} has {blocks[0].shape[1]}", self.file, row_line)
+            blocks.append(block)
+            lines.extend(inner_lines if inner_lines else [row_line] * height)
+        if not blocks:
+            return np.zeros((0, 0)), []
+        return np.vstack(blocks).astype(float), lines
+
+    def binary(self, node: Binary) -> Array:
+        op = node.op
+        if op in ("&&", "||"):
+            a = self.eval(node.left)
+            left = bool(a.size and np.all(a != 0))
+            if op == "&&" and not left or op == "||" and left:
+                return np.array([[float(left)]])
+            b = self.eval(node.right)
+            return np.array([[float(bool(b.size and np.all(b != 0)))]])
+        a, b = self.eval(node.left), self.eval(node.right)
+        scalar = a.size == 1 or b.size == 1
+        if op == "*" and not scalar:
+            if a.shape[1] != b.shape[0]:
+                raise self.error(f"matrix product of {a.shape[0]}x{a.shape[1]} and "
+                                 f"{b.shape[0]}x{b.shape[1]}", node)
+            return a @ b
+        if op == "/" and b.size != 1:
+            raise self.error("division by a matrix is not supported in case data", node)
+        if op == "^" and not (a.size == 1 and b.size == 1):
+            raise self.error("matrix power is not supported in case data (use .^)", node)
+        if not scalar and not all(x == y or 1 in (x, y) for x, y in zip(a.shape, b.shape)):
+            raise self.error(f"'{op}' on {a.shape[0]}x{a.shape[1]} and "
+                             f"{b.shape[0]}x{b.shape[1]} values", node)
+        fn = _ELEMENTWISE[op]
+        return np.asarray(fn(a, b), dtype=float)
+
+    def range(self, node: Range) -> Array:
+        start = self.eval(node.start)
+        stop = self.eval(node.stop)
+        step = self.eval(node.step) if node.step is not None else np.array([[1.0]])
+        if start.size != 1 or stop.size != 1 or step.size != 1:
+            raise self.error("range limits must be scalars", node)
+        a, b, s = start.flat[0], stop.flat[0], step.flat[0]
+        if s == 0 or (b - a) / s < 0:
+            return np.zeros((1, 0))
+        count = int(math.floor((b - a) / s + 1e-10)) + 1
+        return (a + s * np.arange(count)).reshape(1, -1)
+
+    def apply(self, node: Apply) -> Array:
+        s = self.script
+        if node.name in s.values:
+            target = s.values[node.name]
+            idx = self.indices(node.args, target, node, store=False)
+            if len(idx) == 1:
+                flat = target.ravel(order="F")[idx[0]]
+                column = isinstance(node.args[0], Colon) or (
+                    target.shape[1] == 1 and target.shape[0] > 1)
+                return flat.reshape(-1, 1) if column else flat.reshape(1, -1)
+            return target[np.ix_(idx[0], idx[1])]
+        return self.call(node)
+
+    def call(self, node: Apply) -> Array:
+        if node.name not in _FUNCTIONS:
+            raise self.error(f"calls function '{node.name}': a case file must be data, "
+                             "not code", node)
+        least, most, fn = _FUNCTIONS[node.name]
+        if not least <= len(node.args) <= most:
+            raise self.error(f"{node.name} takes {least} to {most} arguments", node)
+        args = [self.eval(a) for a in node.args]
+        try:
+            return np.asarray(fn(args), dtype=float)
+        except ValueError as exc:
+            raise self.error(f"{node.name}: {exc}", node) from None
+
+    def indices(self, args: list[Node], target: Array, node: Node, store: bool) -> list[Array]:
+        """0-based integer index arrays for ``target(args)`` (one or two of them)."""
+        if len(args) not in (1, 2):
+            raise self.error(f"'{getattr(node, 'name', '?')}' takes one or two indices", node)
+        dims = [target.size] if len(args) == 1 else list(target.shape)
+        out = []
+        for arg, dim in zip(args, dims):
+            if isinstance(arg, Colon):
+                out.append(np.arange(dim))
+                continue
+            self.end_stack.append(dim)
+            try:
+                v = self.eval(arg).ravel(order="F")
+            finally:
+                self.end_stack.pop()
+            if np.any(v < 1) or np.any(v != np.floor(v)):
+                raise self.error(f"index {v[(v < 1) | (v != np.floor(v))][0]:g} is not a "
+                                 "positive whole number", node)
+            k = v.astype(int) - 1
+            if not store and k.size and k.max() >= dim:
+                raise self.error(f"index {k.max() + 1} exceeds the size {dim}", node)
+            out.append(k)
+        return out
+
+
+def _compare(fn: Callable[[Array, Array], Array]) -> Callable[[Array, Array], Array]:
+    return lambda a, b: fn(a, b).astype(float)
+
+
+_ELEMENTWISE: dict[str, Callable[[Array, Array], Array]] = {
+    "+": np.add, "-": np.subtract, "*": np.multiply, ".*": np.multiply,
+    "/": np.divide, "./": np.divide, "^": np.power, ".^": np.power,
+    "==": _compare(np.equal), "~=": _compare(np.not_equal), "<": _compare(np.less),
+    "<=": _compare(np.less_equal), ">": _compare(np.greater),
+    ">=": _compare(np.greater_equal),
+    "&": _compare(lambda a, b: (a != 0) & (b != 0)),
+    "|": _compare(lambda a, b: (a != 0) | (b != 0)),
+}
+
+
+def evaluate(text: str, file: str | None, matpower: bool = False) -> Script:
+    """Parse and evaluate a case file's text; the variables it defines, with row lines.
+
+    ``matpower=True`` accepts the ``function mpc = caseX`` header, ``mpc.field`` names
+    and string-valued assignments (``mpc.version = '2';``).
+    """
+    toks = tokenize(text, file, fields=matpower)
+    parser = Parser(toks, file, allow_function_header=matpower)
+    body = parser.parse_program()
+    ev = Evaluator(file, allow_strings=matpower)
+    ev.run(body)
+    ev.script.function_name = parser.function_name
+    return ev.script
