@@ -44,7 +44,7 @@ _NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _OPERATORS = ("==", "~=", "<=", ">=", "&&", "||", ".*", "./", ".^", ".'",
               "+", "-", "*", "/", "^", "<", ">", "&", "|", "~")
-_PUNCT = "()[],;=:"
+_PUNCT = "()[],;=:."  # a lone "." is no operator; the parser reports where it stands
 _VALUE_END = ("num", "id", ")", "]", "'")
 
 

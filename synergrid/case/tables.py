@@ -182,11 +182,12 @@ TG_CON = TableSpec(
         _c("wf", "pu", "speed set point", 1.0),
         _c("R_inv", "pu", "steady-state gain 1/R", nonnegative=True),
         _c("Tmax", "pu", "maximum power order"),
-        _c("Ts", "s", "servo time constant", nonnegative=True),
-        _c("Tc", "s", "governor time constant", nonnegative=True),
+        _c("Ts", "s", "servo time constant (PST divides by it)", positive=True),
+        _c("Tc", "s", "governor time constant (PST divides by it)", positive=True),
         _c("T3", "s", "transient gain time constant", nonnegative=True),
-        _c("T4", "s", "HP section time constant", nonnegative=True),
-        _c("T5", "s", "reheater time constant", nonnegative=True),
+        _c("T4", "s", "HP section time constant: the zero of (1 + s T4)/(1 + s T5); "
+           "negative for a hydro unit's non-minimum-phase response"),
+        _c("T5", "s", "reheater time constant (PST divides by it)", positive=True),
     ),
     min_columns=10,
 )
