@@ -278,6 +278,7 @@ class Parser:
         self.file = file
         self.allow_header = allow_function_header
         self.function_name: str | None = None
+        self.function_output: str | None = None
 
     # -- helpers
     @property
@@ -337,10 +338,12 @@ class Parser:
         if t.text == "function" and self.allow_header:
             # MATPOWER's "function mpc = caseX": a header naming the case, not run.
             self.advance()
+            words = []
             while self.tok.kind not in ("nl", "eof"):
-                if self.tok.kind == "id":
-                    self.function_name = self.tok.text
-                self.advance()
+                words.append(self.advance().text)
+            if len(words) >= 3 and words[1] == "=":
+                self.function_output = words[0]
+            self.function_name = words[-1] if words else None
             return None
         if t.text in _KEYWORDS:
             raise self.error(f"'{t.text}' statements are not allowed: a case file must be data")
@@ -599,6 +602,7 @@ class Script:
     strings: dict[str, str] = field(default_factory=dict)
     literal: set[str] = field(default_factory=set)
     function_name: str | None = None
+    function_output: str | None = None
 
 
 class Evaluator:
@@ -899,4 +903,5 @@ def evaluate(text: str, file: str | None, matpower: bool = False) -> Script:
     ev = Evaluator(file, allow_strings=matpower)
     ev.run(body)
     ev.script.function_name = parser.function_name
+    ev.script.function_output = parser.function_output
     return ev.script

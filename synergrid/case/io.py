@@ -1,0 +1,48 @@
+"""One entry point for every way of naming a case: a PST or MATPOWER file, or a built-in name."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from synergrid.case.matpower import parse_matpower
+from synergrid.case.model import Case
+from synergrid.case.pst import case_stem, parse_pst, read_text
+from synergrid.case.validate import validate
+from synergrid.errors import SynergridError
+
+#: A MATPOWER file assigns fields of its result struct: ``mpc.bus = [``.
+_MATPOWER = re.compile(r"^\s*[A-Za-z]\w*\.(?:bus|gen|branch|baseMVA)\s*=", re.MULTILINE)
+
+
+def is_matpower(text: str) -> bool:
+    """Whether case-file text is MATPOWER (``mpc.field = ...``) rather than PST."""
+    return _MATPOWER.search(text) is not None
+
+
+def load_case(source: str | os.PathLike) -> Case:
+    """A validated Case from a PST/MATPOWER ``.m`` path (format told by content) or built-in name."""
+    path = Path(source)
+    looks_like_path = path.suffix in (".m", ".gz") or os.sep in str(source) or path.exists()
+    if looks_like_path:
+        if not path.is_file():
+            raise SynergridError(f"case file not found: {source}{_builtin_hint()}")
+        text = read_text(path)
+        parse = parse_matpower if is_matpower(text) else parse_pst
+        return validate(parse(text, name=case_stem(path), source=str(path)))
+    from synergrid import cases
+
+    if str(source) not in cases.names():
+        raise SynergridError(f"{source!r} is neither a case file nor a built-in case"
+                             f"{_builtin_hint()}")
+    return validate(cases.load(str(source)))
+
+
+def _builtin_hint() -> str:
+    try:
+        from synergrid import cases
+
+        return f"; built-in cases: {', '.join(cases.names())}"
+    except ImportError:
+        return ""
