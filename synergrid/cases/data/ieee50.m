@@ -12,7 +12,7 @@
 %   dissertation's appendix D gives no bus or line data (design/math.md N1).
 % - mac_con and exc_con: the dissertation's appendix D, "Fifty Machine System
 %   Data" (seed text lines 4129-4293), unchanged apart from one restored entry
-%   (machine 5, see mac_con).
+%   (machine 5) and rows re-joined where the text extraction wrapped them.
 %
 % How appendix D relates to data50m.m (numbers compared one by one):
 % - the 50 generator buses of data50m.m (type 1 or 2) are exactly the 50 machine
@@ -649,7 +649,9 @@ line = [ ...
 % machines with saturation (x''_d = 0); machines 7-50 are classical (x_d = 0,
 % x'_d in column 7, H in column 16, D in column 17).  Row 5 has one column less
 % than the others in the seed (its last entry is lost in the text extraction);
-% its 23rd column is restored as 0, as in row 1, the identical machine.
+% its 23rd column is restored as 0, as in row 1, the identical machine.  The
+% seed prints every row over two lines (a line break of the text extraction,
+% which would end the row in MATLAB); each row is on one line here.
 % Columns 22-23 (active/reactive generation fractions) are 0 0 as in the seed;
 % PST reads 0 0 as "the whole bus generation".
 % no bus mva xl ra xd x'd x''d T'do T''do xq x'q x''q T'qo T''qo H d0 d1 bus S(1.0) S(1.2) pfrac qfrac
