@@ -80,7 +80,8 @@ def branch_flow(case, op, k: int) -> complex:
     return vf * np.conj(i_from)
 
 
-def at(case, op, bus: int) -> int:
+def at(case, bus: int) -> int:
+    """0-based row of bus number ``bus`` in ``case.bus``."""
     return int(np.flatnonzero(case.bus.number == bus)[0])
 
 
@@ -181,11 +182,11 @@ def test_smib_load_flow_in_closed_form(name, solved):
     Q1 = (V1 ** 2 - V1 * V3 * math.cos(theta)) / X
     v1 = V1 * np.exp(1j * theta)
     v2 = V3 + (v1 - V3) * X2 / X
-    assert op.theta[at(case, op, 1)] == pytest.approx(theta, abs=1e-10)
-    assert op.Qg[at(case, op, 1)] == pytest.approx(Q1, abs=1e-10)
-    assert op.V[at(case, op, 2)] == pytest.approx(abs(v2), abs=1e-10)
-    assert op.theta[at(case, op, 2)] == pytest.approx(np.angle(v2), abs=1e-10)
-    assert op.Pg[at(case, op, 3)] == pytest.approx(-P, abs=1e-10)
+    assert op.theta[at(case, 1)] == pytest.approx(theta, abs=1e-10)
+    assert op.Qg[at(case, 1)] == pytest.approx(Q1, abs=1e-10)
+    assert op.V[at(case, 2)] == pytest.approx(abs(v2), abs=1e-10)
+    assert op.theta[at(case, 2)] == pytest.approx(np.angle(v2), abs=1e-10)
+    assert op.Pg[at(case, 3)] == pytest.approx(-P, abs=1e-10)
 
 
 # Anderson & Fouad, Power System Control and Stability, the WSCC 9-bus load flow.
@@ -195,10 +196,10 @@ PUBLISHED_9BUS = {4: (1.026, -2.2), 5: (0.996, -4.0), 6: (1.013, -3.7), 7: (1.02
 
 def _against_published(case, op, angle_tol: float) -> None:
     for bus, (v, angle) in PUBLISHED_9BUS.items():
-        k = at(case, op, bus)
+        k = at(case, bus)
         assert abs(op.V[k] - v) <= 0.0005, bus
         assert abs(np.rad2deg(op.theta[k]) - angle) <= angle_tol, bus
-    swing = at(case, op, 1)
+    swing = at(case, 1)
     assert abs(op.Pg[swing] - 0.716) <= 0.0005
     assert abs(op.Qg[swing] - 0.27) <= 0.005
 
@@ -214,8 +215,8 @@ def test_wscc9_with_published_transformer_reproduces_anderson_fouad():
     fixed = case.with_table("line", line)
     op = powerflow(fixed)
     _against_published(fixed, op, angle_tol=0.05)
-    assert abs(op.Qg[at(fixed, op, 2)] - 0.067) <= 0.0005
-    assert abs(op.Qg[at(fixed, op, 3)] + 0.109) <= 0.0005
+    assert abs(op.Qg[at(fixed, 2)] - 0.067) <= 0.0005
+    assert abs(op.Qg[at(fixed, 3)] + 0.109) <= 0.0005
 
 
 def test_wscc9_as_in_the_seed_is_within_one_published_digit(solved):
@@ -229,7 +230,7 @@ def test_wscc9_induction_machine_leaves_the_load_flow_load_alone(solved):
     """PST takes the motor's share of the bus-8 load at initialisation, not in the load flow;
     its per-unit data are the seed's ohms over base_Z = 660^2/250e3."""
     case, op = solved["wscc9"]
-    k = at(case, op, 8)
+    k = at(case, 8)
     assert (op.Pl[k], op.Ql[k]) == (1.0, 0.35)
     base_z = 660.0 ** 2 / 250e3
     motor = case.ind_con.row(0)
@@ -244,13 +245,13 @@ def test_kundur_set_points_and_tie_transfer(name, solved):
     """Appendix C's set points are held; the tie carries the 400 MW the seed states."""
     case, op = solved[name]
     for bus, v, p in ((1, 1.03, None), (2, 1.01, 7.00), (11, 1.03, 7.19), (12, 1.01, 7.00)):
-        k = at(case, op, bus)
+        k = at(case, bus)
         assert op.V[k] == v
         if p is not None:
             assert op.Pg[k] == pytest.approx(p, abs=1e-9)
-    assert op.Pg[at(case, op, 1)] == pytest.approx(7.00, abs=0.005)
-    assert op.Qg[at(case, op, 3)] - op.Ql[at(case, op, 3)] == pytest.approx(2.00, abs=1e-12)
-    assert op.Qg[at(case, op, 13)] - op.Ql[at(case, op, 13)] == pytest.approx(3.50, abs=1e-12)
+    assert op.Pg[at(case, 1)] == pytest.approx(7.00, abs=0.005)
+    assert op.Qg[at(case, 3)] - op.Ql[at(case, 3)] == pytest.approx(2.00, abs=1e-12)
+    assert op.Qg[at(case, 13)] - op.Ql[at(case, 13)] == pytest.approx(3.50, abs=1e-12)
     ties = [k for k, (f, t) in enumerate(case.line.array[:, :2]) if (f, t) == (3, 101)]
     assert len(ties) == 2
     tie_mw = case.basmva * sum(branch_flow(case, op, k).real for k in ties)
@@ -295,9 +296,9 @@ def test_kundur_svc_is_kundur_plus_the_svc_beside_the_shunt(solved):
     smib_svc = solved["smib_svc"][0]
     assert np.array_equal(case.shc_con.array[0, 1:], smib_svc.shc_con.array[0, 1:])
     assert np.array_equal(case.tables["svcm_ctrl"], smib_svc.tables["svcm_ctrl"])
-    assert case.bus.B[at(case, op, 101)] == 1.6
+    assert case.bus.B[at(case, 101)] == 1.6
     table = case.bus.array.copy()
-    table[at(case, op, 101), 8] = 0.0
+    table[at(case, 101), 8] = 0.0
     without = case.with_table("bus", table)
     assert _susceptance_to_hold(without, 101, 1.0) > _svc_range(case)[1]
 
@@ -401,17 +402,10 @@ def test_smib_svc_is_appendix_a_with_table_4_1_machine():
 
 
 @needs_seed
-def test_wscc9_is_appendix_b():
-    appendix = _appendix_case("B")
-    case = cases.load("wscc9")
-    assert set(case.tables) == set(appendix.tables)
-    _same_tables(case, appendix, case.tables)
-
-
-@needs_seed
-def test_kundur_is_appendix_c():
-    appendix = _appendix_case("C")
-    case = cases.load("kundur")
+@pytest.mark.parametrize("name, letter", [("wscc9", "B"), ("kundur", "C")])
+def test_case_is_its_appendix(name, letter):
+    appendix = _appendix_case(letter)
+    case = cases.load(name)
     assert set(case.tables) == set(appendix.tables)
     _same_tables(case, appendix, case.tables)
 
