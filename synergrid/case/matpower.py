@@ -87,19 +87,19 @@ def _buses(bus: np.ndarray, bus_lines: list[int], gen: np.ndarray, gen_lines: li
         out[row, 9] = _BUS_TYPE[kind]
     index = {b: k for k, b in enumerate(bus[:, 0].tolist())}
     has_gen = np.zeros(n, dtype=bool)
+    generation = np.zeros((n, 4))  # Pg, Qg, Qmax, Qmin summed in MW/MVAr
     for row in range(gen.shape[0]):
-        if gen[row, 7] == 0:
-            continue
         k = index.get(gen[row, 0])
         if k is None:
             raise CaseDataError(f"generator at bus {gen[row, 0]:g}, which is not in mpc.bus",
                                 "mpc.gen", row + 1, file, gen_lines[row])
-        out[k, 3:5] += gen[row, 1:3] / basmva
-        out[k, 10] += gen[row, 3] / basmva
-        out[k, 11] += gen[row, 4] / basmva
+        if gen[row, 7] == 0:
+            continue
+        generation[k] += gen[row, 1:5]
         if out[k, 9] in (1.0, 2.0) and not has_gen[k]:
             out[k, 1] = gen[row, 5]  # the first generator's set point, as MATPOWER uses
         has_gen[k] = True
+    out[:, [3, 4, 10, 11]] = generation / basmva
     # MATPOWER treats a PV bus without an in-service generator as PQ.
     out[(out[:, 9] == 2.0) & ~has_gen, 9] = 3.0
     return pad_table("bus", out)
