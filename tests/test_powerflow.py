@@ -5,13 +5,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synergrid.case import Case, pad_table
+from synergrid.case import Case, pad_table, read_pst
 from synergrid.errors import CaseDataError, PowerFlowError
 from synergrid.network import TABLE_COLUMNS, Jacobian, injections, powerflow, ybus
 
 HERE = Path(__file__).parent
 REF = HERE / "data" / "pst_ref"
-SHARED = HERE.parent.parent / "shared" / "refs" / "pst-data"
 
 
 def make_case(bus_rows, line_rows, mac_rows=None, name="hand"):
@@ -192,22 +191,18 @@ def test_singular_jacobian_is_reported():
         powerflow(two_bus(0.5, 0.2, V2=0.0))
 
 
-def test_missing_swing_and_islands_without_swing_are_case_errors():
-    with pytest.raises(CaseDataError, match="no swing bus"):
-        powerflow(make_case([[1, 1, 0, 0, 0, 0, 0, 0, 0, 2], [2, 1, 0, 0, 0, 1, 0, 0, 0, 3]],
-                            [[1, 2, 0, 0.1, 0]]))
-    with pytest.raises(CaseDataError, match="buses 3, 4 form an island with no swing bus"):
+def test_the_case_is_validated_first():
+    # validate's own tests cover each check; here: the power flow runs it.
+    with pytest.raises(CaseDataError, match="not connected to any swing bus"):
         powerflow(make_case([[1, 1, 0, 0, 0, 0, 0, 0, 0, 1], [2, 1, 0, 0, 0, 1, 0, 0, 0, 3],
                              [3, 1, 0, 0, 0, 1, 0, 0, 0, 3], [4, 1, 0, 0, 0, 1, 0, 0, 0, 3]],
                             [[1, 2, 0, 0.1, 0], [3, 4, 0, 0.1, 0]]))
-    with pytest.raises(CaseDataError, match="bus 2 has type 4"):
-        powerflow(make_case([[1, 1, 0, 0, 0, 0, 0, 0, 0, 1], [2, 1, 0, 0, 0, 1, 0, 0, 0, 4]],
-                            [[1, 2, 0, 0.1, 0]]))
 
 
 # --- parity with PST 3.0's loadflow (reference CSVs computed by PST under Octave) -----------
 
-#: reference stem -> (data file under pst-data/, Newton iterations PST reported in <stem>.md)
+#: reference stem -> (data file under tests/data/pst/ (synergrid's re-written copies of
+#: ../shared/refs/pst-data/), Newton iterations PST reported in pst-ref/<stem>.md)
 PST_CASES = {
     "twoarea_tra_smpexc": ("pstess_data/d2atra.m", 4),
     "50m": ("pst3_archive/data50m.m", 5),
@@ -219,24 +214,15 @@ PST_CASES = {
 }
 
 
-def pst_case(relpath: str) -> Case:
-    from synergrid.case.pst import read_pst
-
-    path = SHARED / relpath
-    if not path.exists():
-        pytest.skip(f"{path} not available")
-    return read_pst(path)
-
-
 def read_reference(stem: str) -> np.ndarray:
     return np.genfromtxt(REF / f"{stem}_loadflow.csv", delimiter=",", names=True)
 
 
 @pytest.mark.parametrize("stem", sorted(PST_CASES))
-def test_matches_pst_loadflow(stem):
+def test_matches_pst_loadflow(stem, data_dir):
     relpath, pst_iterations = PST_CASES[stem]
     ref = read_reference(stem)
-    op = powerflow(pst_case(relpath))
+    op = powerflow(read_pst(data_dir / "pst" / f"{relpath}.gz"))
     got = op.table()
     np.testing.assert_array_equal(got["bus"], ref["bus"])
     np.testing.assert_array_equal(got["bus_type"], ref["bus_type"])

@@ -38,7 +38,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from synergrid.case.model import Case
-from synergrid.errors import CaseDataError, PowerFlowError
+from synergrid.case.validate import validate
+from synergrid.errors import PowerFlowError
 from synergrid.network.ybus import BusIndex, branch_admittances, ybus
 
 SWING, PV, PQ = 1, 2, 3
@@ -149,15 +150,15 @@ class Jacobian:
     vector operations over the nonzeros of Y:
 
         dS_i/dtheta_k = -j V_i conj(Y_ik V_k)  (+ j V_i conj(I_i) on the diagonal),
-        dS_i/d|V_k|   = V_i conj(Y_ik V_k) / |V_k|  (+ V_i conj(I_i) / |V_i| on the diagonal).
+        dS_i/d|V_k|   = V_i conj(Y_ik e_k)  (+ conj(I_i) e_i on the diagonal),  e_k = exp(j theta_k).
     """
 
     def __init__(self, Y: sp.spmatrix, pvpq: np.ndarray, pq: np.ndarray):
-        n = Y.shape[0]
-        coo = _with_diagonal(Y).tocoo()
-        self.r, self.c, self.y = coo.row, coo.col, coo.data
-        self.diag = np.flatnonzero(self.r == self.c)[np.argsort(self.r[self.r == self.c])]
-        self.Y = sp.csr_matrix((self.y, (self.r, self.c)), shape=(n, n))
+        self.Y = _with_diagonal(Y)
+        n = self.Y.shape[0]
+        self.r = np.repeat(np.arange(n), np.diff(self.Y.indptr))
+        self.c, self.y = self.Y.indices, self.Y.data
+        self.diag = np.flatnonzero(self.r == self.c)
         pos_a = np.full(n, -1)
         pos_a[pvpq] = np.arange(pvpq.size)
         pos_v = np.full(n, -1)
@@ -170,20 +171,20 @@ class Jacobian:
         cols = np.concatenate([ca[self.blocks[0]], cv[self.blocks[1]],
                                ca[self.blocks[2]], cv[self.blocks[3]]])
         self.size = pvpq.size + pq.size
-        order = sp.csc_matrix((np.arange(1.0, rows.size + 1), (rows, cols)),
-                              shape=(self.size, self.size))
-        self.perm = order.data.astype(np.int64) - 1
-        self.indices, self.indptr = order.indices, order.indptr
+        self.perm = np.lexsort((rows, cols))          # CSC order: by column, then row
+        self.indices = rows[self.perm]
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.size))])
 
     def __call__(self, V: np.ndarray, theta: np.ndarray) -> sp.csc_matrix:
         """The Jacobian at (V, theta), as CSC."""
-        Vc = V * np.exp(1j * theta)
+        unit = np.exp(1j * theta)
+        Vc = V * unit
         current = self.Y @ Vc
-        yv = self.y * Vc[self.c]
-        d_ang = -1j * Vc[self.r] * yv.conj()
+        ye = self.y * unit[self.c]
+        d_ang = -1j * Vc[self.r] * (ye * V[self.c]).conj()
         d_ang[self.diag] += 1j * Vc * current.conj()
-        d_mag = Vc[self.r] * (yv / V[self.c]).conj()
-        d_mag[self.diag] += Vc * current.conj() / V
+        d_mag = Vc[self.r] * ye.conj()
+        d_mag[self.diag] += unit * current.conj()
         b = self.blocks
         values = np.concatenate([d_ang.real[b[0]], d_mag.real[b[1]],
                                  d_ang.imag[b[2]], d_mag.imag[b[3]]])
@@ -192,13 +193,19 @@ class Jacobian:
 
 
 def _with_diagonal(Y: sp.spmatrix) -> sp.csr_matrix:
-    """``Y`` as CSR with every diagonal entry stored (explicit zeros where absent)."""
+    """``Y`` as canonical CSR (sorted, no duplicates) with every diagonal entry stored."""
+    Y = sp.csr_matrix(Y)
+    Y.sum_duplicates()
     n = Y.shape[0]
-    coo = sp.coo_matrix(Y)
+    if np.count_nonzero(Y.indices == np.repeat(np.arange(n), np.diff(Y.indptr))) == n:
+        return Y
+    coo = Y.tocoo()
     rows = np.concatenate([coo.row, np.arange(n)])
     cols = np.concatenate([coo.col, np.arange(n)])
     data = np.concatenate([coo.data, np.zeros(n, dtype=complex)])
-    return sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+    Y = sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+    Y.sum_duplicates()
+    return Y
 
 
 def injections(Y: sp.spmatrix, V: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -282,12 +289,13 @@ def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
               enforce_q_limits: bool = True, flat_start: bool = False) -> OperatingPoint:
     """Solve the power flow of ``case`` by Newton-Raphson (see the module docstring).
 
-    Raises :class:`PowerFlowError` when the iteration does not converge in ``max_iter``
+    The case is checked with :func:`synergrid.case.validate.validate` first (bus types,
+    a swing bus, every bus connected to one ...).  Raises :class:`PowerFlowError` when the iteration does not converge in ``max_iter``
     Newton steps (naming the largest mismatch and its bus) or when the Jacobian is
     singular.
     """
+    validate(case)
     index = BusIndex.of(case)
-    _check_network(case, index)
     Y = ybus(case)
     state = _State(case, enforce_q_limits)
     V = case.bus.V.copy()
@@ -332,7 +340,7 @@ def _newton_step(J: sp.csc_matrix, F: np.ndarray, index: BusIndex, state: _State
         raise PowerFlowError(
             f"power flow Jacobian is singular at iteration {iterations + 1} "
             f"(largest mismatch {mis:.3g} pu at bus {int(index.numbers[pos])}); "
-            f"check for buses with no path to a swing bus or a voltage collapsed to zero",
+            f"a bus voltage at or near zero, or an operating point far from any solution",
             bus=int(index.numbers[pos]), mismatch=mis)
     return step
 
@@ -345,34 +353,6 @@ def _not_converged(index: BusIndex, state: _State, S: np.ndarray, iterations: in
     return PowerFlowError(
         f"power flow did not converge in {iterations} iterations{why}; largest mismatch "
         f"{mis:.3g} pu ({kind}) at bus {bus}", bus=bus, mismatch=mis)
-
-
-def _check_network(case: Case, index: BusIndex) -> None:
-    """What the Newton iteration itself needs: known bus types and a swing bus per island."""
-    types = np.rint(case.bus.type)
-    bad = np.flatnonzero(~np.isin(types, (SWING, PV, PQ)))
-    if bad.size:
-        k = int(bad[0])
-        raise CaseDataError(f"bus {int(index.numbers[k])} has type {case.bus.type[k]:g}; "
-                            f"the type (column 10) must be 1 swing, 2 PV or 3 PQ", table="bus",
-                            row=k + 1, file=case.source, line=case.line_of("bus", k))
-    n = len(index)
-    f = index.positions(case.line.from_bus, case=case, table="line")
-    t = index.positions(case.line.to_bus, case=case, table="line")
-    graph = sp.coo_matrix((np.ones(f.size), (f, t)), shape=(n, n))
-    count, label = sp.csgraph.connected_components(graph, directed=False)
-    has_swing = np.zeros(count, dtype=bool)
-    has_swing[label[types == SWING]] = True
-    if not has_swing.any():
-        raise CaseDataError("no swing bus: at least one bus must have type 1 (column 10)",
-                            table="bus", file=case.source)
-    if not has_swing.all():
-        island = np.flatnonzero(~has_swing[label])
-        names = ", ".join(str(int(b)) for b in index.numbers[island][:10])
-        more = f" and {island.size - 10} more" if island.size > 10 else ""
-        raise CaseDataError(f"buses {names}{more} form an island with no swing bus", table="bus",
-                            row=int(island[0]) + 1, file=case.source,
-                            line=case.line_of("bus", int(island[0])))
 
 
 def _operating_point(case: Case, index: BusIndex, state: _State, V: np.ndarray,
