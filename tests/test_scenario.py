@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synergrid.case import Case, pad_table
+from synergrid.case import Case, pad_table, read_pst
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
 from synergrid.simulate.scenario import (
@@ -22,7 +22,8 @@ from synergrid.simulate.scenario import (
 )
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
+#: PST data files as rewritten by synergrid's PST writer (tests/data/pst/regenerate.py).
+PST_DATA = REPO / "tests" / "data" / "pst"
 
 
 def make_case(buses, lines, machines=(), sw_con=None, name="toy") -> Case:
@@ -138,29 +139,10 @@ def test_sw_con_segments_follow_pst_intervals_steps_and_switching(stem):
         assert later == Topology(lines_out=frozenset({1}))
 
 
-def _pst_data_file(rel: str) -> Path:
-    """A PST data file: our rewritten copy under tests/data/pst/ if there, else ../shared."""
-    name = Path(rel).name
-    local = REPO / "tests" / "data" / "pst"
-    for cand in (local / (rel + ".gz"), local / rel):
-        if cand.exists():
-            return cand
-    hits = sorted(local.glob(f"**/{name}.gz")) + sorted(local.glob(f"**/{name}"))
-    if hits:
-        return hits[0]
-    shared = SHARED / "refs" / "pst-data" / rel
-    if shared.exists():
-        return shared
-    pytest.skip(f"{rel} not available (neither tests/data/pst nor ../shared)")
-
-
 @pytest.mark.parametrize("stem", sorted(PST_SW_CON))
 def test_scenario_from_the_pst_data_files_themselves(stem):
-    read_pst = pytest.importorskip("synergrid.case").__dict__.get("read_pst")
-    if read_pst is None:
-        pytest.skip("synergrid.case.read_pst not available yet")
     rel, stated_row, sw = PST_SW_CON[stem]
-    case = read_pst(_pst_data_file(rel))
+    case = read_pst(PST_DATA / (rel + ".gz"))
     np.testing.assert_allclose(case.sw_con.array[:, :7], np.array(sw, dtype=float))
     segments = scenario_from_sw_con(case).segments(case)
     near, far = int(sw[1][1]), int(sw[1][2])

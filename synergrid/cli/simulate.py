@@ -1,0 +1,103 @@
+"""``synergrid simulate CASE_OR_FILE [--scenario FILE] ...``: run a transient simulation.
+
+The scenario is, in order of precedence: the ``--scenario`` TOML file; the ``sw_con``
+matrix of a PST case file; a flat run (no disturbance) of ``--t-end`` seconds.  The run
+prints a short summary; ``--csv`` writes the trajectories in the column layout of PST's
+reference files and ``--plot`` draws them.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from synergrid.errors import SynergridError
+
+#: End time of a flat run when neither a scenario nor --t-end gives one (s).
+DEFAULT_T_END = 10.0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "simulate", help="run a transient simulation of a case",
+        description="Simulate a case under a scenario (a TOML file, the PST file's own sw_con, "
+                    "or a flat run) and print a summary.")
+    p.add_argument("case", metavar="CASE_OR_FILE",
+                   help="built-in case name or path to a PST/MATPOWER .m file")
+    p.add_argument("--scenario", metavar="FILE",
+                   help="scenario TOML file (docs/scenarios.md); default: the file's sw_con, "
+                        "else a flat run")
+    p.add_argument("--t-end", type=float, metavar="T",
+                   help=f"end time in s (cuts or extends the scenario; flat run default "
+                        f"{DEFAULT_T_END:g})")
+    p.add_argument("--dt", type=float, metavar="DT",
+                   help="time step in s, everywhere (replaces the scenario's step schedule)")
+    p.add_argument("--method", choices=("pst", "rk4", "heun"), default="pst",
+                   help="integrator: PST's Euler predictor / trapezoidal corrector (default), "
+                        "classical Runge-Kutta 4, or Heun")
+    p.add_argument("--pst-compat", action="store_true",
+                   help="reproduce PST's modelling quirks (e.g. the unlimited field voltage "
+                        "of smpexc with TA = TB = 0)")
+    p.add_argument("--csv", metavar="OUT", help="write the trajectories as CSV "
+                   "(t, delta_<n>, omega_<n>, Efd_<n>, vex_<n>, Vt_<n>, Pe_<n>, Qe_<n>)")
+    p.add_argument("--plot", metavar="OUT.png", help="draw angles, speeds, voltages and power "
+                   "(.png or .svg)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synergrid.case import load_case
+
+    if args.plot:
+        _check_plot_target(args.plot)
+    for name in ("t_end", "dt"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise SynergridError(f"--{name.replace('_', '-')} must be > 0, got {value:g}")
+    case = load_case(args.case)
+    scenario = choose_scenario(case, args)
+
+    from synergrid.simulate import simulate
+
+    print(scenario.describe())
+    result = simulate(case, scenario, method=args.method,
+                      pst_compat=True if args.pst_compat else None)
+    print(f"{case.name}, method {args.method}{', PST-compatible models' if args.pst_compat else ''}")
+    print(result.summary())
+    if args.csv:
+        result.to_csv(args.csv)
+        print(f"trajectories written to {args.csv}")
+    if args.plot:
+        from synergrid.plots import plot_result
+
+        try:
+            plot_result(result, args.plot, title=scenario.name or case.name)
+        except OSError as exc:
+            raise SynergridError(f"cannot write {args.plot}: {exc.strerror or exc}") from None
+        print(f"figure written to {args.plot}")
+    return 0
+
+
+def choose_scenario(case, args: argparse.Namespace):
+    """The Scenario the options ask for (see the module docstring), checked against ``case``."""
+    from synergrid.simulate.scenario import Scenario, load_scenario, scenario_from_sw_con
+
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+    elif Path(args.case).is_file() and case.has("sw_con"):
+        scenario = scenario_from_sw_con(case)
+    else:
+        scenario = Scenario(t_end=args.t_end or DEFAULT_T_END, dt=args.dt or 0.01,
+                            name=f"{case.name}: flat run, no disturbance")
+    if args.t_end is not None:
+        scenario = scenario.until(args.t_end)
+    if args.dt is not None:
+        scenario = scenario.with_dt(args.dt)
+    return scenario.validate(case)
+
+
+def _check_plot_target(path: str) -> None:
+    from synergrid.plots import FORMATS
+
+    if Path(path).suffix.lower() not in FORMATS:
+        raise SynergridError(f"--plot {path}: the file must end in {' or '.join(FORMATS)}")
