@@ -49,3 +49,16 @@ def test_named_views_and_equality():
 def test_basrad_is_synchronous_speed():
     assert Case("x").basrad == pytest.approx(2 * np.pi * 60)
     assert Case("x", sys_freq=50.0).basrad == pytest.approx(100 * np.pi)
+
+
+def test_power_fractions_follow_pst_rule_for_zero_pairs():
+    # PST's mac_indx: a machine row with 0 and 0 in columns 22-23 takes the whole bus generation.
+    rows = np.zeros((3, 23))
+    rows[:, 0] = [1, 2, 3]
+    rows[:, 1] = [1, 1, 2]
+    rows[0, 21:23] = [0.25, 0.5]
+    rows[1, 21:23] = [0.75, 0.0]
+    case = Case("f", tables={"mac_con": rows})
+    p, q = case.power_fractions()
+    np.testing.assert_array_equal(p, [0.25, 0.75, 1.0])
+    np.testing.assert_array_equal(q, [0.5, 0.0, 1.0])

@@ -179,6 +179,20 @@ class Case:
             flags[: v.size] = v
         return flags
 
+    def power_fractions(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each machine's share of its bus's active and reactive generation.
+
+        ``mac_con`` columns 22-23, with PST's rule that a row giving 0 for both means the
+        whole bus generation (1, 1) — data50m.m and the seed's 50-machine data rely on it.
+        """
+        mac = self.mac_con
+        p = mac.p_frac.copy()
+        q = mac.q_frac.copy()
+        both_zero = (p == 0) & (q == 0)
+        p[both_zero] = 1.0
+        q[both_zero] = 1.0
+        return p, q
+
     def copy(self) -> "Case":
         """A deep copy (arrays included)."""
         return copy.deepcopy(self)

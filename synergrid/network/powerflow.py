@@ -369,11 +369,12 @@ def _operating_point(case: Case, index: BusIndex, state: _State, V: np.ndarray,
     S_from = Vc[f] * np.conj(br.yff * Vc[f] + br.yft * Vc[t])
     S_to = Vc[t] * np.conj(br.ytf * Vc[f] + br.ytt * Vc[t])
     mac = index.positions(case.mac_con.bus, case=case, table="mac_con")
+    p_frac, q_frac = case.power_fractions()
     mismatch, _, _ = state.largest(S)
     return OperatingPoint(
         case=case, bus_numbers=index.numbers.copy(), V=V, theta=theta, Pg=Pg, Qg=Qg,
         Pl=bus.Pl.copy(), Ql=bus.Ql.copy(), G=bus.G.copy(), B=bus.B.copy(),
         bus_type=state.types.copy(), iterations=iterations, max_mismatch=mismatch,
         P_from=S_from.real, Q_from=S_from.imag, P_to=S_to.real, Q_to=S_to.imag,
-        losses=complex(np.sum(S_from + S_to)), P_mach=Pg[mac] * case.mac_con.p_frac,
-        Q_mach=Qg[mac] * case.mac_con.q_frac, index=index)
+        losses=complex(np.sum(S_from + S_to)), P_mach=Pg[mac] * p_frac,
+        Q_mach=Qg[mac] * q_frac, index=index)
