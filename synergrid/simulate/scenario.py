@@ -83,8 +83,8 @@ class Event:
     - ``"reclose_line"``: puts ``line`` back in service; a fault on it is gone.
     - ``"load_step"``: adds ``value`` = dP + j dQ (pu, system base) of constant-impedance
       load at ``bus``.
-    - ``"pm_step"``: adds ``value`` = dPm (pu, machine base) to the mechanical power
-      (governor reference) of ``machine`` (a machine number).
+    - ``"pm_step"``: adds ``value`` = dPm (pu, machine base) to the mechanical power input
+      of ``machine`` (a machine number).
 
     ``line`` may be given as ``(from, to)`` or ``(from, to, circuit)``; it is stored as
     three integers.  Complex values may be given as ``[real, imag]``.
