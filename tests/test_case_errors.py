@@ -70,14 +70,14 @@ def test_the_base_case_is_valid():
 
 
 @pytest.mark.parametrize("text, line, words", [
-    ("x = 1;\nsystem('rm -rf /')\n", 2, ["function 'system'", "not code"]),
-    ("x = 1;\neval('x')\n", 2, ["function 'eval'", "not code"]),
+    ("x = 1;\nsystem('rm -rf /')\n", 2, ["calls function 'system': not data"]),
+    ("x = 1;\neval('x')\n", 2, ["calls function 'eval': not data"]),
     ("bus = eval('[1 2]');\n", 1, ["function 'eval'"]),
     ("a = 1;\n\nb = exist('a');\n", 3, ["function 'exist'"]),
-    ("load case.mat\n", 1, ["command 'load'"]),
-    ("x = 1;\n!rm -rf /\n", 2, ["shell escape"]),
-    ("for k = 1:3\n x = k;\nend\n", 1, ["'for'", "data"]),
-    ("x = 1;\nx\n", 2, ["'x' is not an assignment"]),
+    ("load case.mat\n", 1, ["command 'load': not data"]),
+    ("x = 1;\n!rm -rf /\n", 2, ["shell escape '!': not data"]),
+    ("for k = 1:3\n x = k;\nend\n", 1, ["'for' statement: not data"]),
+    ("x = 1;\nx\n", 2, ["'x' is not an assignment: not data"]),
     ("x = [1 2;\n 3 4;\n", 1, ["unbalanced '['", "never closed"]),
     ("x = [1 2]];\n", 1, ["unbalanced ']'"]),
     ("x = (1 + 2;\n", 1, ["unbalanced '('"]),
@@ -240,3 +240,47 @@ def test_load_case_detects_matpower(data_dir):
 def test_load_case_reads_gzip(data_dir):
     path: Path = data_dir / "pst" / "pstess_data" / "datasmib.m.gz"
     assert load_case(path) == read_pst(path)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("x = [1e400];", ["1e400 is out of the floating-point range"]),
+    ("x = zeros(1e5);", ["1e+10 elements is larger than any case data"]),
+    ("x = 1:1e9;", ["1e+09 elements"]),
+    ("x = [1 2];\nx(1e300) = 1;", ["index 1e+300 is larger than any case data"]),
+    ("x = ones(2000);\nx = [x x\n x];", ["1.2e+07 elements"]),
+])
+def test_hostile_sizes_are_refused_before_allocating(text, words):
+    err = format_error(text)
+    for w in words:
+        assert w in str(err)
+
+
+def test_random_edits_of_a_real_file_raise_only_synergrid_errors(data_dir):
+    """Damaged files (characters replaced, dropped, inserted) never leak a raw exception."""
+    import random
+
+    from synergrid.case import dumps_pst
+
+    text = dumps_pst(read_pst(data_dir / "pst" / "pst3_archive" / "datasmib_svc.m.gz"))
+    pieces = list("[](){};,:'=+-*/^.~%0123456789 \n\te!") + ["...", "end", "NaN", "if ",
+                                                             "zeros(", "bus(", "1e400", "1e9"]
+    rng = random.Random(7)
+    outcomes = {"parsed": 0, "refused": 0}
+    for _ in range(250):
+        chars = list(text)
+        for _ in range(rng.randint(1, 3)):
+            i = rng.randrange(len(chars))
+            kind = rng.random()
+            if kind < 0.4:
+                chars[i] = rng.choice(pieces)
+            elif kind < 0.7:
+                del chars[i]
+            else:
+                chars.insert(i, rng.choice(pieces))
+        try:
+            validate(parse_pst("".join(chars), source="damaged.m"))
+            outcomes["parsed"] += 1
+        except SynergridError as err:
+            assert str(err).startswith("damaged.m"), err
+            outcomes["refused"] += 1
+    assert outcomes["parsed"] > 0 and outcomes["refused"] > 0

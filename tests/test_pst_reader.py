@@ -226,6 +226,18 @@ def test_data3m9b_line_4_5(data_dir):
     assert (line.r[k], line.x[k], line.b[k]) == (0.01, 0.085, 0.176)
 
 
+def test_quirky_files_give_the_values_their_text_means(data_dir):
+    folder = data_dir / "pst"
+    # datanp48 gives loads in MW/MVAr and divides bus(:,4:7) by 100: bus 3 is 9.0 + j88.0.
+    bus = read_pst(folder / "pst3_archive" / "datanp48.m.gz").bus.row(2)
+    assert (bus["number"], bus["Pl"], bus["Ql"], bus["V"]) == (3, 0.09, 0.88, 1.0473)
+    # datane: ibus_con = zeros(length(mac_con(:,1)),1); ibus_con(10) = 1;
+    assert read_pst(folder / "pst3_archive" / "datane.m.gz").ibus_con.tolist() == [0] * 9 + [1]
+    # datane_hiskens: tg_con 1/R entries "0.50*20.0", "0.00*20.0", "20.0"; gov_flag is true.
+    droop = [0.5 * 20, 0, 0, 20, 20, 0, 20, 0, 0, 20]
+    assert read_pst(folder / "pstess_data" / "datane_hiskens.m.gz").tg_con.R_inv.tolist() == droop
+
+
 def test_datanp48_loads_are_scaled_from_mva(shared_dir):
     path = original("pst3_archive/datanp48.m", shared_dir)
     case = read_pst(path)

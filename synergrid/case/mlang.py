@@ -40,6 +40,9 @@ class Token:
     value: float = 0.0
 
 
+#: The end of every message that rejects code in a case file.
+NOT_DATA = "not data (a case file is read, never run: only assignments of numbers and matrices)"
+
 _NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _OPERATORS = ("==", "~=", "<=", ">=", "&&", "||", ".*", "./", ".^", ".'",
@@ -124,7 +127,10 @@ def tokenize(text: str, file: str | None, fields: bool = False) -> list[Token]:
                 lexeme = lexeme[:-1]
             if end < n and (text[end].isalpha() or text[end] == "_"):
                 raise fail(f"malformed number {text[i:end + 1]!r}")
-            toks.append(Token("num", lexeme, line, space, float(lexeme)))
+            number = float(lexeme)
+            if math.isinf(number):
+                raise fail(f"number {lexeme} is out of the floating-point range")
+            toks.append(Token("num", lexeme, line, space, number))
             i = end
             space = False
             continue
@@ -138,7 +144,7 @@ def tokenize(text: str, file: str | None, fields: bool = False) -> list[Token]:
             space = False
             continue
         if c == "!":
-            raise fail("shell escape '!': a case file must be data, not commands")
+            raise fail(f"shell escape '!': {NOT_DATA}")
         op = next((o for o in _OPERATORS if text.startswith(o, i)), None)
         if op is not None:
             toks.append(Token("'" if op == ".'" else "op", op, line, space))
@@ -255,11 +261,6 @@ class If(Node):
     orelse: list[Node]
 
 
-@dataclass
-class Ignored(Node):
-    """``disp('...')`` / ``fprintf('...')``: prints in MATLAB, does nothing here."""
-
-
 _KEYWORDS = {"if", "elseif", "else", "end", "for", "while", "switch", "case", "otherwise",
              "function", "return", "try", "catch", "break", "continue", "global",
              "persistent", "parfor", "do", "until", "unwind_protect"}
@@ -346,7 +347,7 @@ class Parser:
             self.function_name = words[-1] if words else None
             return None
         if t.text in _KEYWORDS:
-            raise self.error(f"'{t.text}' statements are not allowed: a case file must be data")
+            raise self.error(f"'{t.text}' statement: {NOT_DATA}")
         name = self.advance().text
         index = None
         if self.tok.kind == "(":
@@ -355,14 +356,12 @@ class Parser:
             self.advance()
             return Assign(t.line, name, index, self.parse_expr(False))
         if name in _PRINTING and index is not None:
-            return Ignored(t.line)
+            return None  # disp('...') prints in MATLAB and does nothing here
         if index is not None:
-            raise self.error(f"calls function '{name}': a case file must be data, not code", t)
+            raise self.error(f"calls function '{name}': {NOT_DATA}", t)
         if self.tok.kind in ("nl", ";", ",", "eof"):
-            raise self.error(f"statement '{name}' is not an assignment: a case file must be "
-                             "data, not code", t)
-        raise self.error(f"command '{name}' is not allowed: a case file must be data, not code",
-                         t)
+            raise self.error(f"statement '{name}' is not an assignment: {NOT_DATA}", t)
+        raise self.error(f"command '{name}': {NOT_DATA}", t)
 
     def parse_if(self) -> If:
         line = self.advance().line
@@ -536,10 +535,22 @@ class Parser:
 Array = np.ndarray
 
 
+#: Largest matrix a case file may build (elements): far above any real case, and a bound
+#: on the memory a hostile file can make the reader allocate.
+MAX_ELEMENTS = 10_000_000
+
+
+def _check_size(count: float) -> None:
+    if count > MAX_ELEMENTS:
+        raise ValueError(f"a matrix of {count:.3g} elements is larger than any case data "
+                         f"(limit {MAX_ELEMENTS})")
+
+
 def _scalar_int(a: Array, what: str) -> int:
-    if a.size != 1 or a.flat[0] != int(a.flat[0]) or a.flat[0] < 0:
+    v = a.flat[0] if a.size == 1 else math.nan
+    if not math.isfinite(v) or v != int(v) or v < 0:
         raise ValueError(f"{what} needs a non-negative whole number")
-    return int(a.flat[0])
+    return int(v)
 
 
 def _dims(args: list[Array], fname: str) -> tuple[int, int]:
@@ -550,9 +561,12 @@ def _dims(args: list[Array], fname: str) -> tuple[int, int]:
         return _scalar_int(flat[:1], fname), _scalar_int(flat[1:], fname)
     if len(args) == 1:
         k = _scalar_int(args[0], fname)
+        _check_size(float(k) * k)
         return k, k
     if len(args) == 2:
-        return _scalar_int(args[0], fname), _scalar_int(args[1], fname)
+        rows, cols = _scalar_int(args[0], fname), _scalar_int(args[1], fname)
+        _check_size(float(rows) * cols)
+        return rows, cols
     raise ValueError(f"{fname} takes at most two sizes")
 
 
@@ -646,6 +660,10 @@ class Evaluator:
             value = self.indexed_store(stmt)
             old = s.lines.get(stmt.name, [])
             lines = (old + [stmt.line] * value.shape[0])[: value.shape[0]]
+        try:
+            _check_size(value.size)
+        except ValueError as exc:
+            raise self.error(f"'{stmt.name}': {exc}", stmt) from None
         if not np.all(np.isfinite(value)):
             raise self.error(f"'{stmt.name}' gets a non-finite value (a division by zero or "
                              "a complex power)", stmt)
@@ -671,15 +689,18 @@ class Evaluator:
                 rows = max(out.shape[0], int(r.max()) + 1 if r.size else 0)
                 cols = max(out.shape[1], int(c.max()) + 1 if c.size else 0)
                 if (rows, cols) != out.shape:
+                    _check_size(float(rows) * cols)
                     grown = np.zeros((rows, cols))
                     grown[: out.shape[0], : out.shape[1]] = out
                     out = grown
-                block = rhs if rhs.size == 1 else rhs.reshape(r.size, c.size) \
-                    if rhs.shape == (r.size, c.size) else None
-                if block is None:
+                vectors = 1 in (r.size, c.size) and 1 in rhs.shape
+                if rhs.size == 1:
+                    out[np.ix_(r, c)] = rhs.flat[0]
+                elif rhs.shape == (r.size, c.size) or (vectors and rhs.size == r.size * c.size):
+                    out[np.ix_(r, c)] = rhs.reshape(r.size, c.size)
+                else:
                     raise ValueError(f"cannot assign a {rhs.shape[0]}x{rhs.shape[1]} value "
                                      f"to {r.size}x{c.size} elements")
-                out[np.ix_(r, c)] = block
         except ValueError as exc:
             raise self.error(f"{stmt.name}(...) = ...: {exc}", stmt) from None
         return out
@@ -689,6 +710,7 @@ class Evaluator:
         """``vec`` lengthened with zeros, as ``v(k) = x`` beyond its end does in MATLAB."""
         if vec.size and min(vec.shape) > 1:
             raise ValueError("a single index cannot grow a matrix")
+        _check_size(size)
         shape = (size, 1) if vec.size and vec.shape[1] == 1 and vec.shape[0] > 1 else (1, size)
         grown = np.zeros(shape)
         grown.reshape(-1)[: vec.size] = vec.reshape(-1)
@@ -759,6 +781,7 @@ class Evaluator:
     def matrix(self, node: Matrix) -> tuple[Array, list[int]]:
         blocks: list[Array] = []
         lines: list[int] = []
+        total = 0
         for row_line, elements in node.rows:
             parts = []
             inner_lines: list[int] | None = None
@@ -770,6 +793,11 @@ class Evaluator:
                 inner_lines = el_lines if len(elements) == 1 else None
             if not parts:
                 continue
+            total += sum(p.size for p in parts)
+            try:
+                _check_size(total)
+            except ValueError as exc:
+                raise CaseFormatError(str(exc), self.file, row_line) from None
             height = parts[0].shape[0]
             for p in parts[1:]:
                 if p.shape[0] != height:
@@ -820,9 +848,15 @@ class Evaluator:
         if start.size != 1 or stop.size != 1 or step.size != 1:
             raise self.error("range limits must be scalars", node)
         a, b, s = start.flat[0], stop.flat[0], step.flat[0]
+        if not all(map(math.isfinite, (a, b, s))):
+            raise self.error("range limits must be finite", node)
         if s == 0 or (b - a) / s < 0:
             return np.zeros((1, 0))
-        count = int(math.floor((b - a) / s + 1e-10)) + 1
+        count = math.floor((b - a) / s + 1e-10) + 1
+        try:
+            _check_size(count)
+        except ValueError as exc:
+            raise self.error(str(exc), node) from None
         return (a + s * np.arange(count)).reshape(1, -1)
 
     def apply(self, node: Apply) -> Array:
@@ -840,8 +874,7 @@ class Evaluator:
 
     def call(self, node: Apply) -> Array:
         if node.name not in _FUNCTIONS:
-            raise self.error(f"calls function '{node.name}': a case file must be data, "
-                             "not code", node)
+            raise self.error(f"calls function '{node.name}': {NOT_DATA}", node)
         least, most, fn = _FUNCTIONS[node.name]
         if not least <= len(node.args) <= most:
             raise self.error(f"{node.name} takes {least} to {most} arguments", node)
@@ -866,9 +899,11 @@ class Evaluator:
                 v = self.eval(arg).ravel(order="F")
             finally:
                 self.end_stack.pop()
-            if np.any(v < 1) or np.any(v != np.floor(v)):
+            if not np.all(np.isfinite(v)) or np.any(v < 1) or np.any(v != np.floor(v)):
                 raise self.error(f"index {v[(v < 1) | (v != np.floor(v))][0]:g} is not a "
                                  "positive whole number", node)
+            if v.size and v.max() > MAX_ELEMENTS:
+                raise self.error(f"index {v.max():g} is larger than any case data", node)
             k = v.astype(int) - 1
             if not store and k.size and k.max() >= dim:
                 raise self.error(f"index {k.max() + 1} exceeds the size {dim}", node)
