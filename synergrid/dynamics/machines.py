@@ -1,0 +1,298 @@
+"""Synchronous machines: classical, one-axis flux-decay, two-axis transient, subtransient.
+
+Every machine is a voltage source ``E_src`` (machine frame, ``d + jq``) behind
+``r_a + j x_net`` at its terminal bus, plus an exact saliency term: the stator equations
+of all four models have the common form (machine base, docs/models.md eq. M-1)
+
+    v_d = E_d,src - r_a I_d + x_qs I_q,      v_q = E_q,src - r_a I_q - x_net I_d,
+
+so the network sees a Norton source ``E_src + (x_qs - x_net) I_q`` (on the d axis)
+behind ``x_net``.  ``x_qs = x_net`` (a round rotor) needs no correction; otherwise the
+network solution (:func:`synergrid.network.reduction.solve_currents`) solves for the
+q-axis currents of the salient machines exactly.
+
+============  =================  ===========  ============  ==========================
+model         source             x_net        x_qs          states used
+============  =================  ===========  ============  ==========================
+classical     (0, E'_q)          x'_d         x'_d          delta, omega
+one_axis      (0, E'_q)          x'_d         x_q           + E'_q  (math.md §1.1, M6)
+two_axis      (E'_d, E'_q)       x'_d         x'_q          + E'_d
+subtransient  (-psi''_q, psi''_d) x''_d       x''_q         + psi_kd, psi_kq
+============  =================  ===========  ============  ==========================
+
+With ``pst_compat`` the two-axis and subtransient machines use ``x_qs = x_net`` (PST's
+``mac_tra`` puts E' behind x'_d on both axes; PST 3.0's ``mac_sub`` forces
+x''_q = x''_d) and the classical machine ignores r_a in its initialisation and stator
+(PST's ``mac_em``).  States are stored six per machine (delta, omega, E'_q, E'_d,
+psi_kd, psi_kq); states a model does not use keep a zero rate.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from synergrid.errors import SimulationError
+
+CLASSICAL, ONE_AXIS, TWO_AXIS, SUBTRANSIENT = 0, 1, 2, 3
+#: Model names accepted by ``build(models=...)``.
+MODEL_CODES = {"classical": CLASSICAL, "one_axis": ONE_AXIS, "two_axis": TWO_AXIS,
+               "subtransient": SUBTRANSIENT}
+MODEL_NAMES = {v: k for k, v in MODEL_CODES.items()}
+
+#: States per machine, and their offsets.
+NS = 6
+DELTA, OMEGA, EQP, EDP, PSIKD, PSIKQ = range(NS)
+STATE_NAMES = ("delta", "omega", "eqp", "edp", "psikd", "psikq")
+
+# Parameter columns of the (B, nmac, NP) machine array.
+(MPOT, RA, XL, XD, XDP, XDPP, XQ, XQP, XQPP, TDOP, TDOPP, TQOP, TQOPP, H, D, D1,
+ XNET, XQS, SAT_A, SAT_B, SAT_C, SAT_MODE, PM0, WB, INF) = range(25)
+NP = 25
+#: ``params`` keys ``mac_con.<name>`` that may vary over the batch (they leave the network alone).
+BATCH_COLUMNS = {"H": H, "D": D, "D1": D1, "xd": XD, "xq": XQ, "xqp": XQP, "xqpp": XQPP,
+                 "Tdop": TDOP, "Tdopp": TDOPP, "Tqop": TQOP, "Tqopp": TQOPP, "S10": -1, "S12": -2}
+
+#: Saturation modes: quadratic above E'_q = 0.8 (checked at each evaluation), always
+#: linear, always quadratic (the last two are PST's choice fixed by the initial E'_q).
+SAT_BY_VALUE, SAT_LINEAR, SAT_QUADRATIC = 0.0, 1.0, 2.0
+
+
+def default_models(case) -> np.ndarray:
+    """PST's model rule per machine: x_d = 0 classical; x''_d = 0 two-axis; else subtransient."""
+    mac = case.mac_con
+    return np.where(mac.xd == 0.0, CLASSICAL, np.where(mac.xdpp == 0.0, TWO_AXIS, SUBTRANSIENT))
+
+
+def saturation_coefficients(S10: np.ndarray, S12: np.ndarray) -> tuple[np.ndarray, ...]:
+    """PST's saturation quadratic A e^2 + B e + C through (0.8, 0.8), (1, 1+S10), (1.2, 1.2(1+S12))."""
+    M = np.array([[0.64, 0.8, 1.0], [1.0, 1.0, 1.0], [1.44, 1.2, 1.0]])
+    inv = np.linalg.inv(M)
+    b = np.stack([np.full_like(S10, 0.8), 1.0 + S10, 1.2 * (1.0 + S12)], axis=-1)
+    return b @ inv[0], b @ inv[1], b @ inv[2]
+
+
+def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict,
+                       batch: int, pst_compat: bool) -> np.ndarray:
+    """The (B, nmac, NP) parameter array, PST's data defaults applied.
+
+    ``overrides`` maps ``mac_con`` column names to (B, nmac) arrays.
+    """
+    mac = case.mac_con
+    n = len(mac)
+
+    def col(name: str) -> np.ndarray:
+        v = overrides.get(name)
+        return np.broadcast_to(mac[name], (batch, n)).copy() if v is None else v.copy()
+
+    p = np.zeros((batch, n, NP))
+    p[..., MPOT] = case.basmva / mac.mva
+    p[..., RA] = mac.ra
+    p[..., XL] = mac.xl
+    p[..., XD] = col("xd")
+    p[..., XDP] = mac.xdp
+    p[..., XDPP] = mac.xdpp
+    p[..., XQ] = col("xq")
+    xqp = col("xqp")
+    xqpp = col("xqpp")
+    tqop = col("Tqop")
+    tqopp = col("Tqopp")
+    sub = models == SUBTRANSIENT
+    # PST 3.0 mac_sub: x''_q = x''_d; a zero T''_qo means 999 s and x'_q = x''_q.
+    xqpp = np.where(sub & (pst_compat | (xqpp == 0.0)), mac.xdpp, xqpp)
+    xqp = np.where(sub & (tqopp == 0.0), xqpp, xqp)
+    tqopp = np.where(tqopp == 0.0, 999.0, tqopp)
+    tqop = np.where(tqop == 0.0, 999.0, tqop)
+    p[..., XQP] = xqp
+    p[..., XQPP] = xqpp
+    p[..., TDOP] = col("Tdop")
+    p[..., TDOPP] = col("Tdopp")
+    p[..., TQOP] = tqop
+    p[..., TQOPP] = tqopp
+    p[..., H] = col("H")
+    p[..., D] = col("D")
+    p[..., D1] = col("D1")
+    p[..., XNET] = np.where(sub, mac.xdpp, mac.xdp)
+    if pst_compat:
+        xqs = p[..., XNET]
+    else:
+        xqs = np.select([models == ONE_AXIS, models == TWO_AXIS, sub],
+                        [p[..., XQ], xqp, xqpp], default=p[..., XNET])
+    p[..., XQS] = xqs
+    if pst_compat:
+        p[..., RA] = np.where(models == CLASSICAL, 0.0, p[..., RA])
+    a, b, c = saturation_coefficients(col("S10"), col("S12"))
+    p[..., SAT_A], p[..., SAT_B], p[..., SAT_C] = a, b, c
+    p[..., WB] = case.basrad
+    p[..., INF] = ib.astype(float)
+    _check(case, models, p)
+    return p
+
+
+def _check(case, models: np.ndarray, p: np.ndarray) -> None:
+    """Reject data that the chosen models cannot use (zero time constants, inertia)."""
+    needs = {ONE_AXIS: ((TDOP, "Tdop"),), TWO_AXIS: ((TDOP, "Tdop"),),
+             SUBTRANSIENT: ((TDOP, "Tdop"), (TDOPP, "Tdopp"))}
+    for i, m in enumerate(models):
+        where = _where(case, i)
+        if p[0, i, INF] == 0 and np.any(p[:, i, H] <= 0):
+            raise SimulationError("inertia H must be > 0", device=where)
+        for k, name in needs.get(int(m), ()):
+            if np.any(p[:, i, k] <= 0):
+                raise SimulationError(f"the {MODEL_NAMES[int(m)]} model needs {name} > 0 "
+                                      f"(got {p[0, i, k]:g})", device=where)
+        if m == SUBTRANSIENT and not (p[0, i, XL] < p[0, i, XDPP] < p[0, i, XDP]):
+            raise SimulationError("the subtransient model needs x_l < x''_d < x'_d", device=where)
+
+
+def _where(case, i: int) -> str:
+    line = case.line_of("mac_con", i)
+    src = f" ({case.source}:{line})" if case.source and line else ""
+    return f"machine {int(case.mac_con.number[i])} (mac_con row {i + 1}{src})"
+
+
+def machine_injections(case, op, pst_compat: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Load-flow P and Q (system base) of each machine: its bus generation times its fractions.
+
+    PST's rule: fractions 0 and 0 mean the whole bus generation (mac_indx).
+    """
+    mac = case.mac_con
+    pf, qf = mac.p_frac.copy(), mac.q_frac.copy()
+    both0 = (pf == 0) & (qf == 0)
+    pf[both0] = 1.0
+    qf[both0] = 1.0
+    bus = op.index.positions(mac.bus, case=case, table="mac_con")
+    return op.Pg[bus] * pf, op.Qg[bus] * qf
+
+
+def init_machines(case, op, models: np.ndarray, p: np.ndarray,
+                  pst_compat: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Initial machine states (B, nmac, NS) and field voltages (B, nmac) from the power flow.
+
+    The rotor angle is that of ``V + (r_a + j x_q) I`` (the q axis), the flux states make
+    every rate zero (docs/models.md, "Initialisation"); also sets ``p[..., PM0]`` and
+    ``p[..., SAT_MODE]``.
+    """
+    mac = case.mac_con
+    bus = op.index.positions(mac.bus, case=case, table="mac_con")
+    V = op.V[bus] * np.exp(1j * op.theta[bus])
+    P, Q = machine_injections(case, op, pst_compat)
+    mpot = p[..., MPOT]
+    Ig = np.conj((P + 1j * Q) / V) * mpot                      # machine base, system frame
+    ra, xd, xdp, xq = p[..., RA], p[..., XD], p[..., XDP], p[..., XQ]
+    classical = models == CLASSICAL
+    x_axis = np.where(classical, xdp, xq)
+    ei = V + (ra + 1j * x_axis) * Ig
+    delta = np.angle(ei)
+    rot = 1j * np.exp(-1j * delta)
+    Im, Vm = Ig * rot, V * rot
+    Id, Iq, vd, vq = Im.real, Im.imag, Vm.real, Vm.imag
+    x = np.zeros(p.shape[:2] + (NS,))
+    x[..., DELTA] = delta
+    x[..., OMEGA] = 1.0
+    xqs = p[..., XQS]
+    eqp = vq + ra * Iq + xdp * Id
+    edp = vd + ra * Id - xqs * Iq
+    # subtransient (PST mac_sub): flux linkages behind x_l and x''.
+    eqra, edra = vq + ra * Iq, -vd - ra * Id
+    sub = models == SUBTRANSIENT
+    x[..., EQP] = np.where(classical, np.abs(ei), eqp)
+    x[..., EDP] = np.where(sub, edra + p[..., XQP] * Iq,
+                           np.where(models == TWO_AXIS, edp, 0.0))
+    x[..., PSIKD] = np.where(sub, eqra + p[..., XL] * Id, 0.0)
+    x[..., PSIKQ] = np.where(sub, edra + p[..., XL] * Iq, 0.0)
+    pe = P * mpot
+    p[..., PM0] = pe + np.where(classical & pst_compat, 0.0, ra * np.abs(Ig) ** 2)
+    eq0 = x[..., EQP]
+    if pst_compat:
+        p[..., SAT_MODE] = np.where(eq0 < 0.8, SAT_LINEAR, SAT_QUADRATIC)
+    else:
+        p[..., SAT_MODE] = SAT_BY_VALUE
+    esat = np.where(p[..., SAT_MODE] == SAT_LINEAR, eq0,
+                    np.where((p[..., SAT_MODE] == SAT_BY_VALUE) & (eq0 < 0.8), eq0,
+                             p[..., SAT_A] * eq0 ** 2 + p[..., SAT_B] * eq0 + p[..., SAT_C]))
+    k8 = xdp - p[..., XL]
+    k9 = np.where(sub, (p[..., XDPP] - p[..., XL]) / np.where(sub, k8, 1.0), 0.0)
+    k10 = np.where(sub, (xdp - p[..., XDPP]) / np.where(sub, k8, 1.0), 0.0)
+    vex_sub = esat + (xd - xdp) / np.where(sub, k8, 1.0) * k10 * (eq0 - x[..., PSIKD]) \
+        + (xd - xdp) * k9 * Id
+    vex = np.select([classical, models == ONE_AXIS, models == TWO_AXIS],
+                    [eq0, eq0 + (xd - xdp) * Id, esat + (xd - xdp) * Id], default=vex_sub)
+    return x, vex, np.abs(V) * np.ones_like(mpot)
+
+
+@njit(cache=True)
+def source(model: int, p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
+    """Machine-frame source (E_d,src, E_q,src) behind x_net of machine ``i`` (eq. M-1)."""
+    o = NS * i
+    if model == SUBTRANSIENT:
+        k = p[XDP] - p[XL]
+        psidpp = ((p[XDPP] - p[XL]) * x[o + EQP] + (p[XDP] - p[XDPP]) * x[o + PSIKD]) / k
+        kq = p[XQP] - p[XL]
+        psiqpp = ((p[XQPP] - p[XL]) * x[o + EDP] + (p[XQP] - p[XQPP]) * x[o + PSIKQ]) / kq
+        return -psiqpp, psidpp
+    if model == TWO_AXIS:
+        return x[o + EDP], x[o + EQP]
+    return 0.0, x[o + EQP]
+
+
+@njit(cache=True)
+def esat(p: np.ndarray, eqp: float) -> float:
+    """PST's saturated E'_q: quadratic through (0.8, 0.8), (1, 1+S10), (1.2, 1.2(1+S12)) (eq. M-6)."""
+    mode = p[SAT_MODE]
+    if mode == SAT_LINEAR or (mode == SAT_BY_VALUE and eqp < 0.8):
+        return eqp
+    return p[SAT_A] * eqp * eqp + p[SAT_B] * eqp + p[SAT_C]
+
+
+@njit(cache=True)
+def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
+          Id: float, Iq: float, Te: float, vex: float, pm: float) -> None:
+    """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap torque,
+    field voltage and mechanical power (machine base)."""
+    o = NS * i
+    if p[INF] != 0.0:
+        for k in range(NS):
+            dx[o + k] = 0.0
+        return
+    dw = x[o + OMEGA] - 1.0
+    dx[o + DELTA] = p[WB] * dw
+    damp = p[D] * dw
+    if model == SUBTRANSIENT:
+        damp += p[D1] * dw
+    dx[o + OMEGA] = (pm - Te - damp) / (2.0 * p[H])
+    dx[o + EQP] = 0.0
+    dx[o + EDP] = 0.0
+    dx[o + PSIKD] = 0.0
+    dx[o + PSIKQ] = 0.0
+    eqp = x[o + EQP]
+    if model == ONE_AXIS:
+        dx[o + EQP] = (vex - eqp - (p[XD] - p[XDP]) * Id) / p[TDOP]
+    elif model == TWO_AXIS:
+        dx[o + EQP] = (vex - esat(p, eqp) - (p[XD] - p[XDP]) * Id) / p[TDOP]
+        dx[o + EDP] = (-x[o + EDP] + (p[XQ] - p[XQP]) * Iq) / p[TQOP]
+    elif model == SUBTRANSIENT:
+        k8 = p[XDP] - p[XL]
+        k9 = (p[XDPP] - p[XL]) / k8
+        k10 = (p[XDP] - p[XDPP]) / k8
+        psikd = x[o + PSIKD]
+        fld = esat(p, eqp) + (p[XD] - p[XDP]) / k8 * k10 * (eqp - psikd) \
+            + (p[XD] - p[XDP]) * k9 * Id
+        dx[o + EQP] = (vex - fld) / p[TDOP]
+        dx[o + PSIKD] = (-psikd + eqp - k8 * Id) / p[TDOPP]
+        k13 = p[XQP] - p[XL]
+        k14 = (p[XQPP] - p[XL]) / k13
+        k15 = (p[XQP] - p[XQPP]) / k13
+        edp = x[o + EDP]
+        psikq = x[o + PSIKQ]
+        dx[o + EDP] = (-edp - (p[XQ] - p[XQP]) / k13 * k15 * (edp - psikq)
+                       - (p[XQ] - p[XQP]) * k14 * Iq) / p[TQOP]
+        dx[o + PSIKQ] = (edp - psikq - k13 * Iq) / p[TQOPP]
+
+
+@njit(cache=True)
+def frame(delta: float) -> tuple[float, float]:
+    """(cos, sin) of delta - pi/2: the system-frame direction of the machine's d axis."""
+    return math.sin(delta), -math.cos(delta)

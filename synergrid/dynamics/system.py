@@ -1,0 +1,422 @@
+"""Assembly of the device blocks into one System, and its compiled stage evaluation.
+
+:func:`build` reads a case and its operating point into a :class:`System`: parameter
+arrays of every device type with a leading batch axis, the initial state of every batch
+element (initialised backwards so that an undisturbed run stays exactly flat), the
+Norton admittances of the machines and the constant load admittances, and a cache of
+reduced networks keyed by :class:`~synergrid.network.topology.Topology`.
+
+:func:`evaluate` is one stage of any integrator for one batch element: machine sources,
+network solution (eq. N-1, N-2), machine outputs, PSS, exciters, governors and every
+state rate, in the order PST evaluates them (docs/models.md, "Evaluation order").
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from synergrid.dynamics import exciters, governors, machines, pss
+from synergrid.errors import SimulationError
+from synergrid.network.reduction import ReducedNetwork, reduce_network, solve_currents
+from synergrid.network.topology import Topology
+
+#: Per-machine signals written by :func:`evaluate` (columns of ``sig``).
+PE, QE, VT, EFD, VEX, PM, ID, IQ = range(8)
+NSIG = 8
+
+#: Tables of devices the engine does not model yet (issue 4); ``ignore=`` skips them.
+UNSUPPORTED = ("svc_con", "shc_con", "ind_con", "mld_con", "svcm_ctrl", "tcsc_con", "dcsp_con",
+               "dcl_con", "dcc_con", "igen_con", "lmod_con", "rlmod_con")
+
+_TABLES = {"mac_con": "mac", "exc_con": "exc", "pss_con": "pss", "tg_con": "tg"}
+_BATCH = {"mac_con": machines.BATCH_COLUMNS, "exc_con": exciters.BATCH_COLUMNS,
+          "pss_con": pss.BATCH_COLUMNS, "tg_con": governors.BATCH_COLUMNS}
+
+
+@dataclass
+class System:
+    """A case ready to simulate: B parameter sets of the same network and devices.
+
+    Per-device arrays are in table row order.  ``x0`` is (B, nx); the state of machine
+    ``i`` is at ``6 i``, of exciter ``k`` at ``off_exc + 5 k``, of PSS ``k`` at
+    ``off_pss + 3 k``, of governor ``k`` at ``off_tg + 3 k``.
+    """
+
+    case: object
+    op: object
+    pst_compat: bool
+    models: np.ndarray
+    mac_p: np.ndarray
+    exc_p: np.ndarray
+    pss_p: np.ndarray
+    tg_p: np.ndarray
+    exc_mac: np.ndarray
+    pss_mac: np.ndarray
+    tg_mac: np.ndarray
+    mac_exc: np.ndarray
+    mac_tg: np.ndarray
+    exc_pss: np.ndarray
+    offsets: np.ndarray
+    x0: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    vex0: np.ndarray
+    source_bus: np.ndarray
+    source_y: np.ndarray
+    load_admittance: np.ndarray
+    salient: np.ndarray
+    salient_c: np.ndarray
+    params: dict | None = None
+    _networks: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def batch_size(self) -> int:
+        return self.x0.shape[0]
+
+    @property
+    def n_states(self) -> int:
+        return self.x0.shape[1]
+
+    @property
+    def machine_numbers(self) -> np.ndarray:
+        return np.rint(self.case.mac_con.number).astype(int)
+
+    def network(self, topology: Topology,
+                pst_ghosts: tuple[tuple[int, int], ...] = ()) -> ReducedNetwork:
+        """The reduced network of ``topology`` (built once, then cached).
+
+        ``pst_ghosts``: see :func:`~synergrid.network.reduction.reduce_network` (used
+        under pst_compat only).
+        """
+        key = (topology, pst_ghosts if self.pst_compat else ())
+        net = self._networks.get(key)
+        if net is None:
+            net = reduce_network(self.case, topology, self.load_admittance, self.source_bus,
+                                 self.source_y, self.op.V, self.pst_compat, key[1])
+            self._networks[key] = net
+        return net
+
+    def static(self) -> tuple:
+        """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
+        return (self.models, self.mac_exc, self.mac_tg, self.exc_mac, self.exc_pss,
+                self.pss_mac, self.tg_mac, self.offsets, self.salient)
+
+    def state_names(self) -> list[str]:
+        """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``."""
+        names = []
+        num = self.machine_numbers
+        for i in range(len(num)):
+            names += [f"mac{num[i]}.{s}" for s in machines.STATE_NAMES]
+        for k, i in enumerate(self.exc_mac):
+            names += [f"exc{num[i]}.{s}" for s in exciters.STATE_NAMES]
+        for k, i in enumerate(self.pss_mac):
+            names += [f"pss{num[i]}.{s}" for s in pss.STATE_NAMES]
+        for k, i in enumerate(self.tg_mac):
+            names += [f"tg{num[i]}.{s}" for s in governors.STATE_NAMES]
+        return names
+
+
+def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None,
+          batch: int | None = None, models: dict | None = None,
+          ignore: tuple[str, ...] = ()) -> System:
+    """Build the :class:`System` of ``case`` at operating point ``op`` (solved if None).
+
+    Parameters
+    ----------
+    pst_compat : reproduce PST 3.0's formulation and quirks (docs/models.md lists them)
+        instead of the physical defaults.
+    params : per-batch-element parameter overrides: ``"table.column"`` (all devices of
+        the table) or ``"<dev><machine number>.column"`` (``mac3.H``, ``exc3.KA``,
+        ``pss3.K``, ``tg3.R_inv``) -> array of shape (B,) or, for a table key, (B, n).
+    batch : B when ``params`` is empty (all elements equal); checked against ``params``.
+    models : per-machine model override, machine number -> ``"classical"``,
+        ``"one_axis"``, ``"two_axis"`` or ``"subtransient"``.
+    ignore : unsupported tables (``"ind_con"``, ...) to leave out instead of raising.
+    """
+    from synergrid.network import powerflow
+
+    _check_supported(case, ignore)
+    if not case.has("mac_con"):
+        raise SimulationError(f"case {case.name} has no machines (mac_con)")
+    if op is None:
+        op = powerflow(case)
+    nmac = len(case.mac_con)
+    numbers = np.rint(case.mac_con.number).astype(int)
+    mac_rows = {int(n): i for i, n in enumerate(numbers)}
+    B, over = _overrides(case, params, batch, mac_rows)
+    model = machines.default_models(case)
+    for number, name in (models or {}).items():
+        if int(number) not in mac_rows:
+            raise SimulationError(f"models: there is no machine {number}")
+        if name not in machines.MODEL_CODES:
+            raise SimulationError(f"models: unknown model {name!r} for machine {number}; one of "
+                                  f"{', '.join(machines.MODEL_CODES)}")
+        model[mac_rows[int(number)]] = machines.MODEL_CODES[name]
+    _check_models(case, model)
+    ib = np.zeros(nmac, dtype=bool) if pst_compat else case.ibus_con.astype(bool)
+    mp = machines.machine_parameters(case, model, ib, over["mac_con"], B, pst_compat)
+    xm, vex0, vt0 = machines.init_machines(case, op, model, mp, pst_compat)
+
+    exc_mac = _device_machines(case, "exc_con", mac_rows)
+    pss_mac = _device_machines(case, "pss_con", mac_rows)
+    tg_mac = _device_machines(case, "tg_con", mac_rows)
+    mac_exc = _inverse(exc_mac, nmac, case, "exc_con")
+    mac_tg = _inverse(tg_mac, nmac, case, "tg_con")
+    exc_pss = np.full(exc_mac.size, -1, dtype=np.int64)
+    for k, i in enumerate(pss_mac):
+        if mac_exc[i] < 0:
+            raise SimulationError(f"machine {numbers[i]} has a PSS (pss_con row {k + 1}) but no "
+                                  "exciter: the PSS output has nowhere to go")
+        if exc_pss[mac_exc[i]] >= 0:
+            raise SimulationError(f"machine {numbers[i]} has more than one PSS")
+        exc_pss[mac_exc[i]] = k
+
+    ep = exciters.exciter_parameters(case, over["exc_con"], B, pst_compat)
+    xe = exciters.init_exciters(case, ep, vex0[:, exc_mac], vt0[:, exc_mac], pst_compat)
+    pp = pss.pss_parameters(case, over["pss_con"], B)
+    p_load_flow, _ = machines.machine_injections(case, op, pst_compat)
+    pe0 = p_load_flow[None, :] * mp[..., machines.MPOT]
+    u0 = np.where(pp[..., pss.TYPE] == 2, pe0[:, pss_mac], 1.0)
+    xp = pss.init_pss(pp, u0)
+    tp = governors.governor_parameters(case, over["tg_con"], B)
+    xg = governors.init_governors(case, tp, mp[:, tg_mac, machines.PM0])
+
+    nexc, npss, ntg = exc_mac.size, pss_mac.size, tg_mac.size
+    off_exc = machines.NS * nmac
+    off_pss = off_exc + exciters.NS * nexc
+    off_tg = off_pss + pss.NS * npss
+    nx = off_tg + governors.NS * ntg
+    x0 = np.concatenate([xm.reshape(B, -1), xe.reshape(B, -1), xp.reshape(B, -1),
+                         xg.reshape(B, -1)], axis=1)
+    lo = np.full((B, nx), -np.inf)
+    hi = np.full((B, nx), np.inf)
+    elo, ehi = exciters.state_limits(ep)
+    lo[:, off_exc:off_pss] = elo.reshape(B, -1)
+    hi[:, off_exc:off_pss] = ehi.reshape(B, -1)
+
+    bus_pos = op.index.positions(case.mac_con.bus, case=case, table="mac_con")
+    ra = case.mac_con.ra
+    xnet = mp[0, :, machines.XNET]
+    source_y = 1.0 / ((ra + 1j * xnet) * mp[0, :, machines.MPOT])
+    load = _load_admittance(case, op, bus_pos, pst_compat)
+    c = (mp[..., machines.XQS] - mp[..., machines.XNET]) * mp[..., machines.MPOT]
+    salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0) & ~ib)
+    mp_vex = np.concatenate([mp, vex0[..., None]], axis=2)
+    return System(
+        case=case, op=op, pst_compat=pst_compat, models=model.astype(np.int64),
+        mac_p=np.ascontiguousarray(mp_vex), exc_p=ep, pss_p=pp, tg_p=tp,
+        exc_mac=exc_mac, pss_mac=pss_mac, tg_mac=tg_mac, mac_exc=mac_exc, mac_tg=mac_tg,
+        exc_pss=exc_pss, offsets=np.array([off_exc, off_pss, off_tg], dtype=np.int64),
+        x0=x0, lo=lo, hi=hi, vex0=vex0, source_bus=bus_pos.astype(np.int64),
+        source_y=source_y, load_admittance=load, salient=salient.astype(np.int64),
+        salient_c=np.ascontiguousarray(c[:, salient]), params=params)
+
+
+#: Column of the machine parameter array holding the constant field voltage of machines
+#: without an exciter (appended by :func:`build`).
+VEX0 = machines.NP
+
+
+def _check_supported(case, ignore) -> None:
+    for name in UNSUPPORTED:
+        arr = case.tables.get(name, case.extra.get(name))
+        if arr is not None and np.size(arr) > 0 and name not in ignore:
+            raise SimulationError(f"{name} is not supported by the simulation engine yet "
+                                  f"(issue 4); pass build(..., ignore=({name!r},)) to simulate "
+                                  "without these devices", device=f"case {case.name}")
+    if case.has("load_con") and "load_con" not in ignore:
+        lc = case.load_con.array
+        if np.any(lc[:, 1:5] != 0):
+            row = int(np.flatnonzero(np.any(lc[:, 1:5] != 0, axis=1))[0])
+            raise SimulationError(
+                f"load_con row {row + 1} (bus {int(lc[row, 0])}) asks for constant-power or "
+                "constant-current load, which the engine does not model yet (issue 4); pass "
+                "ignore=('load_con',) to treat every load as constant impedance",
+                device=f"case {case.name}")
+
+
+def _check_models(case, model: np.ndarray) -> None:
+    mac = case.mac_con
+    for i, m in enumerate(model):
+        if m != machines.CLASSICAL and mac.xd[i] <= 0:
+            raise SimulationError(f"machine {int(mac.number[i])}: the "
+                                  f"{machines.MODEL_NAMES[int(m)]} model needs x_d > 0")
+        if m == machines.SUBTRANSIENT and mac.xdpp[i] <= 0:
+            raise SimulationError(f"machine {int(mac.number[i])}: the subtransient model needs "
+                                  "x''_d > 0")
+
+
+def _device_machines(case, table: str, mac_rows: dict) -> np.ndarray:
+    t = case.table(table)
+    if len(t) == 0:
+        return np.zeros(0, dtype=np.int64)
+    out = []
+    for k, n in enumerate(t.machine):
+        if int(round(n)) not in mac_rows:
+            line = case.line_of(table, k)
+            raise SimulationError(f"refers to machine {int(round(n))}, which is not in mac_con",
+                                  device=f"{table} row {k + 1}"
+                                  + (f" ({case.source}:{line})" if case.source and line else ""))
+        out.append(mac_rows[int(round(n))])
+    return np.asarray(out, dtype=np.int64)
+
+
+def _inverse(dev_mac: np.ndarray, nmac: int, case, table: str) -> np.ndarray:
+    inv = np.full(nmac, -1, dtype=np.int64)
+    for k, i in enumerate(dev_mac):
+        if inv[i] >= 0:
+            raise SimulationError(f"machine {int(case.mac_con.number[i])} has more than one "
+                                  f"{table} row ({inv[i] + 1} and {k + 1})")
+        inv[i] = k
+    return inv
+
+
+def _load_admittance(case, op, bus_pos: np.ndarray, pst_compat: bool) -> np.ndarray:
+    """Constant admittance per bus: loads, and generation not taken by a machine (eq. N-3)."""
+    nbus = op.V.size
+    share_p = np.zeros(nbus)
+    share_q = np.zeros(nbus)
+    P, Q = machines.machine_injections(case, op, pst_compat)
+    np.add.at(share_p, bus_pos, P)
+    np.add.at(share_q, bus_pos, Q)
+    has_mac = np.zeros(nbus, dtype=bool)
+    has_mac[bus_pos] = True
+    if pst_compat:
+        gp = np.where(has_mac, 0.0, op.Pg)
+        gq = np.where(has_mac, 0.0, op.Qg)
+    else:
+        gp = op.Pg - share_p
+        gq = op.Qg - share_q
+    return ((op.Pl - gp) - 1j * (op.Ql - gq)) / op.V ** 2
+
+
+def _overrides(case, params: dict | None, batch: int | None,
+               mac_rows: dict) -> tuple[int, dict]:
+    """Parse ``params`` into {table: {column: (B, n) array}} and find B."""
+    over: dict[str, dict[str, np.ndarray]] = {t: {} for t in _TABLES}
+    items = list((params or {}).items())
+    sizes = {np.shape(v)[0] for _, v in items if np.ndim(v) >= 1}
+    if len(sizes) > 1:
+        raise SimulationError(f"params: the arrays disagree on the batch size ({sorted(sizes)})")
+    B = sizes.pop() if sizes else (batch or 1)
+    if batch is not None and batch != B:
+        raise SimulationError(f"params give {B} parameter sets but batch={batch}")
+    prefixes = {v: k for k, v in _TABLES.items()}
+    for key, value in items:
+        m = re.fullmatch(r"(mac_con|exc_con|pss_con|tg_con)\.(\w+)", key)
+        d = re.fullmatch(r"(mac|exc|pss|tg)(\d+)\.(\w+)", key)
+        if m:
+            table, col = m.group(1), m.group(2)
+        elif d:
+            table, col = prefixes[d.group(1)], d.group(3)
+        else:
+            raise SimulationError(f"params: key {key!r} is neither 'table.column' "
+                                  "(e.g. 'exc_con.KA') nor 'device.column' (e.g. 'exc3.KA')")
+        if col not in _BATCH[table]:
+            raise SimulationError(f"params: {table} column {col!r} cannot vary over the batch "
+                                  f"(allowed: {', '.join(_BATCH[table])}); columns that change "
+                                  "the network (r_a, x'_d, x''_d, base, bus) need separate runs")
+        t = case.table(table)
+        n = len(t)
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            arr = np.full(B, float(arr))
+        base = over[table].get(col)
+        if base is None:
+            base = np.broadcast_to(t[col], (B, n)).astype(float).copy()
+        if m:
+            if arr.shape == (B,):
+                arr = np.repeat(arr[:, None], n, axis=1)
+            if arr.shape != (B, n):
+                raise SimulationError(f"params[{key!r}] must have shape ({B},) or ({B}, {n}), "
+                                      f"got {arr.shape}")
+            base = arr
+        else:
+            number = int(d.group(2))
+            if number not in mac_rows:
+                raise SimulationError(f"params[{key!r}]: there is no machine {number}")
+            rows = [mac_rows[number]] if table == "mac_con" else \
+                [k for k, nm in enumerate(t.machine) if int(round(nm)) == number]
+            if not rows:
+                raise SimulationError(f"params[{key!r}]: machine {number} has no {table} row")
+            if arr.shape != (B,):
+                raise SimulationError(f"params[{key!r}] must have shape ({B},), got {arr.shape}")
+            base[:, rows[0]] = arr
+        over[table][col] = base
+    return B, over
+
+
+@njit(cache=True)
+def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
+             tg_p: np.ndarray, lo: np.ndarray, hi: np.ndarray, sal_c: np.ndarray,
+             Y: np.ndarray, dpm: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
+             vs: np.ndarray, vs_hold: np.ndarray, use_hold: bool, E: np.ndarray,
+             I: np.ndarray, dirs: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
+    """One stage for one batch element: rates ``dx`` and signals ``sig`` at state ``x``.
+
+    Limited states are first held within their limits (in place, as PST does).  ``vs``
+    receives the PSS outputs; with ``use_hold`` the simple exciters with T_A = 0 apply
+    ``vs_hold`` to their field voltage instead (PST's ordering at the first stage of a
+    step, pst_compat).  ``E`` receives the effective source emfs (for bus voltages).
+    """
+    models, mac_exc, mac_tg, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal = S
+    nmac = models.size
+    for k in range(x.size):
+        if x[k] > hi[k]:
+            x[k] = hi[k]
+        elif x[k] < lo[k]:
+            x[k] = lo[k]
+    for i in range(nmac):
+        ed, eq = machines.source(models[i], mac_p[i], x, i)
+        d = x[machines.NS * i + machines.DELTA]
+        dirs[i] = complex(math.sin(d), -math.cos(d))
+        E[i] = complex(ed, eq) * dirs[i]
+    solve_currents(Y, E, sal, sal_c, dirs, I, M, rhs)
+    for i in range(nmac):
+        p = mac_p[i]
+        im = I[i] * dirs[i].conjugate()
+        ed, eq = machines.source(models[i], p, x, i)
+        mpot = p[machines.MPOT]
+        idg, iqg = im.real * mpot, im.imag * mpot
+        vd = ed - p[machines.RA] * idg + p[machines.XQS] * iqg
+        vq = eq - p[machines.RA] * iqg - p[machines.XNET] * idg
+        sig[i, PE] = vd * im.real + vq * im.imag
+        sig[i, QE] = vq * im.real - vd * im.imag
+        sig[i, VT] = math.sqrt(vd * vd + vq * vq)
+        sig[i, ID] = idg
+        sig[i, IQ] = iqg
+        sig[i, EFD] = p[VEX0]
+        sig[i, VEX] = p[VEX0]
+        sig[i, PM] = p[machines.PM0]
+    off_exc, off_pss, off_tg = offsets[0], offsets[1], offsets[2]
+    for k in range(pss_mac.size):
+        i = pss_mac[k]
+        if pss_p[k, pss.TYPE] == 2:
+            u = sig[i, PE] * mac_p[i, machines.MPOT]
+        else:
+            u = x[machines.NS * i + machines.OMEGA]
+        vs[k] = pss.evaluate(pss_p[k], x, dx, off_pss + pss.NS * k, u)
+    for k in range(exc_mac.size):
+        i = exc_mac[k]
+        q = exc_pss[k]
+        v = vs[q] if q >= 0 else 0.0
+        v_vex = vs_hold[q] if (q >= 0 and use_hold) else v
+        efd, vex = exciters.evaluate(exc_p[k], x, dx, off_exc + exciters.NS * k, sig[i, VT],
+                                     v, v_vex)
+        sig[i, EFD] = efd
+        sig[i, VEX] = vex
+    for k in range(tg_mac.size):
+        i = tg_mac[k]
+        sig[i, PM] = governors.evaluate(tg_p[k], x, dx, off_tg + governors.NS * k,
+                                        x[machines.NS * i + machines.OMEGA])
+    for i in range(nmac):
+        p = mac_p[i]
+        mpot = p[machines.MPOT]
+        te = sig[i, PE] * mpot + p[machines.RA] * (sig[i, ID] ** 2 + sig[i, IQ] ** 2)
+        machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
+                       sig[i, PM] + dpm[i])
