@@ -59,16 +59,20 @@ def meshed_case(changes=None):
     return make_case(bus, line, mac, name="meshed")
 
 
+def bus_balance(op):
+    """Generation - load - shunt - flows into the branches at every bus (complex, pu)."""
+    line = op.case.line
+    out = np.zeros(op.V.size, dtype=complex)
+    np.add.at(out, [op.bus_index(n) for n in line.from_bus], op.P_from + 1j * op.Q_from)
+    np.add.at(out, [op.bus_index(n) for n in line.to_bus], op.P_to + 1j * op.Q_to)
+    shunt = op.V ** 2 * (op.G - 1j * op.B)
+    return (op.Pg - op.Pl + 1j * (op.Qg - op.Ql)) - out - shunt
+
+
 def test_power_balance_at_every_bus_from_branch_flows():
     case = meshed_case()
     op = powerflow(case)
-    idx = [op.bus_index(n) for n in case.line.from_bus], [op.bus_index(n) for n in case.line.to_bus]
-    out = np.zeros(5, dtype=complex)
-    np.add.at(out, idx[0], op.P_from + 1j * op.Q_from)
-    np.add.at(out, idx[1], op.P_to + 1j * op.Q_to)
-    shunt = op.V ** 2 * (op.G - 1j * op.B)
-    balance = (op.Pg - op.Pl + 1j * (op.Qg - op.Ql)) - out - shunt
-    assert np.abs(balance).max() < 1e-8
+    assert np.abs(bus_balance(op)).max() < 1e-8
     assert op.losses.real == pytest.approx(np.sum(op.Pg - op.Pl) - np.sum(op.G * op.V ** 2),
                                            abs=1e-8)
     assert op.max_mismatch < 1e-8
@@ -98,14 +102,21 @@ def test_a_solved_bus_matrix_needs_no_iteration():
     bus = op.to_bus_matrix()
     np.testing.assert_allclose(bus[:, 1], op.V)
     np.testing.assert_allclose(bus[:, 2], np.rad2deg(op.theta))
+    np.testing.assert_array_equal(bus[:, 10], [9999, 2, 9999, 9999, 1.5])   # PST: 0 = none
+    np.testing.assert_array_equal(bus[:, 11], [-9999, -1, -9999, -9999, -0.5])
     again = powerflow(op.case.with_table("bus", bus))
     assert again.iterations == 0
     np.testing.assert_array_equal(again.V, op.V)
 
 
-def test_jacobian_matches_finite_differences():
-    case = meshed_case()
-    Y = ybus(case)
+@pytest.mark.parametrize("drop_diagonal", [False, True])
+def test_jacobian_matches_finite_differences(drop_diagonal):
+    Y = ybus(meshed_case())
+    if drop_diagonal:               # a Y given without some diagonal entries
+        Y = Y.tolil()
+        Y[2, 2] = 0
+        Y = Y.tocsr()
+        assert Y[2, 2] == 0 and Y.nnz < ybus(meshed_case()).nnz
     pvpq, pq = np.array([1, 2, 3, 4]), np.array([2, 3])
     rng = np.random.default_rng(1)
     V = rng.uniform(0.9, 1.1, 5)
@@ -231,6 +242,14 @@ def test_matches_pst_loadflow(stem, data_dir):
     for col in ("Pgen_pu", "Qgen_pu", "Pload_pu", "Qload_pu", "G_shunt_pu", "B_shunt_pu"):
         assert np.abs(got[col] - ref[col]).max() < 1e-6, col
     assert op.iterations == pst_iterations
+
+
+@pytest.mark.parametrize("path", sorted((HERE / "data" / "pst").glob("*/*.m.gz")),
+                         ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_every_pst_data_file_balances_at_every_bus(path):
+    op = powerflow(read_pst(path))
+    assert np.abs(bus_balance(op)).max() < 1e-8
+    assert op.losses.real > -1e-10      # branches with r >= 0 and ideal transformers
 
 
 def test_csv_has_the_reference_layout(tmp_path):

@@ -40,6 +40,7 @@ import scipy.sparse.linalg as spla
 from synergrid.case.model import Case
 from synergrid.case.validate import validate
 from synergrid.errors import PowerFlowError
+from synergrid.network.sparselu import StaticLU
 from synergrid.network.ybus import BusIndex, branch_admittances, ybus
 
 SWING, PV, PQ = 1, 2, 3
@@ -146,8 +147,8 @@ class Jacobian:
     """Sparse power-flow Jacobian of one Y-bus for one set of bus types.
 
     Unknowns ``x = [theta[pvpq], V[pq]]``, equations ``[P[pvpq], Q[pq]]``.  The sparsity
-    pattern and its CSC ordering are fixed at construction, so each evaluation is a few
-    vector operations over the nonzeros of Y:
+    pattern, its CSC ordering and its :class:`StaticLU` analysis are fixed at
+    construction, so each evaluation is a few vector operations over the nonzeros of Y:
 
         dS_i/dtheta_k = -j V_i conj(Y_ik V_k)  (+ j V_i conj(I_i) on the diagonal),
         dS_i/d|V_k|   = V_i conj(Y_ik e_k)  (+ conj(I_i) e_i on the diagonal),  e_k = exp(j theta_k).
@@ -174,9 +175,10 @@ class Jacobian:
         self.perm = np.lexsort((rows, cols))          # CSC order: by column, then row
         self.indices = rows[self.perm]
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.size))])
+        self.lu = StaticLU(self.indices, cols[self.perm], self.size)
 
-    def __call__(self, V: np.ndarray, theta: np.ndarray) -> sp.csc_matrix:
-        """The Jacobian at (V, theta), as CSC."""
+    def values(self, V: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """The nonzeros of the Jacobian at (V, theta), in the CSC order of the pattern."""
         unit = np.exp(1j * theta)
         Vc = V * unit
         current = self.Y @ Vc
@@ -188,8 +190,29 @@ class Jacobian:
         b = self.blocks
         values = np.concatenate([d_ang.real[b[0]], d_mag.real[b[1]],
                                  d_ang.imag[b[2]], d_mag.imag[b[3]]])
-        return sp.csc_matrix((values[self.perm], self.indices, self.indptr),
-                             shape=(self.size, self.size))
+        return values[self.perm]
+
+    def __call__(self, V: np.ndarray, theta: np.ndarray) -> sp.csc_matrix:
+        """The Jacobian at (V, theta), as CSC."""
+        return self._matrix(self.values(V, theta))
+
+    def _matrix(self, values: np.ndarray) -> sp.csc_matrix:
+        return sp.csc_matrix((values, self.indices, self.indptr), shape=(self.size, self.size))
+
+    def solve(self, V: np.ndarray, theta: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+        """J(V, theta)^-1 rhs, or ``None`` when J is singular.
+
+        The pattern's :class:`StaticLU` does the work; where it meets a small pivot, SuperLU
+        with partial pivoting takes over for that solve.
+        """
+        values = self.values(V, theta)
+        x = self.lu.solve(values, rhs)
+        if x is None:
+            try:
+                x = spla.splu(self._matrix(values)).solve(rhs)
+            except RuntimeError:         # SuperLU: "Factor is exactly singular"
+                return None
+        return x if np.all(np.isfinite(x)) else None
 
 
 def _with_diagonal(Y: sp.spmatrix) -> sp.csr_matrix:
@@ -316,7 +339,7 @@ def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
             continue
         if iterations >= max_iter:
             raise _not_converged(index, state, S, iterations)
-        step = _newton_step(jac(V, theta), F, index, state, S, iterations)
+        step = _newton_step(jac, V, theta, F, index, state, S, iterations)
         theta[state.pvpq] += step[:state.pvpq.size]
         V[state.pq] += step[state.pvpq.size:]
         iterations += 1
@@ -328,14 +351,11 @@ def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
     return _operating_point(case, index, state, V, theta, S, iterations)
 
 
-def _newton_step(J: sp.csc_matrix, F: np.ndarray, index: BusIndex, state: _State,
-                 S: np.ndarray, iterations: int) -> np.ndarray:
+def _newton_step(jac: Jacobian, V: np.ndarray, theta: np.ndarray, F: np.ndarray,
+                 index: BusIndex, state: _State, S: np.ndarray, iterations: int) -> np.ndarray:
     """Solve J dx = -F; a singular Jacobian is a PowerFlowError."""
-    try:
-        step = spla.splu(J).solve(-F)
-    except RuntimeError:
-        step = np.full(F.shape, np.nan)
-    if not np.all(np.isfinite(step)):
+    step = jac.solve(V, theta, -F)
+    if step is None:
         mis, pos, _ = state.largest(S)
         raise PowerFlowError(
             f"power flow Jacobian is singular at iteration {iterations + 1} "
