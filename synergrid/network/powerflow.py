@@ -257,17 +257,21 @@ class _State:
         self.pvpq = np.flatnonzero(self.types != SWING)
         self.pq = np.flatnonzero(self.types == PQ)
 
-    def mismatch(self, S: np.ndarray) -> tuple[np.ndarray, float]:
-        """Residual vector [dP[pvpq], dQ[pq]] and PST's measure max|dP| + max|dQ|."""
+    def residuals(self, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Computed minus scheduled injection: dP at non-swing buses, dQ at PQ buses."""
         dP = S.real[self.pvpq] - self.P_spec[self.pvpq]
         dQ = S.imag[self.pq] - (self.Qg[self.pq] - self.Ql[self.pq])
+        return dP, dQ
+
+    def mismatch(self, S: np.ndarray) -> tuple[np.ndarray, float]:
+        """Residual vector [dP, dQ] and PST's convergence measure max|dP| + max|dQ|."""
+        dP, dQ = self.residuals(S)
         measure = (np.abs(dP).max() if dP.size else 0.0) + (np.abs(dQ).max() if dQ.size else 0.0)
         return np.concatenate([dP, dQ]), float(measure)
 
     def largest(self, S: np.ndarray) -> tuple[float, int, str]:
-        """The largest single-equation mismatch, its bus position and kind."""
-        dP = np.abs(S.real[self.pvpq] - self.P_spec[self.pvpq])
-        dQ = np.abs(S.imag[self.pq] - (self.Qg[self.pq] - self.Ql[self.pq]))
+        """The largest single-equation mismatch, its bus position and kind (P or Q)."""
+        dP, dQ = (np.abs(r) for r in self.residuals(S))
         mp = dP.max() if dP.size else 0.0
         mq = dQ.max() if dQ.size else 0.0
         if mp >= mq:
@@ -313,9 +317,9 @@ def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
     """Solve the power flow of ``case`` by Newton-Raphson (see the module docstring).
 
     The case is checked with :func:`synergrid.case.validate.validate` first (bus types,
-    a swing bus, every bus connected to one ...).  Raises :class:`PowerFlowError` when the iteration does not converge in ``max_iter``
-    Newton steps (naming the largest mismatch and its bus) or when the Jacobian is
-    singular.
+    a swing bus, every bus connected to one ...).  Raises :class:`PowerFlowError` when
+    the iteration does not converge in ``max_iter`` Newton steps (naming the largest
+    mismatch and its bus) or when the Jacobian is singular.
     """
     validate(case)
     index = BusIndex.of(case)
