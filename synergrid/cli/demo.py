@@ -30,6 +30,6 @@ def run(args: argparse.Namespace) -> int:
         ms = 1e3 * (time.perf_counter() - t0)
         print(f"{name:<12} {len(case.bus):>5} {len(case.mac_con):>8} {op.iterations:>4} "
               f"{op.max_mismatch:>9.1e} {op.V.min():>7.4f} {op.V.max():>7.4f} "
-              f"{op.Pg.sum():>9.4f} {op.Pl.sum():>9.4f} {op.Pg.sum() - op.Pl.sum():>8.4f} "
+              f"{op.Pg.sum():>9.4f} {op.Pl.sum():>9.4f} {op.losses.real:>8.4f} "
               f"{ms:>6.1f}")
     return 0
