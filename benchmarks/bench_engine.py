@@ -11,8 +11,9 @@ Four measurements (issue 3, "Benchmarks"):
    in service at 0.25 s (math.md section 9.1).
 3. ``kundur`` as built (two-axis machines, exciters, governors, PSS), 10 s, the same
    fault, with 64 exciter gains in one batched run, and as 64 separate runs.
-4. JIT compile time: every synergrid figure is the second call in this process; the
-   first call, which compiles (or loads numba's cache), is reported beside it.
+4. JIT compile time: every synergrid figure above is a warm call; the first call in
+   this process, which compiles or loads numba's on-disk cache, is reported beside it;
+   and a fresh interpreter with an empty numba cache times a cold compile.
 
 Run ``python benchmarks/bench_engine.py`` (or ``make bench`` for every benchmark).
 """
@@ -45,6 +46,9 @@ Z_FAULT = 1e-4j
 TARGET_RATIO = 30.0
 TARGET_IEEE50_S = 0.3
 TARGET_BATCH_S = 1.0
+
+#: The accuracy reference of benchmark 1 runs rk4 at the step divided by this.
+REFERENCE_REFINEMENT = 10
 
 
 @dataclass
@@ -257,42 +261,64 @@ def final_status(result: Any) -> str:
 
 # --------------------------------------------------------------------------- the benchmarks
 
-def bench_kundur_vs_andes(dt: float, t_end: float, method: str, repeat: int) -> None:
-    """Benchmark 1: classical two-area system, synergrid against ANDES (GENCLS)."""
+def bench_kundur_vs_andes(dt: float, t_end: float, methods: tuple[str, ...],
+                          repeat: int) -> None:
+    """Benchmark 1: classical two-area system, synergrid against ANDES (GENCLS).
+
+    Besides ANDES, every trajectory is also compared with a reference run (synergrid
+    ``rk4`` at a tenth of the step), which tells the integrators' own error apart from
+    a difference of models.
+    """
     from synergrid import cases
+    from synergrid.dynamics import build
     from synergrid.network import powerflow
+    from synergrid.simulate import simulate
 
     t_import, _ = timed(lambda: require("andes"))
     case = classical(cases.load("kundur"))
     op = powerflow(case)
-    sg = time_synergrid(case, two_area_scenario(t_end, dt), method=method, repeat=repeat)
+    scenario = two_area_scenario(t_end, dt)
+    runs = {m: time_synergrid(case, scenario, method=m, repeat=repeat) for m in methods}
+
     t_setup, ss = timed(lambda: to_andes(case, op, dt=dt, t_end=t_end))
     t_pf, dv = timed(lambda: andes_power_flow(ss, op))
     t_init, _ = timed(ss.TDS.init)
     t_andes, _ = timed(ss.TDS.run)
     if not ss.TDS.converged:
         raise RuntimeError("ANDES time-domain run did not converge")
-    gap = max_angle_difference(synergrid_trajectory(sg.result), andes_trajectory(ss))
-    ratio = t_andes / sg.run
+    andes_run = andes_trajectory(ss)
+    fine = two_area_scenario(t_end, dt / REFERENCE_REFINEMENT)
+    reference = synergrid_trajectory(simulate(build(case, op), fine, method="rk4"))
+
+    rows = [
+        ("ANDES import", seconds(t_import)),
+        ("ANDES build + setup (incl. code generation if stale)", seconds(t_setup)),
+        ("ANDES power flow + TDS init", seconds(t_pf + t_init)),
+        ("ANDES time-domain run (implicit trapezoid)", seconds(t_andes)),
+        ("ANDES angle error against the reference",
+         f"{max_angle_difference(reference, andes_run):.3f} deg"),
+        ("power-flow |V| difference ANDES - synergrid", f"{dv:.1e} pu"),
+    ]
+    for m, sg in runs.items():
+        ours = synergrid_trajectory(sg.result)
+        ratio = t_andes / sg.run
+        rows += [
+            (f"synergrid {m}: power flow + build", seconds(sg.build)),
+            (f"synergrid {m}: first simulate (incl. JIT)", seconds(sg.first)),
+            (f"synergrid {m}: simulate (best of {repeat})", seconds(sg.run)),
+            (f"synergrid {m}: JIT compile / cache load", seconds(sg.compile)),
+            (f"synergrid {m}: angle error against the reference",
+             f"{max_angle_difference(reference, ours):.3f} deg"),
+            (f"speed ratio ANDES / synergrid {m}",
+             f"{ratio:.1f}x (target >= {TARGET_RATIO:g}x: "
+             f"{verdict(ratio, TARGET_RATIO, 'higher')})"),
+            (f"largest relative-angle difference ANDES - synergrid {m}",
+             f"{max_angle_difference(ours, andes_run):.3f} deg (expected < 0.5 deg)"),
+        ]
     print_table(f"kundur, classical machines, constant-Z loads: {t_end:g} s, fixed step "
                 f"{dt:g} s, fault at bus {FAULT_BUS} {T_FAULT:g}-{T_CLEAR:g} s, "
-                f"trip {TRIPPED_LINE[0]}-{TRIPPED_LINE[1]}", [
-                    ("ANDES import", seconds(t_import)),
-                    ("ANDES build + setup (incl. code generation if stale)",
-                     seconds(t_setup)),
-                    ("ANDES power flow + TDS init", seconds(t_pf + t_init)),
-                    ("ANDES time-domain run (implicit trapezoid)", seconds(t_andes)),
-                    ("synergrid power flow + build", seconds(sg.build)),
-                    (f"synergrid first simulate (method={method}, incl. JIT)", seconds(sg.first)),
-                    (f"synergrid simulate (best of {repeat})", seconds(sg.run)),
-                    ("synergrid JIT compile / cache load", seconds(sg.compile)),
-                    ("speed ratio ANDES / synergrid",
-                     f"{ratio:.1f}x (target >= {TARGET_RATIO:g}x: "
-                     f"{verdict(ratio, TARGET_RATIO, 'higher')})"),
-                    ("largest relative-angle difference",
-                     f"{gap:.3f} deg (expected < 0.5 deg)"),
-                    ("power-flow |V| difference ANDES - synergrid", f"{dv:.1e} pu"),
-                ])
+                f"trip {TRIPPED_LINE[0]}-{TRIPPED_LINE[1]}; reference: synergrid rk4 at "
+                f"step {dt / REFERENCE_REFINEMENT:g} s", rows)
 
 
 def bench_ieee50(dt: float, t_end: float, method: str, repeat: int) -> None:
@@ -346,24 +372,73 @@ def bench_batch(n: int, dt: float, t_end: float, method: str, repeat: int) -> No
                 ])
 
 
+def jit_probe(method: str) -> None:
+    """Print, as one JSON line, the wall times of a first and a second ``kundur`` run.
+
+    Run by :func:`bench_cold_jit` in a fresh interpreter whose numba cache is empty, so
+    that the first call compiles every kernel it needs.
+    """
+    import json
+
+    from synergrid import cases
+
+    sg = time_synergrid(cases.load("kundur"), two_area_scenario(10.0, 0.01), method=method,
+                        repeat=1)
+    print(json.dumps({"build": sg.build, "first": sg.first, "second": sg.run}))
+
+
+def bench_cold_jit(method: str) -> None:
+    """Benchmark 4: JIT compile time from an empty numba cache, in a fresh interpreter."""
+    import json
+    import os
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        t_total, done = timed(lambda: subprocess.run(
+            [sys.executable, __file__, "--jit-probe", "--method", method], env=env,
+            capture_output=True, text=True, timeout=600))
+    if done.returncode != 0:
+        raise RuntimeError(f"the JIT probe failed:\n{done.stderr}")
+    probe = json.loads(done.stdout.strip().splitlines()[-1])
+    print_table(f"JIT compile from an empty numba cache (fresh interpreter, kundur 10 s, "
+                f"method={method})", [
+                    ("first simulate (compiles)", seconds(probe["first"])),
+                    ("second simulate", seconds(probe["second"])),
+                    ("JIT compile", seconds(probe["first"] - probe["second"])),
+                    ("power flow + build in that process (incl. its JIT)",
+                     seconds(probe["build"])),
+                    ("whole process (imports included)", seconds(t_total)),
+                ])
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the engine benchmarks; a part whose peer is missing prints a ``skipped:`` line."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--dt", type=float, default=0.01, help="fixed time step in s (default 0.01)")
     p.add_argument("--method", default="pst", choices=("pst", "rk4", "heun"),
                    help="synergrid integrator (default pst: Euler predictor, trapezoidal "
-                        "corrector, second order like ANDES's implicit trapezoid)")
+                        "corrector); the ANDES comparison also runs rk4")
     p.add_argument("--repeat", type=int, default=3, help="synergrid timings: best of N")
     p.add_argument("--batch", type=int, default=64, help="batch size of benchmark 3")
+    p.add_argument("--no-cold-jit", action="store_true",
+                   help="skip benchmark 4 (compiling from an empty numba cache)")
+    p.add_argument("--jit-probe", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.jit_probe:
+        jit_probe(args.method)
+        return 0
 
     parts = [
-        ("kundur vs ANDES", lambda: bench_kundur_vs_andes(args.dt, 20.0, args.method,
-                                                           args.repeat)),
+        ("kundur vs ANDES", lambda: bench_kundur_vs_andes(
+            args.dt, 20.0, tuple(dict.fromkeys((args.method, "rk4"))), args.repeat)),
         ("ieee50", lambda: bench_ieee50(args.dt, 10.0, args.method, args.repeat)),
         ("kundur batch", lambda: bench_batch(args.batch, args.dt, 10.0, args.method,
                                              args.repeat)),
     ]
+    if not args.no_cold_jit:
+        parts.append(("cold JIT", lambda: bench_cold_jit(args.method)))
     for name, part in parts:
         try:
             part()

@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_engine import T_CLEAR, T_FAULT, time_synergrid, two_area_scenario  # noqa: E402
+from bench_engine import (T_CLEAR, T_FAULT, final_status, time_synergrid,  # noqa: E402
+                          two_area_scenario)
 from common import Skip, print_table, require, seconds, timed  # noqa: E402
 
 #: Fault admittance TOPS adds to the faulted bus's diagonal (pu on its 900 MVA base).
@@ -92,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
                     (f"synergrid simulate (best of {args.repeat})", seconds(sg.run)),
                     ("synergrid largest relative-angle swing",
                      f"{np.max(np.abs(rel)):.1f} deg"),
+                    ("synergrid outcome", final_status(sg.result)),
                     ("speed ratio TOPS / synergrid", f"{t_tops / sg.run:.1f}x"),
                 ])
     return 0
