@@ -30,8 +30,10 @@ PE, QE, VT, EFD, VEX, PM, ID, IQ = range(8)
 NSIG = 8
 
 #: Tables of devices the engine does not model yet (issue 4); ``ignore=`` skips them.
+#: (PST's load-modulation tables ``lmod_con``/``rlmod_con`` are inert without a user
+#: modulation signal, in PST as here, and are not listed.)
 UNSUPPORTED = ("svc_con", "shc_con", "ind_con", "mld_con", "svcm_ctrl", "tcsc_con", "dcsp_con",
-               "dcl_con", "dcc_con", "igen_con", "lmod_con", "rlmod_con")
+               "dcl_con", "dcc_con", "igen_con")
 
 _TABLES = {"mac_con": "mac", "exc_con": "exc", "pss_con": "pss", "tg_con": "tg"}
 _BATCH = {"mac_con": machines.BATCH_COLUMNS, "exc_con": exciters.BATCH_COLUMNS,
