@@ -29,8 +29,6 @@ psi_kd, psi_kq); states a model does not use keep a zero rate.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -290,9 +288,3 @@ def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
         dx[o + EDP] = (-edp - (p[XQ] - p[XQP]) / k13 * k15 * (edp - psikq)
                        - (p[XQ] - p[XQP]) * k14 * Iq) / p[TQOP]
         dx[o + PSIKQ] = (edp - psikq - k13 * Iq) / p[TQOPP]
-
-
-@njit(cache=True)
-def frame(delta: float) -> tuple[float, float]:
-    """(cos, sin) of delta - pi/2: the system-frame direction of the machine's d axis."""
-    return math.sin(delta), -math.cos(delta)

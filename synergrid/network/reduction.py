@@ -29,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 
@@ -171,8 +172,8 @@ def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
                           R=np.ascontiguousarray(Rall[:nbus]), grounded=g)
 
 
-def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int):
-    import scipy.sparse as sp
+def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int) -> sp.csc_matrix:
+    """The (n_rows x n_cols) matrix with ``values[j]`` at (``rows[j]``, j)."""
     return sp.csc_matrix((values, (rows, np.arange(n_cols))), shape=(n_rows, n_cols))
 
 

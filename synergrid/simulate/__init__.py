@@ -67,7 +67,7 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
         system = build(system_or_case, pst_compat=bool(pst_compat), params=params, ignore=ignore)
     case = system.case
     if scenario is None:
-        scenario = (scenario_from_sw_con(case) if case.has("sw_con") and t_end is None
+        scenario = (scenario_from_sw_con(case) if case.has("sw_con")
                     else Scenario(t_end=t_end or 10.0, dt=dt or 0.01))
     if dt is not None:
         scenario = scenario.with_dt(dt)
@@ -88,7 +88,7 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
     nbus = len(case.bus)
     steps = [pst_steps(s.t0, s.t1, s.dt_requested) for s in segments]
     nt = sum(n for _, n in steps) + 1
-    dpm = _pm_offsets(scenario, case, segments, B, nmac)
+    dpm = _pm_offsets(scenario, case, segments, nmac)
     nets = [system.network(s.topology, g) for s, g in zip(segments, _pst_ghosts(segments))]
     out_m = np.full((nt, B, nmac, N_OUT), np.nan)
     out_v = np.full((nt, B, nbus), np.nan + 0j)
@@ -154,7 +154,7 @@ def _pst_ghosts(segments) -> list[tuple[tuple[int, int], ...]]:
     return out
 
 
-def _pm_offsets(scenario: Scenario, case, segments, B: int, nmac: int) -> list[np.ndarray]:
+def _pm_offsets(scenario: Scenario, case, segments, nmac: int) -> list[np.ndarray]:
     """Cumulative mechanical-power steps (machine base) in force in each segment."""
     steps = scenario.pm_steps(case)
     out = []
@@ -170,7 +170,7 @@ def _pm_offsets(scenario: Scenario, case, segments, B: int, nmac: int) -> list[n
 def _progress(progress: bool | None, nt: int, B: int, nmac: int):
     """A tqdm bar on stderr when asked, or for long runs on a terminal."""
     if progress is None:
-        progress = sys.stderr.isatty() and nt * B * (nmac + 4) * 2e-7 > PROGRESS_AFTER
+        progress = sys.stderr.isatty() and nt * B * (nmac + 4) * 4e-7 > PROGRESS_AFTER
     if not progress:
         return None
     from tqdm import tqdm
