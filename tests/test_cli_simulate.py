@@ -119,9 +119,9 @@ def test_pst_file_end_to_end_follows_pst_time_grid(tmp_path, capsys):
     assert "three-phase fault" in out and "[0] completed" in out
     t = np.loadtxt(csv, delimiter=",", skiprows=1, usecols=0)
     ref = PST_REF / "twoarea_tra_smpexc.csv.gz"
-    if not ref.exists():
-        pytest.skip("PST reference trajectory not in tests/data/pst_ref")
     with gzip.open(ref, "rt") as fh:
-        t_ref = np.loadtxt(fh, delimiter=",", skiprows=1, usecols=0)
+        header = fh.readline().strip()
+        t_ref = np.loadtxt(fh, delimiter=",", usecols=0)
+    assert csv.read_text().splitlines()[0] == header
     assert t.shape == t_ref.shape
     np.testing.assert_allclose(t, t_ref, atol=1e-9)

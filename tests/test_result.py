@@ -116,12 +116,17 @@ def reference_result() -> Result:
 
 @pytest.mark.parametrize("stem", sorted(PST_HEADERS))
 def test_csv_header_is_the_pst_reference_header(stem, tmp_path):
-    res = layout_result(*PST_LAYOUTS[stem])
+    machines, exciters, nbus, extras = PST_LAYOUTS[stem]
+    res = layout_result(machines, exciters, nbus, extras)
     for b in range(res.batch_size):
-        assert res.csv_header(b) == PST_HEADERS[stem]
+        assert res.csv_header(b, extras=True) == PST_HEADERS[stem]
     out = tmp_path / "x.csv"
-    res.to_csv(out, batch=1)
+    res.to_csv(out, batch=1, extras=True)
     assert out.read_text().splitlines()[0] == PST_HEADERS[stem]
+    # the standard columns alone are the header of PST's older reference files
+    with_pm = layout_result(machines, exciters, nbus, {"Pm": None})
+    assert with_pm.csv_header() == ",".join(
+        c for c in PST_HEADERS[stem].split(",") if not c.startswith(("Pm_", "pss_out_", "B_svc_")))
 
 
 def test_csv_rows_are_written_as_pst_writes_them(tmp_path):

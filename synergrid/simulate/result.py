@@ -190,10 +190,12 @@ class Result:
         )
 
     # ------------------------------------------------------------------ export
-    def columns(self, batch: int = 0, buses: bool = False) -> list[tuple[str, np.ndarray]]:
+    def columns(self, batch: int = 0, buses: bool = False,
+                extras: bool = False) -> list[tuple[str, np.ndarray]]:
         """``(name, values over t)`` in PST's CSV order: delta, omega, Efd, vex (machines with
-        an exciter only), Vt, Pe, Qe per machine number, then the ``extra`` signals, then
-        (with ``buses``) ``V_<bus>`` and ``theta_<bus>``."""
+        an exciter only), Vt, Pe, Qe per machine number; then (with ``extras``) the
+        ``extra`` signals as ``<name>_<device number>``, as PST's newer reference files append
+        ``Pm_<n>``; then (with ``buses``) ``V_<bus>`` and ``theta_<bus>``."""
         b = self._batch(batch)
         exc = self.exciter_mask
         cols: list[tuple[str, np.ndarray]] = []
@@ -203,38 +205,40 @@ class Result:
                 if name in ("Efd", "vex") and not exc[k]:
                     continue
                 cols.append((f"{name}_{n}", arr[:, k]))
-        for name, arr in self.extra.items():
-            for k, n in enumerate(self.extra_numbers[name]):
-                cols.append((f"{name}_{n}", arr[:, b, k]))
+        if extras:
+            for name, arr in self.extra.items():
+                cols.extend((f"{name}_{n}", arr[:, b, k])
+                            for k, n in enumerate(self.extra_numbers[name]))
         if buses:
             for name in BUS_SIGNALS:
                 arr = getattr(self, name)[:, b]
                 cols.extend((f"{name}_{n}", arr[:, k]) for k, n in enumerate(self.bus_numbers))
         return cols
 
-    def csv_header(self, batch: int = 0, buses: bool = False) -> str:
+    def csv_header(self, batch: int = 0, buses: bool = False, extras: bool = False) -> str:
         """The CSV header line ``to_csv`` writes (without newline)."""
-        return ",".join(["t"] + [name for name, _ in self.columns(batch, buses)])
+        return ",".join(["t"] + [name for name, _ in self.columns(batch, buses, extras)])
 
-    def to_csv(self, path: str | Path, batch: int = 0, buses: bool = False,
+    def to_csv(self, path: str | Path, batch: int = 0, buses: bool = False, extras: bool = False,
                float_format: str = "%.10g") -> None:
         """Write batch element ``batch`` as CSV with the column names of PST's references
-        (``t, delta_<n>, omega_<n>, Efd_<n>, vex_<n>, Vt_<n>, Pe_<n>, Qe_<n>``, then extras)."""
-        cols = self.columns(batch, buses)
+        (``t, delta_<n>, omega_<n>, Efd_<n>, vex_<n>, Vt_<n>, Pe_<n>, Qe_<n>``; options as in
+        :meth:`columns`), numbers with 10 significant digits as PST's files have them."""
+        cols = self.columns(batch, buses, extras)
         data = np.column_stack([self.t] + [v for _, v in cols])
         try:
             np.savetxt(path, data, delimiter=",", fmt=float_format, comments="",
-                       header=self.csv_header(batch, buses))
+                       header=self.csv_header(batch, buses, extras))
         except OSError as exc:
             raise SimulationError(f"cannot write {path}: {exc.strerror or exc}") from None
 
-    def to_pandas(self, batch: int = 0, buses: bool = False):
-        """Batch element ``batch`` as a pandas DataFrame indexed by ``t`` (CSV columns)."""
+    def to_pandas(self, batch: int = 0, buses: bool = False, extras: bool = False):
+        """Batch element ``batch`` as a pandas DataFrame indexed by ``t`` (the CSV columns)."""
         try:
             import pandas as pd
         except ImportError:
             raise SimulationError("Result.to_pandas needs pandas: pip install 'synergrid[pandas]'") from None
-        cols = self.columns(batch, buses)
+        cols = self.columns(batch, buses, extras)
         frame = pd.DataFrame({name: values for name, values in cols},
                              index=pd.Index(self.t, name="t"))
         frame.attrs["units"] = dict(self.units)
