@@ -105,8 +105,8 @@ class System:
 
     def static(self) -> tuple:
         """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
-        return (self.models, self.mac_exc, self.mac_tg, self.exc_mac, self.exc_pss,
-                self.pss_mac, self.tg_mac, self.offsets, self.salient)
+        return (self.models, self.exc_mac, self.exc_pss, self.pss_mac, self.tg_mac,
+                self.offsets, self.salient)
 
     def state_names(self) -> list[str]:
         """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``."""
@@ -207,7 +207,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     source_y = 1.0 / ((ra + 1j * xnet) * mp[0, :, machines.MPOT])
     load = _load_admittance(case, op, bus_pos, pst_compat)
     c = (mp[..., machines.XQS] - mp[..., machines.XNET]) * mp[..., machines.MPOT]
-    salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0) & ~ib)
+    salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0))
     mp_vex = np.concatenate([mp, vex0[..., None]], axis=2)
     return System(
         case=case, op=op, pst_compat=pst_compat, models=model.astype(np.int64),
@@ -366,7 +366,7 @@ def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
     ``vs_hold`` to their field voltage instead (PST's ordering at the first stage of a
     step, pst_compat).  ``E`` receives the effective source emfs (for bus voltages).
     """
-    models, mac_exc, mac_tg, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal = S
+    models, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal = S
     nmac = models.size
     for k in range(x.size):
         if x[k] > hi[k]:

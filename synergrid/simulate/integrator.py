@@ -87,7 +87,7 @@ def _pst_final_efd(S: tuple, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
                    out_m: np.ndarray) -> None:
     """PST's reported E_fd in its last row: the corrected state where E_fd is a state,
     else the value of the previous row (PST's corrector overwrites the algebraic E_fd)."""
-    exc_mac, off_exc = S[3], S[7][0]
+    exc_mac, off_exc = S[1], S[5][0]
     for q in range(exc_mac.size):
         i = exc_mac[q]
         p = exc_p[q]
@@ -119,8 +119,8 @@ def run_segment(method: int, S: tuple, mac_p: np.ndarray, exc_p: np.ndarray,
     """
     B, nx = x.shape
     nmac = S[0].size
-    npss = S[5].size
-    s = S[8].size
+    npss = S[3].size
+    s = S[6].size
     d1 = np.empty(nx)
     d2 = np.empty(nx)
     d3 = np.empty(nx)
