@@ -151,20 +151,6 @@ def _where(case, i: int) -> str:
     return f"machine {int(case.mac_con.number[i])} (mac_con row {i + 1}{src})"
 
 
-def machine_injections(case, op, pst_compat: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Load-flow P and Q (system base) of each machine: its bus generation times its fractions.
-
-    PST's rule: fractions 0 and 0 mean the whole bus generation (mac_indx).
-    """
-    mac = case.mac_con
-    pf, qf = mac.p_frac.copy(), mac.q_frac.copy()
-    both0 = (pf == 0) & (qf == 0)
-    pf[both0] = 1.0
-    qf[both0] = 1.0
-    bus = op.index.positions(mac.bus, case=case, table="mac_con")
-    return op.Pg[bus] * pf, op.Qg[bus] * qf
-
-
 def init_machines(case, op, models: np.ndarray, p: np.ndarray,
                   pst_compat: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Initial machine states (B, nmac, NS) and field voltages (B, nmac) from the power flow.
@@ -176,7 +162,7 @@ def init_machines(case, op, models: np.ndarray, p: np.ndarray,
     mac = case.mac_con
     bus = op.index.positions(mac.bus, case=case, table="mac_con")
     V = op.V[bus] * np.exp(1j * op.theta[bus])
-    P, Q = machine_injections(case, op, pst_compat)
+    P, Q = op.P_mach, op.Q_mach         # bus generation x fractions (PST's 0-0 rule)
     mpot = p[..., MPOT]
     Ig = np.conj((P + 1j * Q) / V) * mpot                      # machine base, system frame
     ra, xd, xdp, xq = p[..., RA], p[..., XD], p[..., XDP], p[..., XQ]

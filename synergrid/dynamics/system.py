@@ -181,8 +181,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     ep = exciters.exciter_parameters(case, over["exc_con"], B, pst_compat)
     xe = exciters.init_exciters(case, ep, vex0[:, exc_mac], vt0[:, exc_mac], pst_compat)
     pp = pss.pss_parameters(case, over["pss_con"], B)
-    p_load_flow, _ = machines.machine_injections(case, op, pst_compat)
-    pe0 = p_load_flow[None, :] * mp[..., machines.MPOT]
+    pe0 = op.P_mach[None, :] * mp[..., machines.MPOT]
     u0 = np.where(pp[..., pss.TYPE] == 2, pe0[:, pss_mac], 1.0)
     xp = pss.init_pss(pp, u0)
     tp = governors.governor_parameters(case, over["tg_con"], B)
@@ -283,9 +282,8 @@ def _load_admittance(case, op, bus_pos: np.ndarray, pst_compat: bool) -> np.ndar
     nbus = op.V.size
     share_p = np.zeros(nbus)
     share_q = np.zeros(nbus)
-    P, Q = machines.machine_injections(case, op, pst_compat)
-    np.add.at(share_p, bus_pos, P)
-    np.add.at(share_q, bus_pos, Q)
+    np.add.at(share_p, bus_pos, op.P_mach)
+    np.add.at(share_q, bus_pos, op.Q_mach)
     has_mac = np.zeros(nbus, dtype=bool)
     has_mac[bus_pos] = True
     if pst_compat:
