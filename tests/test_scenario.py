@@ -505,3 +505,24 @@ def test_a_binary_file_is_a_clear_error(tmp_path):
     path.write_bytes(gzip.compress(b"t_end = 1\n"))
     with pytest.raises(SimulationError, match="s.toml: not a text"):
         load_scenario(path)
+
+
+def test_topology_is_a_canonical_hashable_key():
+    a = Topology(lines_out={3, 1}, bus_faults=((5, 0), (2, 0.1j)), load_steps=((4, 0.5), (2, 1j)))
+    b = Topology(lines_out=frozenset([1, 3]), bus_faults=((2, 0.1j), (5, 0j)),
+                 load_steps=((2, 1j), (4, 0.5 + 0j)))
+    assert a == b and hash(a) == hash(b) and {a: 1}[b] == 1
+    assert Topology(load_steps=((2, 0j),)) == Topology()  # a cancelled load step is no change
+    stub = Topology(stub_faults=((7, 3, 0),), lines_out={2})
+    assert stub.lines_disconnected() == {2, 7} and stub.faulted
+    with pytest.raises(SimulationError, match="bus fault at bus 2 given twice"):
+        Topology(bus_faults=((2, 0), (2, 0.1j)))
+    with pytest.raises(SimulationError, match="line row 7 is both out of service and carrying"):
+        Topology(stub_faults=((7, 3, 0),), lines_out={7})
+
+
+def test_a_load_step_undone_returns_to_the_prefault_key():
+    case = make_case([1, 2], [(1, 2)])
+    sc = Scenario(t_end=1, events=(Event(0.2, "load_step", bus=2, value=[0.5, 0.2]),
+                                   Event(0.6, "load_step", bus=2, value=[-0.5, -0.2])))
+    assert [s.topology.is_intact for s in sc.segments(case)] == [True, False, True]

@@ -44,11 +44,12 @@ class Topology:
 
     def __post_init__(self) -> None:
         lines_out = frozenset(int(r) for r in self.lines_out)
-        bus_faults = tuple(sorted((int(b), complex(z)) for b, z in self.bus_faults))
+        bus_faults = tuple(sorted(((int(b), complex(z)) for b, z in self.bus_faults),
+                                  key=lambda f: f[0]))
         stub_faults = tuple(sorted(((int(r), int(b), complex(z)) for r, b, z in self.stub_faults),
-                                   key=lambda s: s[:2]))
-        load_steps = tuple(sorted((int(b), complex(s)) for b, s in self.load_steps
-                                  if complex(s) != 0))
+                                   key=lambda f: f[:2]))
+        load_steps = tuple(sorted(((int(b), complex(s)) for b, s in self.load_steps
+                                   if complex(s) != 0), key=lambda f: f[0]))
         _no_repeats("bus fault at bus", [b for b, _ in bus_faults])
         _no_repeats("stub fault on line row", [r for r, _, _ in stub_faults])
         _no_repeats("load step at bus", [b for b, _ in load_steps])
