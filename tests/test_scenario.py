@@ -526,3 +526,17 @@ def test_a_load_step_undone_returns_to_the_prefault_key():
     sc = Scenario(t_end=1, events=(Event(0.2, "load_step", bus=2, value=[0.5, 0.2]),
                                    Event(0.6, "load_step", bus=2, value=[-0.5, -0.2])))
     assert [s.topology.is_intact for s in sc.segments(case)] == [True, False, True]
+
+
+def test_uniform_steps_never_exceed_the_requested_step():
+    from synergrid.simulate.scenario import uniform_steps
+
+    # (0.24 - 0.19)/0.01 = 4.999999999999999: PST's rule takes 4 steps of 0.0125 s.
+    assert pst_steps(0.19, 0.24, 0.01)[1] == 4
+    h, n = uniform_steps(0.19, 0.24, 0.01)
+    assert n == 5 and h == pytest.approx(0.01, rel=1e-12)
+    for t0, t1, dt in [(0.0, 0.1, 0.01), (0.1, 0.15, 0.005), (0.0, 1.0, 0.3), (0.2, 0.5, 0.005556),
+                         (0.19, 0.24, 0.01)]:
+        h, n = uniform_steps(t0, t1, dt)
+        assert h <= dt * (1 + 1e-9) and n * h == pytest.approx(t1 - t0, rel=1e-12)
+        assert (n - 1) * dt < (t1 - t0) * (1 - 1e-12)  # the fewest such steps

@@ -11,7 +11,7 @@ from synergrid import cases
 from synergrid.case import read_pst
 from synergrid.dynamics import build, machines
 from synergrid.errors import SimulationError
-from synergrid.simulate import Event, Scenario, pst_steps, simulate
+from synergrid.simulate import Event, Scenario, pst_steps, simulate, uniform_steps
 
 D2ATRA = Path(__file__).resolve().parent / "data" / "pst" / "pstess_data" / "d2atra.m.gz"
 
@@ -29,13 +29,14 @@ def test_default_scenarios_and_overrides():
     np.testing.assert_allclose(flat.t, np.linspace(0, 1, 21), atol=1e-12)
 
 
-def test_time_grid_is_pst_step_rule_on_each_segment():
+@pytest.mark.parametrize("method, rule", [("pst", pst_steps), ("rk4", uniform_steps)])
+def test_time_grid_follows_the_step_rule_of_the_method_on_each_segment(method, rule):
     sc = Scenario(t_end=0.5, dt=0.01, events=(Event(0.1, "fault", bus=3),
                                               Event(0.15, "clear_fault", bus=3)))
-    r = simulate(cases.load("kundur"), sc, method="rk4")
+    r = simulate(cases.load("kundur"), sc, method=method)
     expect = [0.0]
     for t0, t1 in ((0.0, 0.1), (0.1, 0.15), (0.15, 0.5)):
-        h, n = pst_steps(t0, t1, 0.01)
+        h, n = rule(t0, t1, 0.01)
         expect += list(t0 + h * np.arange(1, n + 1))
     np.testing.assert_allclose(r.t, expect, atol=1e-12)
     assert 0.1 in r.t and 0.15 in r.t

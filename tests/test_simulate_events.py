@@ -103,7 +103,7 @@ def test_pm_step_without_governor_ramps_the_speed_as_dp_over_2h():
     r = simulate(case, sc, method="heun")
     k = at(r, t_step)
     assert np.max(np.abs(r.omega[: k + 1, 0] - 1)) < 1e-11
-    h = r.t[k + 1] - r.t[k]          # PST's step rule: 0.1 s / fix(0.1/0.001) = 0.00101 s
+    h = r.t[k + 1] - r.t[k]
     # First step: delta has not moved, so the whole power step accelerates the rotor.
     assert r.omega[k + 1, 0, 1] - 1 == pytest.approx(dp / (2 * H) * h, rel=1e-7)
     early = slice(k + 1, k + 11)                                  # the next 10 ms
@@ -111,7 +111,9 @@ def test_pm_step_without_governor_ramps_the_speed_as_dp_over_2h():
     np.testing.assert_allclose(slope, dp / (2 * H), rtol=2e-3)
     # PST's scheme already applies the step in the corrector of the step ending at t_step.
     p = simulate(case, sc, method="pst")
-    h_before = r.t[k] - r.t[k - 1]
+    k = at(p, t_step)
+    h_before = p.t[k] - p.t[k - 1]
+    h = p.t[k + 1] - p.t[k]          # PST's step rule: 0.1 s / fix(0.1/0.001) = 0.00101 s
     assert p.omega[k, 0, 1] - 1 == pytest.approx(dp / (2 * H) * h_before / 2, rel=1e-7)
     assert p.omega[k + 1, 0, 1] - 1 == pytest.approx(dp / (2 * H) * (h + h_before / 2), rel=1e-4)
 

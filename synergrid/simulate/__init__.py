@@ -4,7 +4,8 @@
 on a timeline, :mod:`synergrid.simulate.scenario`) for every parameter set of a
 :class:`~synergrid.dynamics.System` at once and returns a
 :class:`~synergrid.simulate.result.Result`.  The time grid follows PST's step rule on every
-segment between events (``pst_steps``), so events are hit exactly by every method.
+segment between events (``pst_steps`` for ``pst``, ``uniform_steps`` for the others), so
+events are hit exactly by every method.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ from synergrid.simulate.integrator import (DIVERGED, LOST_SYNCHRONISM, METHODS, 
                                            run_segment)
 from synergrid.simulate.result import STATUS_KINDS, Result, Status
 from synergrid.simulate.scenario import (Event, Scenario, Segment, dump_scenario, load_scenario,
-                                         pst_steps, scenario_from_sw_con)
+                                         pst_steps, scenario_from_sw_con, uniform_steps)
 
 __all__ = ["simulate", "Scenario", "Event", "Segment", "Result", "Status", "STATUS_KINDS",
-           "pst_steps", "scenario_from_sw_con", "load_scenario", "dump_scenario"]
+           "pst_steps", "uniform_steps", "scenario_from_sw_con", "load_scenario", "dump_scenario"]
 
 #: Steps per compiled call; long segments are cut into chunks so a progress bar can move.
 CHUNK = 400
@@ -86,7 +87,8 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
     B = system.batch_size
     npss = system.pss_mac.size
     nbus = len(case.bus)
-    steps = [pst_steps(s.t0, s.t1, s.dt_requested) for s in segments]
+    rule = pst_steps if method == METHODS["pst"] else uniform_steps
+    steps = [rule(s.t0, s.t1, s.dt_requested) for s in segments]
     nt = sum(n for _, n in steps) + 1
     dpm = _pm_offsets(scenario, case, segments, nmac)
     nets = [system.network(s.topology, g) for s, g in zip(segments, _pst_ghosts(segments))]

@@ -366,6 +366,19 @@ def pst_steps(t0: float, t1: float, dt_requested: float) -> tuple[float, int]:
     return span / n, n
 
 
+def uniform_steps(t0: float, t1: float, dt_requested: float) -> tuple[float, int]:
+    """The fewest equal steps of at most ``dt_requested`` that span ``[t0, t1]`` exactly.
+
+    The rule for ``rk4`` and ``heun``: unlike :func:`pst_steps` it never stretches the step
+    when ``(t1 - t0)/dt`` falls a rounding error short of a whole number ((0.24 - 0.19)/0.01
+    gives 5 steps of 0.01 s, not 4 of 0.0125 s).
+    """
+    pst_steps(t0, t1, dt_requested)  # same argument checks
+    ratio = (t1 - t0) / dt_requested
+    n = max(1, math.ceil(ratio - 1e-9 * max(ratio, 1.0)))
+    return (t1 - t0) / n, n
+
+
 def scenario_from_sw_con(case) -> Scenario:
     """The scenario PST's ``s_simu`` runs for the case's ``sw_con`` matrix.
 
