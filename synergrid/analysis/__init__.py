@@ -1,0 +1,13 @@
+"""Performance indices and metrics computed from simulation Results.
+
+:mod:`synergrid.analysis.objectives` holds the dissertation's objective functions J
+(math.md section 7), each scoring every batch element of a Result at once.
+"""
+
+from synergrid.analysis.objectives import (ISE_WEIGHTS, ITAE_WEIGHTS, PENALTY, SVC_WEIGHT, T_FINAL,
+                                           angle_deviation, infinite_buses, integrate, ise, itae,
+                                           penalise, tie_line_ise, tie_line_power)
+
+__all__ = ["ise", "itae", "tie_line_power", "tie_line_ise", "angle_deviation", "infinite_buses",
+           "integrate", "penalise", "ISE_WEIGHTS", "ITAE_WEIGHTS", "SVC_WEIGHT", "T_FINAL",
+           "PENALTY"]
