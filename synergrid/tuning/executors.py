@@ -1,0 +1,182 @@
+"""Where a swarm is evaluated: in this process, in local processes, or on a Dask cluster.
+
+An objective maps an (n, p) array of parameter vectors to n costs.  An executor splits
+that work into tasks and puts the answers back together in row order:
+
+* the rows are cut into ``chunks`` contiguous blocks (one batched simulation each), and
+* an objective that is a weighted sum of parts (several scenarios or operating points,
+  :class:`~synergrid.tuning.objective.SumObjective`) is split into one task per part
+  and block, so that the scenarios run side by side.
+
+Every batch element of a simulation is independent of the others, so the result does
+not depend on how the rows were grouped: serial, process and Dask evaluation give the
+same numbers.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable
+
+import numpy as np
+
+from synergrid.tuning.errors import TuningError
+
+
+class Executor:
+    """Evaluates objectives on (n, p) arrays; subclasses decide where the tasks run."""
+
+    #: Number of row blocks a swarm is cut into (1 = the whole swarm in one call).
+    chunks: int = 1
+
+    def evaluate(self, objective: Callable, X: np.ndarray) -> np.ndarray:
+        """The (n,) costs of the rows of ``X``, split over parts and row blocks."""
+        X = np.asarray(X, dtype=float)
+        parts = getattr(objective, "parts", None) or ((1.0, objective),)
+        blocks = [b for b in np.array_split(np.arange(X.shape[0]), max(1, self.chunks)) if b.size]
+        tasks = [(fn, X[rows]) for _, fn in parts for rows in blocks]
+        answers = self.run(tasks)
+        total = np.zeros(X.shape[0])
+        k = 0
+        for weight, _ in parts:
+            for rows in blocks:
+                total[rows] += weight * _costs(answers[k], rows.size)
+                k += 1
+        return total
+
+    def run(self, tasks: list[tuple[Callable, np.ndarray]]) -> list:
+        """``[fn(X) for fn, X in tasks]``, in order."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release workers (nothing to do for the serial executor)."""
+
+    def __enter__(self) -> "Executor":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def describe(self) -> str:
+        return type(self).__name__
+
+
+class SerialExecutor(Executor):
+    """Everything in this process: one call per part on the whole swarm."""
+
+    def __init__(self, chunks: int = 1):
+        self.chunks = _positive(chunks, "chunks")
+
+    def run(self, tasks):
+        return [fn(X) for fn, X in tasks]
+
+    def describe(self) -> str:
+        return "serial"
+
+
+class ProcessExecutor(Executor):
+    """A local process pool (``concurrent.futures``); the objective must be picklable.
+
+    The swarm is cut into ``chunks`` blocks (default: one per worker).
+    """
+
+    def __init__(self, workers: int | None = None, chunks: int | None = None):
+        self.workers = _positive(workers or os.cpu_count() or 1, "workers")
+        self.chunks = _positive(chunks or self.workers, "chunks")
+        self._pool: ProcessPoolExecutor | None = None
+
+    def run(self, tasks):
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        futures = [self._pool.submit(fn, X) for fn, X in tasks]
+        return [f.result() for f in futures]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def describe(self) -> str:
+        return f"{self.workers} local processes"
+
+
+class DaskExecutor(Executor):
+    """A Dask cluster through ``distributed.Client``.
+
+    With no ``address`` a ``LocalCluster`` is started on 127.0.0.1 with ``workers``
+    workers (``processes=False`` keeps them as threads of this process); with an address
+    (``"tcp://host:8786"``) the client connects to that scheduler.  The swarm is cut into
+    ``chunks`` blocks (default: one per worker).  Needs the ``distributed`` extra.
+    """
+
+    def __init__(self, address: str | None = None, *, workers: int = 2,
+                 processes: bool = True, threads_per_worker: int = 1,
+                 chunks: int | None = None):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise TuningError("the Dask executor needs dask and distributed: "
+                              "pip install 'synergrid[distributed]'") from None
+        self._cluster = None
+        if address is None:
+            self._cluster = LocalCluster(n_workers=_positive(workers, "workers"),
+                                         threads_per_worker=threads_per_worker,
+                                         processes=processes, host="127.0.0.1",
+                                         dashboard_address=None)
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(address, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise TuningError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        self.address = address
+        n = len(self.client.scheduler_info().get("workers", {})) or workers
+        self.chunks = _positive(chunks or n, "chunks")
+
+    def run(self, tasks):
+        futures = [self.client.submit(fn, X, pure=False) for fn, X in tasks]
+        return self.client.gather(futures)
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    def describe(self) -> str:
+        return f"dask at {self.address}" if self.address else f"dask LocalCluster ({self.chunks} workers)"
+
+
+def make_executor(spec: str | Executor | None, workers: int | None = None) -> Executor:
+    """An executor from its command-line spelling: ``serial``, ``processes``, ``dask``
+    (a LocalCluster) or ``dask:ADDRESS`` (an existing scheduler)."""
+    if isinstance(spec, Executor):
+        return spec
+    if spec is None or spec == "serial":
+        return SerialExecutor()
+    if spec == "processes":
+        return ProcessExecutor(workers)
+    if spec == "dask":
+        return DaskExecutor(workers=workers or 2)
+    if spec.startswith("dask:") and len(spec) > 5:
+        return DaskExecutor(spec[5:])
+    raise TuningError(f"unknown executor {spec!r}: serial, processes, dask or dask:ADDRESS")
+
+
+def _costs(answer, n: int) -> np.ndarray:
+    """One task's answer as an (n,) float array, or a TuningError saying what was wrong."""
+    costs = np.asarray(answer, dtype=float)
+    if costs.shape != (n,):
+        raise TuningError(f"the objective returned shape {costs.shape} for {n} parameter "
+                          f"vectors; it must return one cost per row, shape ({n},)")
+    if np.isnan(costs).any():
+        raise TuningError(f"the objective returned NaN for row(s) "
+                          f"{np.flatnonzero(np.isnan(costs)).tolist()}; give failed runs a "
+                          "finite penalty (synergrid.analysis.penalise)")
+    return costs
+
+
+def _positive(n, name: str) -> int:
+    if int(n) != n or n < 1:
+        raise TuningError(f"{name} must be a positive integer, got {n!r}")
+    return int(n)

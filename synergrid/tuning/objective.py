@@ -1,0 +1,349 @@
+"""From a flat parameter vector to a cost: named parameters and batched simulations.
+
+:class:`ParameterSpace` names the p tuned parameters and their ranges, and turns an
+(n, p) swarm into the ``params=`` dictionary of :func:`synergrid.simulate.simulate`, so
+that tuning the PSSs of two generators, a synergetic controller and an SVC damping
+controller together is one call.  A name is
+
+* ``"<table>.<column>[<row>]"`` — one row (1-based) of a case table, e.g.
+  ``"pss_con.K[2]"``; the other rows keep the case's values;
+* anything else — passed to the engine as it is: ``"pss3.K"`` (the PSS of machine 3),
+  ``"exc_con.KA"`` (every exciter), and the controller parameters ``"syn2.alpha"`` etc.
+  as the controllers register them.
+
+``ties`` make one tuned value drive further names (math.md P2: T3 = T1, T4 = T2).
+
+:class:`SimulationObjective` scores a whole swarm as ONE batched simulation of the same
+case and scenario with an objective of :mod:`synergrid.analysis.objectives`;
+:class:`SumObjective` adds several (scenarios, operating points) with weights, and the
+executors run its parts side by side.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from synergrid.tuning.errors import TuningError
+
+#: Search ranges proposed in math.md section 6 [A], per controller kind and parameter.
+#: (The synergetic and SVC names follow synergrid.control; PSS names are pss_con columns.)
+DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    "pss": {"K": (0.1, 100.0), "Tw": (0.5, 20.0), "T1": (0.01, 1.5), "T2": (0.01, 1.5),
+            "T3": (0.01, 1.5), "T4": (0.01, 1.5)},
+    "syn": {"alpha": (1.0, 70.0), "K": (0.01, 2.0), "kc": (0.5, 10.0),
+            "Gamma1": (0.1, 120.0), "Gamma2": (0.1, 120.0)},
+    "svc": {"Ks": (0.1, 100.0), "Tws": (1.0, 10.0), "T1": (0.01, 10.0), "T2": (0.01, 10.0)},
+}
+
+_ROW = re.compile(r"(\w+)\.(\w+)\[(\d+)\]")
+_DEVICE = re.compile(r"([A-Za-z_]+?)(\d+)$")
+
+
+class ParameterSpace:
+    """Names and [min, max] ranges of the tuned parameters, in the order of the vector.
+
+    Parameters
+    ----------
+    ranges : name -> (min, max), in vector order.
+    ties : name -> tuned name whose value it copies (not tuned itself).
+    fixed : name -> value held constant in every run (e.g. the gains of controllers not
+        being tuned).
+    """
+
+    def __init__(self, ranges: Mapping[str, Sequence[float]],
+                 ties: Mapping[str, str] | None = None,
+                 fixed: Mapping[str, float] | None = None):
+        self.names = [str(k) for k in ranges]
+        if not self.names:
+            raise TuningError("no parameters to tune")
+        self.bounds = np.array([_range(k, v) for k, v in ranges.items()], dtype=float)
+        self.ties = {str(k): str(v) for k, v in (ties or {}).items()}
+        self.fixed = {str(k): float(v) for k, v in (fixed or {}).items()}
+        for name, source in self.ties.items():
+            if source not in self.names:
+                raise TuningError(f"tie {name} = {source}: {source} is not a tuned parameter")
+            if name in self.names:
+                raise TuningError(f"{name} is both tuned and tied to {source}")
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __repr__(self) -> str:
+        return f"ParameterSpace({', '.join(self.names)})"
+
+    def params(self, X: np.ndarray, case=None) -> dict[str, np.ndarray]:
+        """The ``params=`` dictionary of ``simulate`` for the rows of ``X`` (n, p).
+
+        Row names (``table.col[row]``) need the ``case`` for the rows not tuned.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape[1] != len(self.names):
+            raise TuningError(f"a parameter vector has {X.shape[1]} entries; the space has "
+                              f"{len(self.names)} ({', '.join(self.names)})")
+        n = X.shape[0]
+        values = {name: X[:, j] for j, name in enumerate(self.names)}
+        values.update({name: values[src] for name, src in self.ties.items()})
+        values.update({name: np.full(n, v) for name, v in self.fixed.items()})
+        return engine_params(values, case)
+
+    def as_dict(self, x: Sequence[float]) -> dict[str, float]:
+        """One parameter vector as {name: value}, ties and fixed values included."""
+        x = np.asarray(x, dtype=float).ravel()
+        d = {name: float(v) for name, v in zip(self.names, x)}
+        d.update({name: d[src] for name, src in self.ties.items()})
+        d.update(self.fixed)
+        return d
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def for_controllers(cls, controllers: Sequence[str],
+                        ranges: Mapping[str, Sequence[float]] | None = None,
+                        ties: Mapping[str, str] | None = None,
+                        fixed: Mapping[str, float] | None = None) -> "ParameterSpace":
+        """The space of named controllers (``"pss2"``, ``"syn3"``, ...).
+
+        ``ranges`` may name ``"<kind>.<param>"`` (every listed controller of that kind) or
+        ``"<device>.<param>"`` (one controller).  For a controller whose kind or device
+        appears in ``ranges``, exactly the parameters named there are tuned; otherwise
+        every parameter of :data:`DEFAULT_RANGES` with its math.md range.
+        """
+        given = {str(k): v for k, v in (ranges or {}).items()}
+        out: dict[str, Sequence[float]] = {}
+        for dev in controllers:
+            m = _DEVICE.fullmatch(dev)
+            if m is None:
+                raise TuningError(f"controller {dev!r}: expected a kind and a machine number, "
+                                  f"e.g. pss2 or syn3")
+            kind = m.group(1)
+            own = {k.split(".", 1)[1]: v for k, v in given.items()
+                   if k.split(".", 1)[0] in (kind, dev)}
+            specific = {k.split(".", 1)[1]: v for k, v in given.items() if k.startswith(dev + ".")}
+            own.update(specific)
+            if not own:
+                if kind not in DEFAULT_RANGES:
+                    raise TuningError(f"controller {dev!r}: no default ranges for kind {kind!r} "
+                                      f"(known: {', '.join(DEFAULT_RANGES)}); give its ranges "
+                                      "in the bounds file")
+                own = dict(DEFAULT_RANGES[kind])
+            for param, rng in own.items():
+                out[f"{dev}.{param}"] = rng
+        owners = set(controllers) | {_DEVICE.fullmatch(d).group(1) for d in controllers}
+        unused = [k for k in given if k.split(".", 1)[0] not in owners]
+        if unused:
+            raise TuningError(f"bounds for {', '.join(unused)} match none of the controllers "
+                              f"{', '.join(controllers)}")
+        return cls(out, ties, fixed)
+
+    @classmethod
+    def from_file(cls, path: str | Path, controllers: Sequence[str] | None = None) -> "ParameterSpace":
+        """Read a bounds file (TOML or JSON): tables ``bounds`` (name = [min, max]) and the
+        optional ``ties`` (name = tuned name) and ``fixed`` (name = value).
+
+        With ``controllers`` the names are resolved as in :meth:`for_controllers`.
+        """
+        data = _read_mapping(path)
+        unknown = set(data) - {"bounds", "ties", "fixed"}
+        if unknown or not isinstance(data.get("bounds", {}), dict):
+            raise TuningError(f"{path}: expected the tables [bounds], [ties], [fixed]; "
+                              f"got {', '.join(sorted(unknown)) or 'a non-table bounds'}")
+        try:
+            if controllers:
+                return cls.for_controllers(controllers, data.get("bounds"), data.get("ties"),
+                                           data.get("fixed"))
+            return cls(data.get("bounds", {}), data.get("ties"), data.get("fixed"))
+        except TuningError as exc:
+            raise TuningError(f"{path}: {exc}") from None
+
+
+class SimulationObjective:
+    """Cost of each row of a swarm: one batched simulation of ``case`` under ``scenario``.
+
+    Parameters
+    ----------
+    case, scenario : what is simulated (the same for every particle).
+    space : the :class:`ParameterSpace` mapping a row onto named parameters.
+    cost : ``"ise"`` (eq. 3.70 / 3.76, :func:`~synergrid.analysis.objectives.ise`),
+        ``"itae"`` (eq. 5.4 / 5.34) or a callable ``cost(result, **options) -> (B,)``
+        (module level, so that worker processes can receive it).
+    options : keyword arguments of the cost; ``t_final`` defaults to the scenario's end.
+    method, pst_compat : integrator and formulation of :func:`~synergrid.simulate.simulate`.
+    """
+
+    def __init__(self, case, scenario, space: ParameterSpace, cost: str | Callable = "ise",
+                 options: Mapping | None = None, method: str = "pst", pst_compat: bool = False):
+        self.case = case
+        self.scenario = scenario.validate(case)
+        self.space = space
+        self.cost = cost
+        self.options = {"t_final": scenario.t_end, **dict(options or {})}
+        if cost == "itae":
+            self.options.setdefault("case", case)
+        self.method = method
+        self.pst_compat = pst_compat
+        self._cost_fn()
+        self._system = None
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        """(n,) costs of the (n, p) parameter vectors ``X``."""
+        return self._cost_fn()(self.simulate(X), **self.options)
+
+    def simulate(self, X: np.ndarray):
+        """The batched Result of the rows of ``X``."""
+        from synergrid.dynamics import build
+        from synergrid.simulate import simulate
+
+        if self._system is None:
+            self._system = build(self.case, pst_compat=self.pst_compat)
+        return simulate(self._system, self.scenario, method=self.method,
+                        params=self.space.params(X, self.case), progress=False)
+
+    def _cost_fn(self) -> Callable:
+        from synergrid.analysis import objectives
+
+        if callable(self.cost):
+            return self.cost
+        fn = {"ise": objectives.ise, "itae": objectives.itae}.get(self.cost)
+        if fn is None:
+            raise TuningError(f"unknown cost {self.cost!r}: 'ise', 'itae' or a function of a Result")
+        return fn
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_system": None}
+
+
+class SumObjective:
+    """sum_j w_j J_j(x): several objectives (scenarios, operating points) added up.
+
+    ``parts`` is the list of (weight, objective); an executor evaluates the parts in
+    parallel and adds them with these weights.
+    """
+
+    def __init__(self, parts: Sequence[tuple[float, Callable]]):
+        self.parts = [(float(w), fn) for w, fn in parts]
+        if not self.parts:
+            raise TuningError("a SumObjective needs at least one part")
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return sum(w * np.asarray(fn(X), dtype=float) for w, fn in self.parts)
+
+
+def save_gains(path: str | Path, gains: Mapping[str, float], meta: Mapping | None = None) -> None:
+    """Write tuned gains as TOML (``.toml``) or JSON (``.json``): a ``[params]`` table of
+    name = value (the names of the ParameterSpace, readable by :func:`load_gains`) and an
+    optional ``[tuning]`` table describing the run."""
+    path = Path(path)
+    data = {"params": {k: float(v) for k, v in gains.items()}, "tuning": dict(meta or {})}
+    if path.suffix == ".json":
+        text = json.dumps(data, indent=2) + "\n"
+    elif path.suffix == ".toml":
+        text = _toml(data)
+    else:
+        raise TuningError(f"{path}: gains are written as .toml or .json")
+    try:
+        path.write_text(text)
+    except OSError as exc:
+        raise TuningError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def load_gains(path: str | Path, case=None, batch: int = 1) -> dict[str, np.ndarray]:
+    """Read a gains file written by :func:`save_gains` as the ``params=`` of ``simulate``
+    (each value repeated ``batch`` times; row names need the ``case``)."""
+    data = _read_mapping(path)
+    gains = data.get("params")
+    if not isinstance(gains, dict) or not gains:
+        raise TuningError(f"{path}: no [params] table of name = value")
+    try:
+        values = {str(k): float(v) for k, v in gains.items()}
+    except (TypeError, ValueError):
+        raise TuningError(f"{path}: every entry of [params] must be a number") from None
+    return engine_params({k: np.full(batch, v) for k, v in values.items()}, case)
+
+
+def engine_params(values: Mapping[str, np.ndarray], case=None) -> dict[str, np.ndarray]:
+    """Named (n,) value columns as the ``params=`` of ``simulate``: row names
+    ``table.col[row]`` are gathered into one (n, rows) array per table column, the other
+    rows at the ``case``'s values; every other name is passed on unchanged."""
+    out: dict[str, np.ndarray] = {}
+    for name, column in values.items():
+        m = _ROW.fullmatch(name)
+        if m is None:
+            out[name] = np.asarray(column, dtype=float)
+            continue
+        table, col, row = m.group(1), m.group(2), int(m.group(3))
+        key = f"{table}.{col}"
+        if key not in out:
+            out[key] = _table_column(case, table, col, len(column), name)
+        if not 1 <= row <= out[key].shape[1]:
+            raise TuningError(f"{name}: {table} has {out[key].shape[1]} rows, not row {row}")
+        out[key][:, row - 1] = column
+    return out
+
+
+# ---------------------------------------------------------------------- helpers
+def _range(name: str, value) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise TuningError(f"the range of {name} must be [min, max], got {value!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise TuningError(f"the range of {name} must be finite with min < max, got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+def _table_column(case, table: str, col: str, n: int, name: str) -> np.ndarray:
+    if case is None:
+        raise TuningError(f"{name} names a table row; the case is needed to fill the other rows")
+    if not case.has(table):
+        raise TuningError(f"{name}: case {case.name} has no {table} table")
+    try:
+        column = np.asarray(case.table(table)[col], dtype=float)
+    except (KeyError, AttributeError):
+        raise TuningError(f"{name}: {table} has no column {col!r}") from None
+    return np.tile(column, (n, 1))
+
+
+def _read_mapping(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise TuningError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        if path.suffix == ".json":
+            data = json.loads(text)
+        else:
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python < 3.11
+                import tomli as tomllib
+            data = tomllib.loads(text)
+    except ValueError as exc:
+        raise TuningError(f"{path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise TuningError(f"{path}: expected a table of tables")
+    return data
+
+
+def _toml(data: Mapping[str, Mapping]) -> str:
+    lines = []
+    for table, entries in data.items():
+        lines.append(f"[{table}]")
+        for key, value in entries.items():
+            lines.append(f"{json.dumps(str(key))} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float, np.floating, np.integer)):
+        return repr(float(value)) if isinstance(value, (float, np.floating)) else str(int(value))
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return json.dumps(str(value))
