@@ -122,7 +122,7 @@ class DaskExecutor(Executor):
         if address is None:
             self._cluster = LocalCluster(n_workers=_positive(workers, "workers"),
                                          threads_per_worker=threads_per_worker,
-                                         processes=processes, host="127.0.0.1",
+                                         processes=processes, protocol="tcp://", host="127.0.0.1",
                                          dashboard_address=None)
             self.client = Client(self._cluster)
         else:
