@@ -192,15 +192,20 @@ class SimulationObjective:
         """(n,) costs of the (n, p) parameter vectors ``X``."""
         return self._cost_fn()(self.simulate(X), **self.options)
 
-    def simulate(self, X: np.ndarray):
-        """The batched Result of the rows of ``X``."""
+    def simulate(self, X: np.ndarray | None):
+        """The batched Result of the rows of ``X`` (None: the case as it is, B = 1)."""
         from synergrid.dynamics import build
         from synergrid.simulate import simulate
 
         if self._system is None:
             self._system = build(self.case, pst_compat=self.pst_compat)
-        return simulate(self._system, self.scenario, method=self.method,
-                        params=self.space.params(X, self.case), progress=False)
+        params = None if X is None else self.space.params(X, self.case)
+        return simulate(self._system, self.scenario, method=self.method, params=params,
+                        progress=False)
+
+    def score_case(self) -> float:
+        """J of the case's own parameter values (nothing overridden): the untuned reference."""
+        return float(self._cost_fn()(self.simulate(None), **self.options)[0])
 
     def _cost_fn(self) -> Callable:
         from synergrid.analysis import objectives

@@ -1,0 +1,197 @@
+"""``synergrid tune CASE --controllers ... --bounds FILE --scenario FILE``: PSO tuning.
+
+Tunes controller parameters with the dissertation's PSO (:func:`synergrid.tuning.pso`),
+every swarm one batched simulation of the scenario, scored by eq. 3.70/3.76 (``ise``) or
+5.34 (``itae``).  ``--controllers`` names devices (``pss2``, ``syn3``, ...); their
+parameters and ranges come from ``--bounds`` (a TOML/JSON file, see docs/tuning.md) or
+from math.md's default ranges.  Without ``--controllers`` the bounds file names the
+parameters directly (``pss_con.K[1]``, ``exc1.KA``...).
+
+Writes to ``--out``: ``gains.toml`` and ``gains.json`` (the best parameters, readable by
+:func:`synergrid.tuning.objective.load_gains` as ``simulate(..., params=...)``),
+``history.csv`` (best J per iteration) and ``convergence.png``.  With ``--checkpoint DIR``
+the run can be continued after an interruption with ``--resume DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from synergrid.errors import SynergridError
+
+#: Written into the checkpoint directory: what is tuned, so that --resume can rebuild it.
+PROBLEM_FILE = "problem.json"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    from synergrid.tuning.pso import C1, C2, PARTICLES, STALL, TMAX
+
+    p = sub.add_parser(
+        "tune", help="tune controller parameters with PSO (batched simulations)",
+        description="Tune controller parameters with the dissertation's constriction PSO; "
+                    "the whole swarm is simulated as one batch.")
+    p.add_argument("case", metavar="CASE", nargs="?",
+                   help="built-in case name or path to a PST/MATPOWER .m file "
+                        "(not needed with --resume)")
+    p.add_argument("--controllers", nargs="+", metavar="DEV",
+                   help="devices to tune, e.g. pss2 pss3 (or pss2,pss3)")
+    p.add_argument("--bounds", metavar="FILE",
+                   help="TOML/JSON file with [bounds] name = [min, max] (optional [ties], "
+                        "[fixed]); default: math.md ranges for --controllers")
+    p.add_argument("--scenario", metavar="FILE",
+                   help="scenario TOML file (docs/scenarios.md); default: the file's sw_con")
+    p.add_argument("--t-end", type=float, metavar="T", help="cut the scenario at T s")
+    p.add_argument("--dt", type=float, metavar="DT", help="time step in s")
+    p.add_argument("--method", choices=("pst", "rk4", "heun"), default="pst", help="integrator")
+    p.add_argument("--cost", choices=("ise", "itae"), default="ise",
+                   help="objective: ise (eq 3.70/3.76, default) or itae (eq 5.34)")
+    p.add_argument("--t-final", type=float, metavar="T",
+                   help="integration horizon of J in s (default: the scenario's end)")
+    p.add_argument("--machines", type=int, nargs="+", metavar="N",
+                   help="machine numbers whose deviations J sums (default: all but infinite buses)")
+    p.add_argument("--particles", type=int, default=PARTICLES, metavar="N",
+                   help=f"swarm size n (default {PARTICLES})")
+    p.add_argument("--iters", type=int, default=TMAX, metavar="N",
+                   help=f"tmax, iterations including the initial swarm (default {TMAX})")
+    p.add_argument("--stall", type=int, default=STALL, metavar="M",
+                   help=f"stop after more than M iterations without improvement (default {STALL})")
+    p.add_argument("--c1", type=float, default=C1, help=f"cognitive weight (default {C1})")
+    p.add_argument("--c2", type=float, default=C2, help=f"social weight (default {C2})")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--executor", default="serial", metavar="KIND",
+                   help="serial (default), processes, dask (a LocalCluster) or dask:ADDRESS")
+    p.add_argument("--workers", type=int, metavar="N", help="processes / Dask workers")
+    p.add_argument("--checkpoint", metavar="DIR", help="write the full state here every iteration")
+    p.add_argument("--resume", metavar="DIR", help="continue the run checkpointed in DIR")
+    p.add_argument("--out", default="out/tune", metavar="DIR",
+                   help="where gains, history and figure go (default out/tune)")
+    p.add_argument("--no-plot", action="store_true", help="do not draw the convergence figure")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synergrid.tuning import make_executor, pso, resume
+
+    if args.resume and args.checkpoint and Path(args.resume) != Path(args.checkpoint):
+        raise SynergridError("--resume continues writing into its own directory; "
+                             "leave out --checkpoint or give the same DIR")
+    problem = _load_problem(args.resume) if args.resume else _problem(args)
+    objective, space, case_name = _objective(problem)
+    out = Path(args.out)
+    if args.checkpoint:
+        _save_problem(args.checkpoint, problem)
+    executor = make_executor(args.executor, args.workers)
+    print(f"tuning {', '.join(space.names)} on {case_name} ({problem['cost']}, "
+          f"{executor.describe()})")
+    started = time.perf_counter()
+    try:
+        if args.resume:
+            result = resume(args.resume, objective, executor=executor)
+        else:
+            result = pso(objective, space.bounds, particles=args.particles, tmax=args.iters,
+                         stall=args.stall, c1=args.c1, c2=args.c2, seed=args.seed,
+                         executor=executor, checkpoint=args.checkpoint, names=space.names)
+    finally:
+        executor.close()
+    wall = time.perf_counter() - started
+    baseline = float(objective.score_case())
+    _write_outputs(out, result, space, problem, baseline, wall, not args.no_plot)
+    print(f"best J = {result.fun:.6g} after {result.nit} iterations ({result.stop}), "
+          f"{result.nfev} evaluations in {wall:.1f} s")
+    print(f"J with the case's own settings = {baseline:.6g}")
+    for name, value in space.as_dict(result.x).items():
+        print(f"  {name} = {value:.6g}")
+    print(f"gains, history and figure written to {out}/")
+    return 0
+
+
+def _problem(args: argparse.Namespace) -> dict:
+    """Everything that defines the tuning problem, as JSON-able data."""
+    from synergrid.case import load_case
+    from synergrid.cli.simulate import choose_scenario
+    from synergrid.tuning.objective import ParameterSpace
+
+    if not args.case:
+        raise SynergridError("name the CASE to tune (or --resume DIR)")
+    if not args.controllers and not args.bounds:
+        raise SynergridError("say what to tune: --controllers DEV ... and/or --bounds FILE")
+    case = load_case(args.case)
+    scenario = choose_scenario(case, args)
+    if not scenario.events:
+        raise SynergridError("the scenario has no disturbance, so every controller scores J = 0; "
+                             "give --scenario FILE with a fault")
+    controllers = [c for item in args.controllers or [] for c in item.split(",") if c]
+    if args.bounds:
+        space = ParameterSpace.from_file(args.bounds, controllers or None)
+    else:
+        space = ParameterSpace.for_controllers(controllers)
+    options = {}
+    if args.t_final is not None:
+        options["t_final"] = args.t_final
+    if args.machines:
+        options["machines"] = args.machines
+    return {"case": args.case, "scenario": scenario.to_dict(),
+            "space": {"bounds": dict(zip(space.names, space.bounds.tolist())),
+                      "ties": space.ties, "fixed": space.fixed},
+            "cost": args.cost, "options": options, "method": args.method}
+
+
+def _objective(problem: dict):
+    from synergrid.case import load_case
+    from synergrid.simulate.scenario import Scenario
+    from synergrid.tuning.objective import ParameterSpace, SimulationObjective
+
+    case = load_case(problem["case"])
+    scenario = Scenario.from_dict(problem["scenario"])
+    s = problem["space"]
+    space = ParameterSpace(s["bounds"], s.get("ties"), s.get("fixed"))
+    objective = SimulationObjective(case, scenario, space, problem["cost"], problem["options"],
+                                    method=problem["method"])
+    return objective, space, case.name
+
+
+def _save_problem(directory: str, problem: dict) -> None:
+    path = Path(directory) / PROBLEM_FILE
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(problem, indent=1))
+    except OSError as exc:
+        raise SynergridError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _load_problem(directory: str) -> dict:
+    path = Path(directory) / PROBLEM_FILE
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SynergridError(f"{path}: not a checkpoint of 'synergrid tune' "
+                             "(start the run with --checkpoint DIR)") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise SynergridError(f"{path}: unreadable ({exc})") from None
+
+
+def _write_outputs(out: Path, result, space, problem: dict, baseline: float, wall: float,
+                   plot: bool) -> None:
+    from synergrid.tuning.objective import save_gains
+    from synergrid.tuning.report import plot_convergence, write_history
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SynergridError(f"cannot create {out}: {exc.strerror or exc}") from None
+    meta = {"case": problem["case"], "cost": problem["cost"], "J": float(result.fun),
+            "J_case_settings": baseline, "iterations": int(result.nit),
+            "evaluations": int(result.nfev), "stop": result.stop, "seconds": round(wall, 3)}
+    gains = space.as_dict(result.x)
+    save_gains(out / "gains.toml", gains, meta)
+    save_gains(out / "gains.json", gains, meta)
+    write_history(out / "history.csv", result.history, len(result.swarm))
+    if plot:
+        try:
+            plot_convergence(out / "convergence.png", result.history,
+                             title=f"{problem['case']}: PSO convergence ({problem['cost']})")
+        except SynergridError as exc:
+            print(f"note: no convergence figure ({exc})")

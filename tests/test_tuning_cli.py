@@ -1,0 +1,80 @@
+"""``synergrid tune``: outputs a simulation can load, resume from a checkpoint, clear errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synergrid import cases
+from synergrid.analysis import ise
+from synergrid.cli import main
+from synergrid.simulate import load_scenario, simulate
+from synergrid.tuning.objective import load_gains
+
+SMIB = str(Path(__file__).resolve().parents[1] / "examples" / "scenarios" / "smib.toml")
+
+
+def tune(tmp_path, *extra):
+    return main(["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--t-end", "2",
+                 "--particles", "6", "--iters", "5", "--seed", "3", "--no-plot", *extra])
+
+
+def test_tune_writes_gains_that_simulate_to_the_reported_J(tmp_path, capsys):
+    out = tmp_path / "out"
+    bounds = tmp_path / "bounds.toml"
+    bounds.write_text('[bounds]\n"pss.K" = [1, 60]\n"pss.T1" = [0.02, 1.0]\n'
+                      '[ties]\n"pss1.T3" = "pss1.T1"\n')
+    assert tune(tmp_path, "--bounds", str(bounds), "--out", str(out)) == 0
+    text = capsys.readouterr().out
+    assert "tuning pss1.K, pss1.T1 on smib" in text
+    meta = json.loads((out / "gains.json").read_text())
+    case = cases.load("smib")
+    params = load_gains(out / "gains.toml", case)
+    assert set(params) == {"pss1.K", "pss1.T1", "pss1.T3"}
+    J = ise(simulate(case, load_scenario(SMIB).until(2.0), params=params), t_final=2.0)[0]
+    assert J == pytest.approx(meta["tuning"]["J"], rel=1e-12)
+    own = ise(simulate(case, load_scenario(SMIB).until(2.0)), t_final=2.0)[0]
+    assert meta["tuning"]["J_case_settings"] == pytest.approx(own, rel=1e-12)
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    assert [int(r["iteration"]) for r in rows] == [1, 2, 3, 4, 5]
+    best = np.array([float(r["best_J"]) for r in rows])
+    assert np.all(np.diff(best) <= 0) and best[-1] == pytest.approx(J, rel=1e-11)
+
+
+def test_resume_rebuilds_the_problem_from_the_checkpoint(tmp_path):
+    ck, first, second = tmp_path / "ck", tmp_path / "a", tmp_path / "b"
+    assert tune(tmp_path, "--checkpoint", str(ck), "--out", str(first)) == 0
+    assert (ck / "problem.json").exists() and (ck / "pso_state.json").exists()
+    assert main(["tune", "--resume", str(ck), "--out", str(second), "--no-plot"]) == 0
+    a = json.loads((first / "gains.json").read_text())
+    b = json.loads((second / "gains.json").read_text())
+    assert a["params"] == b["params"] and a["tuning"]["J"] == b["tuning"]["J"]
+
+
+def test_convergence_figure(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "fig"
+    assert main(["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--t-end", "1",
+                 "--particles", "4", "--iters", "2", "--out", str(out)]) == 0
+    assert (out / "convergence.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["tune", "smib", "--controllers", "pss1"], "no disturbance"),
+    (["tune", "smib", "--scenario", SMIB], "say what to tune"),
+    (["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--executor", "mpi"],
+     "unknown executor"),
+    (["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--bounds", "nope.toml"],
+     "cannot read nope.toml"),
+    (["tune", "--resume", "nowhere"], "not a checkpoint of 'synergrid tune'"),
+    (["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--particles", "1"],
+     "particles must be"),
+])
+def test_bad_input_exits_2_with_a_message(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
