@@ -1,0 +1,434 @@
+"""Controller configurations: what to attach where, with which gains.
+
+A controller is a small dataclass naming the one device it is attached to (a generator
+``machine`` number, or an SVC) and its gains.  A host (the simulation engine, or the
+design model of :mod:`synergrid.control.design_model`) hands it a
+:class:`LocalMachine` (or :class:`LocalSite`): that device's own constants and its own
+initial local measurements, nothing else.  From these the controller makes its
+parameter rows (one per batch element; every gain can vary over the batch through
+``params={"syn2.alpha": array}``) and its initial states.  The compiled law
+(:mod:`synergrid.control.laws`) then sees only the parameter row, the local
+measurement vector and its own states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from synergrid.control import laws as L
+from synergrid.dynamics import pss as _pss
+from synergrid.errors import SimulationError
+
+#: Where a controller's output goes.
+TO_EXCITER, TO_FIELD, TO_SVC = "exciter", "field", "svc"
+
+
+@dataclass(frozen=True)
+class LocalSite:
+    """What a controller may know about its site: ``m0`` (B, NM), the initial local measurements."""
+
+    name: str
+    m0: np.ndarray
+
+    @property
+    def batch(self) -> int:
+        return self.m0.shape[0]
+
+
+@dataclass(frozen=True)
+class LocalMachine(LocalSite):
+    """One generator's own constants (machine base), as seen by its controller.
+
+    Arrays have shape (B,) (a machine constant may be tuned over the batch).  ``Bii`` is
+    the driving-point susceptance of the machine's own internal node in the
+    pre-disturbance reduced network (machine base; variant B needs it, math.md 1.4);
+    ``efd_limits`` are the exciter's output limits (the default limits of output mode A).
+    """
+
+    H: np.ndarray = field(default=None)
+    D: np.ndarray = field(default=None)
+    Tdop: np.ndarray = field(default=None)
+    xd: np.ndarray = field(default=None)
+    xdp: np.ndarray = field(default=None)
+    w0: float = 2 * np.pi * 60.0
+    Efd0: np.ndarray = field(default=None)
+    Bii: np.ndarray = field(default=None)
+    efd_limits: tuple[np.ndarray, np.ndarray] = (-np.inf, np.inf)
+
+
+@dataclass(frozen=True)
+class SMIBSVC:
+    """The chapter-4 SMIB+SVC network seen from the generator (math.md 3.1).
+
+    ``X1 = x'_d + x_T`` (generator internal node to the SVC bus) and ``X2`` (SVC bus to
+    the infinite bus), so that x'_ds = X1 + X2 - X1 X2 B_svc follows the measured SVC
+    susceptance.
+    """
+
+    X1: float
+    X2: float
+
+
+class Controller:
+    """Common interface: ``key`` (the ``params`` prefix), parameter rows, initial states."""
+
+    prefix: ClassVar[str]
+    kind: ClassVar[int]
+    #: ``params`` names -> parameter-row columns they set.
+    tunable: ClassVar[dict[str, tuple[int, ...]]]
+    name: str | None
+
+    @property
+    def key(self) -> str:
+        """The name used in ``params`` keys, e.g. ``syn2`` for ``syn2.alpha``."""
+        return self.name or f"{self.prefix}{self.site}"
+
+    @property
+    def site(self) -> int:
+        raise NotImplementedError
+
+    @property
+    def target(self) -> str:
+        raise NotImplementedError
+
+    def rows(self, local: LocalSite, overrides: dict | None = None) -> np.ndarray:
+        """The (B, NP) parameter rows for ``local``, with ``overrides`` (name -> (B,) array)."""
+        B = local.batch
+        p = np.zeros((B, L.NP))
+        self._fill(p, local)
+        for name, value in (overrides or {}).items():
+            if name not in self.tunable:
+                raise SimulationError(f"params: {self.key} has no parameter {name!r} (tunable: "
+                                      f"{', '.join(self.tunable)})", device=self.describe())
+            arr = np.broadcast_to(np.asarray(value, dtype=float), (B,))
+            for col in self.tunable[name]:
+                p[:, col] = arr
+        self._check(p)
+        self._complete(p, local)
+        return p
+
+    def initial_states(self, p: np.ndarray, m0: np.ndarray) -> np.ndarray:
+        """States (B, NZ) that make the pre-disturbance point an equilibrium."""
+        return np.zeros((p.shape[0], L.NZ))
+
+    def describe(self) -> str:
+        return f"{type(self).__name__} {self.key}"
+
+    def _fill(self, p: np.ndarray, local: LocalSite) -> None:
+        raise NotImplementedError
+
+    def _check(self, p: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _complete(self, p: np.ndarray, local: LocalSite) -> None:
+        """Columns derived from the checked gains (set-points, biases)."""
+
+    def _require(self, ok: np.ndarray, what: str) -> None:
+        if not np.all(ok):
+            raise SimulationError(what, device=self.describe())
+
+
+_CHOICES = {"variant": {"A": L.VARIANT_A, "B": L.VARIANT_B},
+            "output": {"A": L.OUTPUT_A, "B": L.OUTPUT_B},
+            "angle": {"delta": L.ANGLE_DELTA, "integral": L.ANGLE_INTEGRAL}}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SynergeticExciterController(Controller):
+    """The decentralized adaptive synergetic excitation controller of one generator.
+
+    math.md §1-§2: macro-variable phi = (d/dt + alpha)^2 x1 (3.47), K phi' + phi = 0,
+    adaptive coupling estimate d^ = c1^ x3 + c2^ x3^2 with gains ``gamma1``, ``gamma2``
+    (0 = no adaptation, the chapter-3 SMIB), inversion to u_f with the I_q guard.
+
+    ``variant`` "A" (physical Q_e, multimachine, 3.43) or "B" (pseudo Q~_e, SMIB, 4.20);
+    ``output`` "A" (E_fd = k_c u_f, replacing the AVR) or "B" (V_s = u_f - u_f0 at the
+    AVR summing junction, the default for case studies); ``sigma`` -1 (the seed's
+    literal adaptation law, M3) or +1; ``angle`` "delta" (x1 = delta - delta0) or
+    "integral" (the controller integrates omega0 (omega - 1) itself).  ``Bii`` (variant
+    B) overrides the host's driving-point susceptance; ``svc`` selects the chapter-4
+    SMIB+SVC form, in which x'_ds follows the measured B_svc.  ``out_min``/``out_max``:
+    output limits (None: the exciter's limits in mode A, none in mode B).
+    """
+
+    machine: int
+    alpha: float
+    K: float = 1.0
+    kc: float = 1.0
+    gamma1: float = 0.0
+    gamma2: float = 0.0
+    variant: str = "A"
+    output: str = "B"
+    sigma: int = -1
+    angle: str = "delta"
+    iq_min: float = 0.05
+    out_min: float | None = None
+    out_max: float | None = None
+    Bii: float | None = None
+    svc: SMIBSVC | None = None
+    name: str | None = None
+
+    prefix: ClassVar[str] = "syn"
+    kind: ClassVar[int] = L.SYNERGETIC
+    tunable: ClassVar[dict[str, tuple[int, ...]]] = {
+        "alpha": (L.ALPHA,), "K": (L.K,), "kc": (L.KC,), "gamma1": (L.GAMMA1,),
+        "gamma2": (L.GAMMA2,), "iq_min": (L.IQMIN,), "out_min": (L.OUTMIN,),
+        "out_max": (L.OUTMAX,)}
+    reach: ClassVar[float] = L.REACH_SYNERGETIC
+
+    def __post_init__(self) -> None:
+        for attr, choices in _CHOICES.items():
+            if getattr(self, attr) not in choices:
+                raise SimulationError(f"{attr} must be one of {', '.join(map(repr, choices))}, "
+                                      f"got {getattr(self, attr)!r}", device=self.describe())
+        if self.sigma not in (-1, 1):
+            raise SimulationError(f"sigma must be -1 or +1, got {self.sigma!r}",
+                                  device=self.describe())
+
+    @property
+    def site(self) -> int:
+        return int(self.machine)
+
+    @property
+    def target(self) -> str:
+        return TO_FIELD if self.output == "A" else TO_EXCITER
+
+    def _fill(self, p: np.ndarray, local: LocalMachine) -> None:
+        p[:, L.ALPHA] = self.alpha
+        p[:, L.K] = self.K
+        p[:, L.KC] = self.kc
+        p[:, L.GAMMA1] = self.gamma1
+        p[:, L.GAMMA2] = self.gamma2
+        p[:, L.REACH] = self.reach
+        p[:, L.VARIANT] = _CHOICES["variant"][self.variant]
+        p[:, L.OUTPUT] = _CHOICES["output"][self.output]
+        p[:, L.ANGLE] = _CHOICES["angle"][self.angle]
+        p[:, L.SIGMA] = self.sigma
+        p[:, L.IQMIN] = self.iq_min
+        lo, hi = local.efd_limits if self.output == "A" else (-np.inf, np.inf)
+        p[:, L.OUTMIN] = lo if self.out_min is None else self.out_min
+        p[:, L.OUTMAX] = hi if self.out_max is None else self.out_max
+        p[:, L.H] = local.H
+        p[:, L.D] = local.D
+        p[:, L.TDOP] = local.Tdop
+        p[:, L.XD] = local.xd
+        p[:, L.XDP] = local.xdp
+        p[:, L.W0] = local.w0
+        # x1 = x3 = 0 at the pre-disturbance point: P_m0 := P_e0 (math.md 1.5, "P_e0 = P_m0").
+        p[:, L.PM0] = local.m0[:, L.M_PE]
+        p[:, L.DELTA0] = local.m0[:, L.M_DELTA]
+        if self.variant == "B":
+            if self.svc is not None:
+                p[:, L.SVC] = 1.0
+                p[:, L.X1N] = self.svc.X1
+                p[:, L.X2N] = self.svc.X2
+            elif self.Bii is not None:
+                p[:, L.BII] = self.Bii
+            elif local.Bii is not None:
+                p[:, L.BII] = local.Bii
+            else:
+                raise SimulationError("variant B needs the driving-point susceptance B_ii: pass "
+                                      "Bii= or svc=", device=self.describe())
+
+    def _check(self, p: np.ndarray) -> None:
+        self._require(p[:, L.ALPHA] > 0, "alpha must be > 0 (phi = 0 is then stable, math.md 2.1)")
+        self._require(p[:, L.KC] != 0, "k_c must be non-zero")
+        self._require((p[:, L.GAMMA1] >= 0) & (p[:, L.GAMMA2] >= 0),
+                      "the adaptation gains gamma1, gamma2 must be >= 0")
+        self._require(p[:, L.IQMIN] > 0, "iq_min (the I_q guard, M11) must be > 0")
+        self._require(p[:, L.OUTMIN] < p[:, L.OUTMAX], "out_min must be below out_max")
+        self._require((p[:, L.H] > 0) & (p[:, L.TDOP] > 0),
+                      "the machine needs H > 0 and T'do > 0 for this law")
+        self._check_reach(p)
+
+    def _check_reach(self, p: np.ndarray) -> None:
+        self._require(p[:, L.K] > 0, "K must be > 0 (K phi' + phi = 0, math.md 2.2)")
+
+    def _complete(self, p: np.ndarray, local: LocalMachine) -> None:
+        m0 = np.asarray(local.m0, dtype=float)
+        uf0 = np.array([L.raw_field_input(p[b], m0[b]) for b in range(p.shape[0])])
+        p[:, L.UF0] = uf0
+        # Output mode A: the constant that holds E_fd0 exactly (zero in the design model).
+        efd0 = local.Efd0 if local.Efd0 is not None else p[:, L.KC] * uf0
+        p[:, L.BIAS] = efd0 - p[:, L.KC] * uf0
+
+
+@dataclass(frozen=True, kw_only=True)
+class SlidingModeExciterController(SynergeticExciterController):
+    """The same manifold phi = 0 reached by phi' = -eta sgn(phi) (math.md 4.3, eq 3.24).
+
+    ``boundary`` > 0 replaces sgn(phi) by sat(phi/boundary) (a boundary layer against
+    chattering).  ``K`` is not used.
+    """
+
+    eta: float = 1.0
+    boundary: float = 0.0
+
+    prefix: ClassVar[str] = "smc"
+    tunable: ClassVar[dict[str, tuple[int, ...]]] = {
+        **{k: v for k, v in SynergeticExciterController.tunable.items() if k != "K"},
+        "eta": (L.ETA,), "boundary": (L.EPS,)}
+
+    def _fill(self, p: np.ndarray, local: LocalMachine) -> None:
+        super()._fill(p, local)
+        p[:, L.ETA] = self.eta
+        p[:, L.EPS] = self.boundary
+        p[:, L.K] = 1.0
+
+    def _check_reach(self, p: np.ndarray) -> None:
+        self._require(p[:, L.ETA] >= 0, "eta must be >= 0")
+        self._require(p[:, L.EPS] >= 0, "the boundary layer must be >= 0")
+
+    def _complete(self, p: np.ndarray, local: LocalMachine) -> None:
+        p[:, L.REACH] = np.where(p[:, L.EPS] > 0, L.REACH_BOUNDARY, L.REACH_SIGN)
+        super()._complete(p, local)
+
+
+class _LeadLag(Controller):
+    """Gain, washout and two lead-lag stages with output limits (the PSS block chain)."""
+
+    kind: ClassVar[int] = L.LEADLAG
+
+    def _check(self, p: np.ndarray) -> None:
+        self._require(p[:, L.LL_TW] > 0, "the washout time constant must be > 0")
+        for lead, lag in ((L.LL_T1, L.LL_T2), (L.LL_T3, L.LL_T4)):
+            self._require((p[:, lead] >= 0) & (p[:, lag] >= 0), "time constants must be >= 0")
+            self._require(~((p[:, lag] < 1e-3) & (p[:, lead] >= 1e-3)),
+                          "a lead-lag stage has a lead but no lag time constant")
+        self._require(p[:, L.LL_VMIN] < p[:, L.LL_VMAX], "vmin must be below vmax")
+
+    def initial_states(self, p: np.ndarray, m0: np.ndarray) -> np.ndarray:
+        """Washout state = the steady input, lead-lag states zero: the output starts at 0."""
+        return _pss.init_pss(p[:, None, :9], np.asarray(m0)[:, None, L.M_SIGNAL])[:, 0, :]
+
+
+@dataclass(frozen=True, kw_only=True)
+class LeadLagPSS(_LeadLag):
+    """The conventional PSS (math.md 5.1) as a controller of one generator.
+
+    V_s = clip(K (sT_w/(1+sT_w)) ((1+sT1)/(1+sT2)) ((1+sT3)/(1+sT4)) u, vmin, vmax) with
+    ``input`` "speed" (u = omega) or "power" (u = P_e, machine base), into the exciter's
+    summing junction.  :meth:`from_case` takes a row of the case's ``pss_con``.
+    """
+
+    machine: int
+    K: float
+    Tw: float
+    T1: float
+    T2: float
+    T3: float = 0.0
+    T4: float = 0.0
+    vmax: float = np.inf
+    vmin: float = -np.inf
+    input: str = "speed"
+    name: str | None = None
+
+    prefix: ClassVar[str] = "pss"
+    tunable: ClassVar[dict[str, tuple[int, ...]]] = {
+        "K": (L.LL_K,), "Tw": (L.LL_TW,), "T1": (L.LL_T1,), "T2": (L.LL_T2,),
+        "T3": (L.LL_T3,), "T4": (L.LL_T4,), "vmax": (L.LL_VMAX,), "vmin": (L.LL_VMIN,)}
+
+    def __post_init__(self) -> None:
+        if self.input not in ("speed", "power"):
+            raise SimulationError(f"input must be 'speed' or 'power', got {self.input!r}",
+                                  device=self.describe())
+
+    @classmethod
+    def from_case(cls, case, machine: int) -> "LeadLagPSS":
+        """The PSS of ``case.pss_con`` on generator ``machine``."""
+        pss = case.pss_con
+        rows = [k for k, n in enumerate(pss.machine) if int(round(n)) == int(machine)]
+        if not rows:
+            raise SimulationError(f"case {case.name} has no pss_con row for machine {machine}")
+        r = pss.row(rows[0])
+        return cls(machine=int(machine), K=r["K"], Tw=r["Tw"], T1=r["T1"], T2=r["T2"],
+                   T3=r["T3"], T4=r["T4"], vmax=r["Vmax"], vmin=r["Vmin"],
+                   input="power" if int(round(r["type"])) == 2 else "speed")
+
+    @property
+    def site(self) -> int:
+        return int(self.machine)
+
+    @property
+    def target(self) -> str:
+        return TO_EXCITER
+
+    def _fill(self, p: np.ndarray, local: LocalSite) -> None:
+        p[:, L.LL_TYPE] = 2.0 if self.input == "power" else 1.0
+        for name, (col,) in self.tunable.items():
+            p[:, col] = getattr(self, name)
+
+
+@dataclass(frozen=True)
+class TieLinePower:
+    """Active power entering line ``from_bus``-``to_bus`` (``circuit``-th such row) at its from end."""
+
+    from_bus: int
+    to_bus: int
+    circuit: int = 1
+
+
+@dataclass(frozen=True)
+class BusVoltage:
+    """Voltage magnitude of bus ``bus``."""
+
+    bus: int
+
+
+@dataclass(frozen=True)
+class Speed:
+    """Rotor speed of generator ``machine``."""
+
+    machine: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class SVCDampingController(_LeadLag):
+    """The SVC supplementary damping controller (math.md 3.4, Fig 4.2).
+
+    U_out = clip(K_S (sT_ws/(1+sT_ws)) ((1+sT1)/(1+sT2))^2 u_in, vmin, vmax), the two
+    stages sharing T1, T2; ``signal`` is a :class:`TieLinePower` (the two-area choice),
+    a :class:`BusVoltage` or a :class:`Speed`.  The output drives the supplementary
+    input of the SVC at bus ``svc_bus``.
+    """
+
+    svc_bus: int
+    KS: float
+    Tws: float
+    T1: float
+    T2: float
+    signal: TieLinePower | BusVoltage | Speed
+    vmax: float = np.inf
+    vmin: float = -np.inf
+    name: str | None = None
+
+    prefix: ClassVar[str] = "svcd"
+    tunable: ClassVar[dict[str, tuple[int, ...]]] = {
+        "KS": (L.LL_K,), "Tws": (L.LL_TW,), "T1": (L.LL_T1, L.LL_T3),
+        "T2": (L.LL_T2, L.LL_T4), "vmax": (L.LL_VMAX,), "vmin": (L.LL_VMIN,)}
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.signal, (TieLinePower, BusVoltage, Speed)):
+            raise SimulationError("signal must be TieLinePower(...), BusVoltage(...) or "
+                                  f"Speed(...), got {self.signal!r}", device=self.describe())
+
+    @property
+    def site(self) -> int:
+        return int(self.svc_bus)
+
+    @property
+    def target(self) -> str:
+        return TO_SVC
+
+    def _fill(self, p: np.ndarray, local: LocalSite) -> None:
+        p[:, L.LL_TYPE] = 1.0
+        for name, cols in self.tunable.items():
+            p[:, list(cols)] = getattr(self, name)
+
+
+__all__ = ["Controller", "SynergeticExciterController", "SlidingModeExciterController",
+           "LeadLagPSS", "SVCDampingController", "TieLinePower", "BusVoltage", "Speed",
+           "SMIBSVC", "LocalMachine", "LocalSite", "TO_EXCITER", "TO_FIELD", "TO_SVC"]
