@@ -30,14 +30,14 @@ import numpy as np
 
 from synergrid.tuning.errors import TuningError
 
-#: Search ranges proposed in math.md section 6 [A], per controller kind and parameter.
-#: (The synergetic and SVC names follow synergrid.control; PSS names are pss_con columns.)
+#: Search ranges proposed in math.md section 6 [A], per controller kind (the ``params``
+#: prefix of synergrid.control: ``pss``, ``syn``, ``svcd``) and tunable parameter.
 DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
     "pss": {"K": (0.1, 100.0), "Tw": (0.5, 20.0), "T1": (0.01, 1.5), "T2": (0.01, 1.5),
             "T3": (0.01, 1.5), "T4": (0.01, 1.5)},
     "syn": {"alpha": (1.0, 70.0), "K": (0.01, 2.0), "kc": (0.5, 10.0),
-            "Gamma1": (0.1, 120.0), "Gamma2": (0.1, 120.0)},
-    "svc": {"Ks": (0.1, 100.0), "Tws": (1.0, 10.0), "T1": (0.01, 10.0), "T2": (0.01, 10.0)},
+            "gamma1": (0.1, 120.0), "gamma2": (0.1, 120.0)},
+    "svcd": {"KS": (0.1, 100.0), "Tws": (1.0, 10.0), "T1": (0.01, 10.0), "T2": (0.01, 10.0)},
 }
 
 _ROW = re.compile(r"(\w+)\.(\w+)\[(\d+)\]")

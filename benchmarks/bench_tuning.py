@@ -1,0 +1,134 @@
+"""Speed of PSO tuning with whole-swarm batched simulations (issue 6, "Benchmark").
+
+Tunes 10 controller parameters of ``kundur`` (generators 2 and 3) with the appendix-E
+PSO, 30 particles x 50 iterations (the stall limit is set to the iteration limit, so
+every iteration runs), each particle a 10 s simulation of the two-area fault
+(examples/scenarios/kundur.toml cut at 10 s), scored with eq. 3.76 on the two
+controlled generators.  Printed: the wall time of the whole run against the target
+(< 60 s), evaluations per second, and the same figure for a loop of separate
+single-particle simulations, ours and ANDES's (one 10 s run of the classical-machine
+kundur export of bench_engine.py, which is less work than our detailed models), with
+the ratios.
+
+Run ``python benchmarks/bench_tuning.py`` (or ``make bench`` for every benchmark).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import Skip, best_of, print_table, seconds, timed, verdict  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "examples" / "scenarios" / "kundur.toml"
+
+#: Target of issue 6: the whole tuning run.
+TARGET_S = 60.0
+#: The tuned parameters: five per controller, on generators 2 and 3.
+PARAMETERS = {"pss": ("K", "T1", "T2", "T3", "T4")}
+CONTROLLERS = ("pss2", "pss3")
+
+
+def space_for(controllers):
+    """Five parameters per controller with math.md's ranges (10 for two controllers)."""
+    from synergrid.tuning.objective import DEFAULT_RANGES, ParameterSpace
+
+    ranges = {}
+    for dev in controllers:
+        kind = re.sub(r"\d", "", dev)
+        for name in PARAMETERS[kind]:
+            ranges[f"{dev}.{name}"] = DEFAULT_RANGES[kind][name]
+    return ParameterSpace(ranges)
+
+
+def andes_per_run(t_end: float, dt: float) -> float:
+    """Wall time (s) of one ANDES time-domain run of the classical kundur export."""
+    import bench_engine
+    from synergrid import cases
+    from synergrid.network import powerflow
+
+    case = bench_engine.classical(cases.load("kundur"))
+    ss = bench_engine.to_andes(case, powerflow(case), dt=dt, t_end=t_end)
+    bench_engine.andes_power_flow(ss, powerflow(case))
+    ss.TDS.init()
+    t_run, _ = timed(ss.TDS.run)
+    return t_run
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--particles", type=int, default=30)
+    parser.add_argument("--iters", type=int, default=50)
+    parser.add_argument("--t-end", type=float, default=10.0)
+    parser.add_argument("--executor", default="serial",
+                        help="serial, processes, dask or dask:ADDRESS")
+    parser.add_argument("--singles", type=int, default=30,
+                        help="separate single-particle runs timed for the loop figure")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS))
+    args = parser.parse_args(argv)
+
+    from synergrid import cases
+    from synergrid.simulate import load_scenario
+    from synergrid.tuning import make_executor, pso
+    from synergrid.tuning.objective import SimulationObjective
+
+    case = cases.load("kundur")
+    scenario = load_scenario(SCENARIO).until(args.t_end)
+    controllers = args.controllers.split(",")
+    space = space_for(controllers)
+    machines = [int(re.sub(r"\D", "", d)) for d in controllers]
+    objective = SimulationObjective(case, scenario, space, "ise", {"machines": machines})
+    rng = np.random.default_rng(0)
+    b = space.bounds
+    X = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((args.particles, len(space)))
+    t_first, _ = timed(lambda: objective(X[:1]))
+
+    executor = make_executor(args.executor)
+    try:
+        t_tune, result = timed(lambda: pso(objective, b, particles=args.particles,
+                                           tmax=args.iters, stall=args.iters, seed=1,
+                                           executor=executor, progress=False))
+    finally:
+        executor.close()
+    t_batch, _ = best_of(lambda: objective(X), 3)
+    singles = X[:max(1, args.singles)]
+    t_loop, _ = timed(lambda: [objective(x[None]) for x in singles])
+    per_single = t_loop / len(singles)
+    rate_tune = result.nfev / t_tune
+    rate_single = 1.0 / per_single
+
+    rows = [
+        ("tuned parameters", f"{len(space)}: {', '.join(space.names)}"),
+        ("first simulate (JIT compile / cache load)", seconds(t_first)),
+        (f"PSO {args.particles} particles x {result.nit} iterations ({executor.describe()})",
+         f"{seconds(t_tune)} (target < {TARGET_S:g} s: {verdict(t_tune, TARGET_S, 'lower')})"),
+        ("evaluations", f"{result.nfev}"),
+        ("evaluations per second, batched swarm", f"{rate_tune:.0f}"),
+        (f"one swarm of {args.particles} as one batch (best of 3)", seconds(t_batch)),
+        (f"loop of {len(singles)} single simulations, per run", seconds(per_single)),
+        ("evaluations per second, loop of single runs", f"{rate_single:.0f}"),
+        ("speed-up of batched tuning over the loop", f"{rate_tune / rate_single:.1f}x"),
+        ("best J (eq 3.76, generators "
+         f"{', '.join(map(str, machines))}) initial -> final",
+         f"{result.history[0]:.5g} -> {result.fun:.5g}"),
+    ]
+    try:
+        t_andes = andes_per_run(args.t_end, scenario.dt)
+        rows += [("ANDES single run (classical kundur, bench_engine export)", seconds(t_andes)),
+                 ("evaluations per second, ANDES loop", f"{1.0 / t_andes:.1f}"),
+                 ("batched tuning / ANDES loop", f"{rate_tune * t_andes:.0f}x")]
+    except Skip as exc:
+        rows.append(("ANDES single run", f"skipped: {exc}"))
+    print_table(f"kundur PSO tuning: {args.t_end:g} s simulations of the 3-101 fault, "
+                f"{len(space)} parameters", rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
