@@ -22,7 +22,8 @@ def synthetic(t, delta, omega, vt, pe=None, status=None, bus_v=None) -> Result:
     nt, B, nmac = delta.shape
     pe = np.zeros_like(delta) if pe is None else pe
     bus_v = np.ones((nt, B, 1)) if bus_v is None else bus_v
-    return Result(t=t, machine_numbers=np.arange(1, nmac + 1), bus_numbers=np.arange(1, bus_v.shape[2] + 1),
+    return Result(t=t, machine_numbers=np.arange(1, nmac + 1),
+                  bus_numbers=np.arange(1, bus_v.shape[2] + 1),
                   delta=delta, omega=omega, Efd=np.ones_like(delta), vex=np.ones_like(delta),
                   Vt=vt, Pe=pe, Qe=np.zeros_like(delta), V=bus_v, theta=np.zeros_like(bus_v),
                   status=status or [Status("completed")] * B)
@@ -36,7 +37,8 @@ def int_sq_decaying(a: float, w: float, T: float) -> float:
     """Closed form of integral_0^T exp(-2 a t) sin^2(w t) dt."""
     b = 2 * a
     part = (1 - np.exp(-b * T)) / b
-    osc = (b + np.exp(-b * T) * (2 * w * np.sin(2 * w * T) - b * np.cos(2 * w * T))) / (b * b + 4 * w * w)
+    decay = np.exp(-b * T)
+    osc = (b + decay * (2 * w * np.sin(2 * w * T) - b * np.cos(2 * w * T))) / (b * b + 4 * w * w)
     return 0.5 * (part - osc)
 
 
@@ -55,7 +57,8 @@ def test_ise_matches_closed_form_eq_3_70():
     assert J.shape == (1,)
     assert J[0] == pytest.approx(expected, rel=1e-6)
     k = (2.0, 50.0, 3.0)
-    assert ise(r, weights=k)[0] == pytest.approx((2 * 0.09 + 50 * 1e-4 + 3 * 0.0025) * base, rel=1e-6)
+    expected = (2 * 0.09 + 50 * 1e-4 + 3 * 0.0025) * base
+    assert ise(r, weights=k)[0] == pytest.approx(expected, rel=1e-6)
     # a shorter horizon integrates only the window
     assert ise(r, t_final=3.3)[0] == pytest.approx(
         (0.09 + 1e-2 + 10 * 0.0025) * int_sq_decaying(a, w, 3.3), rel=1e-6)

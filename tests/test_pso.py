@@ -50,7 +50,8 @@ def appendix_e_psomax(fitness, bounds, tmax, c1, c2, n, M, rng):
         r2 = rng.random()
         for i in range(p):
             for k in range(n):
-                v_cal = K * (V[i, k] + c1 * r1 * (xs[i, k] - x[i, k]) + c2 * r2 * (xss[i] - x[i, k]))
+                v_cal = K * (V[i, k] + c1 * r1 * (xs[i, k] - x[i, k])
+                             + c2 * r2 * (xss[i] - x[i, k]))
                 if vmin[i] <= v_cal <= vmax[i]:
                     V[i, k] = v_cal
         for i in range(p):

@@ -12,7 +12,8 @@ pytest.importorskip("distributed")
 from synergrid import cases  # noqa: E402
 from synergrid.simulate import load_scenario  # noqa: E402
 from synergrid.tuning import DaskExecutor, pso  # noqa: E402
-from synergrid.tuning.objective import ParameterSpace, SimulationObjective, SumObjective  # noqa: E402
+from synergrid.tuning.objective import (ParameterSpace, SimulationObjective,  # noqa: E402
+                                        SumObjective)
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 

@@ -28,7 +28,8 @@ def smib():
 def pss_objective(smib):
     case, scenario = smib
     space = ParameterSpace({"pss1.K": (1.0, 60.0), "pss1.Tw": (0.5, 20.0), "pss1.T1": (0.01, 1.5),
-                            "pss1.T2": (0.01, 1.5)}, ties={"pss1.T3": "pss1.T1", "pss1.T4": "pss1.T2"})
+                            "pss1.T2": (0.01, 1.5)},
+                           ties={"pss1.T3": "pss1.T1", "pss1.T4": "pss1.T2"})
     return SimulationObjective(case, scenario, space)
 
 
@@ -40,7 +41,8 @@ def swarm(space, n, seed):
 
 def test_row_names_ties_and_fixed_values_map_onto_engine_params():
     case = cases.load("kundur")
-    space = ParameterSpace({"pss_con.K[2]": (1, 50), "pss_con.T1[1]": (0.01, 1), "syn2.alpha": (1, 70)},
+    space = ParameterSpace({"pss_con.K[2]": (1, 50), "pss_con.T1[1]": (0.01, 1),
+                            "syn2.alpha": (1, 70)},
                            ties={"pss_con.T3[1]": "pss_con.T1[1]"}, fixed={"exc3.KA": 150.0})
     X = np.array([[10.0, 0.2, 5.0], [20.0, 0.3, 6.0]])
     p = space.params(X, case)
@@ -105,7 +107,8 @@ def test_objective_is_the_analysis_index_of_the_simulation(smib, pss_objective):
 def test_process_pool_and_chunked_serial_equal_one_batch(pss_objective):
     X = swarm(pss_objective.space, 6, 2)
     whole = SerialExecutor().evaluate(pss_objective, X)
-    assert np.allclose(SerialExecutor(chunks=4).evaluate(pss_objective, X), whole, rtol=1e-10, atol=0)
+    chunked = SerialExecutor(chunks=4).evaluate(pss_objective, X)
+    assert np.allclose(chunked, whole, rtol=1e-10, atol=0)
     with ProcessExecutor(workers=2) as ex:
         assert np.allclose(ex.evaluate(pss_objective, X), whole, rtol=1e-10, atol=0)
 

@@ -144,7 +144,9 @@ class DaskExecutor(Executor):
             self._cluster.close()
 
     def describe(self) -> str:
-        return f"dask at {self.address}" if self.address else f"dask LocalCluster ({self.chunks} workers)"
+        if self.address:
+            return f"dask at {self.address}"
+        return f"dask LocalCluster ({self.chunks} workers)"
 
 
 def make_executor(spec: str | Executor | None, workers: int | None = None) -> Executor:

@@ -140,7 +140,8 @@ class ParameterSpace:
         return cls(out, ties, fixed)
 
     @classmethod
-    def from_file(cls, path: str | Path, controllers: Sequence[str] | None = None) -> "ParameterSpace":
+    def from_file(cls, path: str | Path,
+                  controllers: Sequence[str] | None = None) -> "ParameterSpace":
         """Read a bounds file (TOML or JSON): tables ``bounds`` (name = [min, max]) and the
         optional ``ties`` (name = tuned name) and ``fixed`` (name = value).
 
@@ -214,7 +215,8 @@ class SimulationObjective:
             return self.cost
         fn = {"ise": objectives.ise, "itae": objectives.itae}.get(self.cost)
         if fn is None:
-            raise TuningError(f"unknown cost {self.cost!r}: 'ise', 'itae' or a function of a Result")
+            raise TuningError(f"unknown cost {self.cost!r}: 'ise', 'itae' or a function "
+                              "of a Result")
         return fn
 
     def __getstate__(self) -> dict:
@@ -296,7 +298,8 @@ def _range(name: str, value) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise TuningError(f"the range of {name} must be [min, max], got {value!r}") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-        raise TuningError(f"the range of {name} must be finite with min < max, got [{lo:g}, {hi:g}]")
+        raise TuningError(f"the range of {name} must be finite with min < max, "
+                          f"got [{lo:g}, {hi:g}]")
     return lo, hi
 
 

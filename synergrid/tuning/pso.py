@@ -155,7 +155,8 @@ def _settings(bounds, particles, tmax, stall, c1, c2, random, limit, names, fitn
     bad = np.flatnonzero(~(np.isfinite(b).all(axis=1) & (b[:, 0] < b[:, 1])))
     if bad.size:
         label = names[bad[0]] if names is not None and len(names) == len(b) else f"row {bad[0] + 1}"
-        raise TuningError(f"bounds of {label} must be finite with min < max, got {b[bad[0]].tolist()}")
+        raise TuningError(f"bounds of {label} must be finite with min < max, "
+                          f"got {b[bad[0]].tolist()}")
     for value, name, least in ((particles, "particles", 2), (tmax, "tmax", 1), (stall, "stall", 0)):
         if int(value) != value or value < least:
             raise TuningError(f"{name} must be an integer >= {least}, got {value!r}")
@@ -223,7 +224,8 @@ def _step(settings: dict, state: dict, rng: np.random.Generator, fitness: Callab
     state["history"].append(state["G"])
 
 
-def _drive(objective, settings, state, rng, executor, directory, progress, callback) -> OptimizeResult:
+def _drive(objective, settings, state, rng, executor, directory, progress,
+           callback) -> OptimizeResult:
     """Run (or continue) psomax to its stop, evaluating through ``executor``."""
     negate = settings["fitness"] == _NEGATE
     own = not isinstance(executor, Executor)
@@ -266,7 +268,8 @@ def _after_iteration(settings, state, rng, directory, callback) -> None:
     if directory is not None:
         ckpt.write_state(directory, {
             "settings": settings,
-            "state": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in state.items()},
+            "state": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                      for k, v in state.items()},
             "rng": rng.bit_generator.state})
     if callback is not None:
         callback(state_snapshot(state))

@@ -29,7 +29,8 @@ def plot_convergence(path: str | Path, history: np.ndarray, title: str = ""):
     path = Path(path)
     fmt = FORMATS.get(path.suffix.lower())
     if fmt is None:
-        raise TuningError(f"cannot plot to {path.name}: the file must end in {' or '.join(FORMATS)}")
+        raise TuningError(f"cannot plot to {path.name}: the file must end in "
+                          f"{' or '.join(FORMATS)}")
     try:
         from matplotlib.figure import Figure
     except ImportError:
