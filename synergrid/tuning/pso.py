@@ -239,12 +239,11 @@ def _drive(objective, settings, state, rng, executor, directory, progress,
         counter["seconds"] += time.perf_counter() - started
         return -J if negate else J
 
-    bar = None
+    bar = _progress_bar(progress, settings["tmax"], 0 if state is None else state["t"])
     try:
         if state is None:
             state = _initial(settings, rng, fitness)
             _after_iteration(settings, state, rng, directory, callback)
-        bar = _progress_bar(progress, settings["tmax"], state["t"])
         _show(bar, state, counter, negate)
         while state["stop"] is None:
             if state["t"] >= settings["tmax"]:
