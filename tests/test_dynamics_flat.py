@@ -1,9 +1,10 @@
 """Flat runs: 10 s with no event, every device on, must not move.
 
-For every built-in case whose devices are modelled, and every case of the PST references
-with a load flow (tests/data/pst_ref/*_loadflow.csv) whose devices are modelled:
-max |omega - 1| < 1e-8 pu and max |delta - delta0| < 1e-6 rad.  The other cases must
-fail with a clear error (the devices of issue 4).
+For every built-in case and every case of the PST references with a load flow
+(tests/data/pst_ref/*_loadflow.csv): max |omega - 1| < 1e-8 pu and
+max |delta - delta0| < 1e-6 rad, with SVCs, induction machines and non-conforming loads
+on.  The cases with the dissertation's firing-angle SVC run at a step its 3 ms firing
+delay can follow (``svc_step_limit``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from synergrid import cases
 from synergrid.case import read_pst
 from synergrid.dynamics import build
 from synergrid.errors import SimulationError
-from synergrid.simulate import Scenario, simulate
+from synergrid.simulate import Scenario, simulate, svc_step_limit
 
 DATA = Path(__file__).resolve().parent / "data"
 #: PST reference stem -> its data file (synergrid's re-written copy)
@@ -30,10 +31,6 @@ REFERENCES = {
     "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
     "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
 }
-#: reference cases whose devices are not modelled yet, and the table that says so
-UNSUPPORTED_REFERENCES = {"smib_st3": "ST3", "smib_svc": "svc_con", "twoarea_pss4": "load_con",
-                          "3m9b_v3_classical_indmotor": "ind_con"}
-BUILTIN_UNSUPPORTED = {"wscc9": "ind_con", "kundur_svc": "shc_con", "smib_svc": "shc_con"}
 
 FLAT = Scenario(t_end=10.0, dt=0.01)
 
@@ -50,34 +47,35 @@ def test_every_reference_with_a_load_flow_is_listed():
     assert stems == set(REFERENCES)
 
 
-def test_every_builtin_case_is_covered():
-    assert set(cases.names()) == {"kundur", "smib", "ieee50"} | set(BUILTIN_UNSUPPORTED)
-
-
-@pytest.mark.parametrize("name", ["kundur", "smib", "ieee50"])
+@pytest.mark.parametrize("name", cases.names())
 @pytest.mark.parametrize("method", ["pst", "rk4"])
 def test_builtin_cases_stay_flat(name, method):
-    assert_flat(simulate(cases.load(name), FLAT, method=method))
+    system = build(cases.load(name))
+    dt = min(0.01, 0.5 * svc_step_limit(system, method))
+    assert_flat(simulate(system, FLAT.with_dt(dt), method=method))
 
 
-@pytest.mark.parametrize("stem", sorted(set(REFERENCES) - set(UNSUPPORTED_REFERENCES)))
+@pytest.mark.parametrize("stem", sorted(REFERENCES))
 @pytest.mark.parametrize("pst_compat", [False, True])
 def test_reference_cases_stay_flat(stem, pst_compat):
     case = read_pst(DATA / "pst" / REFERENCES[stem])
     assert_flat(simulate(build(case, pst_compat=pst_compat), FLAT, method="pst"))
 
 
-@pytest.mark.parametrize("stem, what", sorted(UNSUPPORTED_REFERENCES.items()))
-def test_unmodelled_reference_devices_raise(stem, what):
-    with pytest.raises(SimulationError, match=f"{what}.*not supported|not supported.*{what}|"
-                                              f"{what} row .* does not model"):
-        build(read_pst(DATA / "pst" / REFERENCES[stem]))
+def test_the_devices_of_the_builtin_cases_are_on():
+    """smib_svc and kundur_svc carry the firing-angle SVC, wscc9 its induction machine."""
+    assert build(cases.load("smib_svc")).svc_p.shape[1] == 1
+    assert build(cases.load("kundur_svc")).svc_p.shape[1] == 1
+    assert build(cases.load("wscc9")).ind_bus.size == 1
 
 
-@pytest.mark.parametrize("name", sorted(BUILTIN_UNSUPPORTED))
-def test_unmodelled_builtin_devices_raise(name):
-    with pytest.raises(SimulationError, match=f"{BUILTIN_UNSUPPORTED[name]} is not supported"):
-        build(cases.load(name))
+def test_unsupported_devices_raise():
+    case = cases.load("kundur")
+    tcsc = case.copy()
+    tcsc.extra["tcsc_con"] = np.ones((1, 7))
+    with pytest.raises(SimulationError, match="tcsc_con is not supported"):
+        build(tcsc)
+    assert build(tcsc, ignore=("tcsc_con",)).n_states == build(case).n_states
 
 
 @pytest.mark.parametrize("model", ["classical", "one_axis", "two_axis"])

@@ -16,6 +16,7 @@ from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
 from synergrid.network.ybus import ybus
 from synergrid.simulate import Event, Scenario, simulate
+from synergrid.simulate.integrator import work_arrays
 
 DATA = Path(__file__).resolve().parent / "data" / "pst"
 
@@ -118,16 +119,13 @@ def direct_solve(system, x: np.ndarray):
 
 def engine_stage(system, x: np.ndarray):
     n = system.models.size
-    s = system.salient.size
     sig = np.zeros((n, NSIG))
-    E = np.zeros(n, complex)
     net = system.network(Topology())
-    evaluate(system.static(), system.mac_p[0], system.exc_p[0], system.pss_p[0],
-             system.tg_p[0], system.lo[0], system.hi[0], system.salient_c[0], net.Y,
-             np.zeros(n), x, np.zeros_like(x), sig, np.zeros(system.pss_mac.size),
-             np.zeros(system.pss_mac.size), False, E, np.zeros(n, complex),
-             np.zeros(n, complex), np.zeros((s, s)), np.zeros(s))
-    return sig, net.R @ E
+    W = work_arrays(system)
+    evaluate(system.static(), system.element(0), net.arrays(), np.zeros(n), x,
+             np.zeros_like(x), sig, np.zeros(system.pss_mac.size),
+             np.zeros(system.pss_mac.size), False, True, W)
+    return sig, net.R @ W[0]
 
 
 @pytest.mark.parametrize("models", [None, {1: "one_axis", 3: "one_axis"}])
@@ -179,27 +177,23 @@ def test_field_voltage_limit_does_not_wind_up():
     assert efd[k + 10] < efd[k + 2]
 
 
-@pytest.mark.parametrize("name, table", [("wscc9", "ind_con"), ("kundur_svc", "shc_con"),
-                                         ("smib_svc", "shc_con")])
-def test_devices_of_issue_4_raise_a_clear_error(name, table):
-    case = cases.load(name)
-    with pytest.raises(SimulationError, match=f"{table} is not supported by the simulation engine yet"):
-        build(case)
-
-
-def test_ignoring_the_induction_machine_gives_a_flat_run():
-    r = simulate(cases.load("wscc9"), Scenario(t_end=2.0), ignore=("ind_con", "mld_con"))
+def test_ignoring_the_induction_machine_gives_the_flat_run_without_it():
+    """ignore=("ind_con",) leaves the machine (and its mld_con row) out: the whole bus-8
+    load is then constant impedance, and the run is flat."""
+    case = cases.load("wscc9")
+    system = build(case, ignore=("ind_con",))
+    assert system.ind_bus.size == 0 and system.n_states == build(case).n_states - 3
+    r = simulate(system, Scenario(t_end=2.0))
     assert np.max(np.abs(r.omega - 1)) < 1e-10
 
 
-def test_unsupported_exciter_and_load_model_name_their_rows():
+def test_an_unknown_exciter_type_names_its_row():
     smib = read_pst(DATA / "pst3_archive" / "datasmib.m.gz")
-    with pytest.raises(SimulationError, match=r"exc_con row 1 .*ST3 \(exc_con type 3\) is not "
-                                              r"supported yet"):
-        build(smib)
-    nonconforming = read_pst(DATA / "pstess_data" / "d2asbegp.m.gz")
-    with pytest.raises(SimulationError, match="load_con row 1 .* constant-current"):
-        build(nonconforming)
+    exc = smib.exc_con.array.copy()
+    exc[0, 0] = 4
+    with pytest.raises(SimulationError, match=r"exc_con row 1\b.*smppi \(exc_con type 4\) is not "
+                                              r"supported"):
+        build(smib.with_table("exc_con", exc))
 
 
 def test_inconsistent_device_data_is_reported():

@@ -24,7 +24,13 @@ CASES = {
     "twoarea_tra_smpexc": "pstess_data/d2atra.m.gz",
     "3m9b_tra_dc1": "pstess_data/data3m9b.m.gz",
     "50m": "pst3_archive/data50m.m.gz",
+    "smib_st3": "pst3_archive/datasmib.m.gz",
+    "smib_svc": "pst3_archive/datasmib_svc.m.gz",
+    "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
+    "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
 }
+#: Columns beyond the machine signals: Result.extra name -> tolerance at the CSV's precision.
+EXTRA = {"Pm": 1e-9, "pss_out": 1e-9, "B_svc": 1e-8}
 
 
 def read_csv(name: str) -> dict[str, np.ndarray]:
@@ -78,9 +84,17 @@ def test_trajectories_match_pst(stem):
     assert worst["Pe"] < 1e-7 and worst["Qe"] < 1e-7, worst
     if "Efd" in worst:
         assert worst["Efd"] < 1e-8 and worst["vex"] < 1e-7, worst
+    for key in ref:
+        name, _, number = key.rpartition("_")
+        if name in EXTRA:
+            k = list(r.extra_numbers[name]).index(int(number))
+            err = np.max(np.abs(r.extra[name][:, 0, k] - ref[key]))
+            assert err < EXTRA[name], (key, err)
+            if name == "B_svc":
+                assert err < 1e-3                                 # the issue's tolerance
 
 
-@pytest.mark.parametrize("stem", ["twoarea_tra_smpexc", "3m9b_tra_dc1"])
+@pytest.mark.parametrize("stem", sorted(set(CASES) - {"50m"}))
 def test_bus_voltages_match_pst(stem):
     ref = read_csv(f"{stem}_busV")
     r = pst_run(stem)
@@ -132,3 +146,56 @@ def test_rk4_at_a_small_step_against_pst():
     assert 0.45 < to_ref < 0.6
     assert np.max(np.abs(rel_deg(fine, heun.t) - rel_deg(heun, heun.t))) < 0.05
     assert np.max(np.abs(rel_deg(fine, pst_fine.t) - rel_deg(pst_fine, pst_fine.t))) < 0.02
+
+
+def test_pst_smpexc_overshoot_quirk_and_the_physical_default():
+    """twoarea_pss4 (smpexc, T_A = 0.05 s): PST applies the unclamped E_fd, whose rate it
+    never zeroes at a limit, so vex reaches 30.5 pu while the stored E_fd stays in
+    [-5, 5] (pst-ref twoarea_pss4.md); the non-windup default keeps vex = E_fd there."""
+    ref = read_csv("twoarea_pss4")
+    r = pst_run("twoarea_pss4")
+    assert np.nanmax(r.vex) == pytest.approx(max(ref[f"vex_{n}"].max() for n in (1, 2, 3, 4)),
+                                             abs=1e-7)
+    assert np.nanmax(r.vex) > 30 and np.nanmax(np.abs(r.Efd)) <= 5.0 + 1e-12
+    case = load("twoarea_pss4")
+    phys = simulate(build(case), scenario_from_sw_con(case), method="pst")
+    assert phys.status[0].ok
+    np.testing.assert_array_equal(phys.vex, phys.Efd)
+    assert np.nanmax(np.abs(phys.vex)) <= 5.0
+    d_phys = np.degrees(phys.relative_angles()[:, 0])
+    d_pst = np.degrees(r.relative_angles()[:, 0])
+    assert np.max(np.abs(d_phys - d_pst)) > 1.0
+
+
+def test_pst_st3_field_voltage_quirk_and_the_physical_default():
+    """smib_svc: after clearing, PST's ST3 computes E_fd from the unclamped corrector V_R,
+    so E_fd goes to -0.1298 pu although V_Rmin = 0; the default keeps E_fd >= 0."""
+    ref = read_csv("smib_svc")
+    r = pst_run("smib_svc")
+    assert np.nanmin(r.Efd[:, 0, 0]) == pytest.approx(ref["Efd_1"].min(), abs=1e-8)
+    assert ref["Efd_1"].min() < -0.12
+    assert ref["Efd_1"].max() == pytest.approx(6.53)                  # E_fdmax
+    case = load("smib_svc")
+    phys = simulate(build(case), scenario_from_sw_con(case), method="pst")
+    assert phys.status[0].ok and np.nanmin(phys.Efd[:, 0, 0]) >= 0.0
+    assert np.nanmax(phys.Efd[:, 0, 0]) <= 6.53
+
+
+def test_pst_nonconforming_load_tolerance_is_the_only_difference(monkeypatch):
+    """PST's nc_load stops at a 1e-5 pu current mismatch.  Solving twoarea_pss4's
+    constant-current loads tightly instead moves the run off PST's printed digits, but
+    stays far inside the issue's tolerances: that tolerance is the difference."""
+    from synergrid.dynamics import system as engine
+
+    monkeypatch.setattr(engine, "PST_NC_TOLERANCE", 1e-13)
+    ref = read_csv("twoarea_pss4")
+    case = load("twoarea_pss4")
+    r = simulate(build(case, pst_compat=True), scenario_from_sw_con(case), method="pst")
+    rel = np.degrees(r.relative_angles(1)[:, 0])
+    d_ref = np.degrees(np.stack([ref[f"delta_{n}"] - ref["delta_1"] for n in (1, 2, 3, 4)], 1))
+    angle = np.max(np.abs(rel - d_ref))
+    omega = np.max(np.abs(r.omega[:, 0] - np.stack([ref[f"omega_{n}"] for n in (1, 2, 3, 4)], 1)))
+    vt = np.max(np.abs(r.Vt[:, 0] - np.stack([ref[f"Vt_{n}"] for n in (1, 2, 3, 4)], 1)))
+    efd = np.max(np.abs(r.Efd[:, 0] - np.stack([ref[f"Efd_{n}"] for n in (1, 2, 3, 4)], 1)))
+    assert efd > 1e-6                                   # no longer PST's digits ...
+    assert angle < 1e-3 and omega < 1e-7 and vt < 1e-5  # ... but well within the issue's

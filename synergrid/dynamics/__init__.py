@@ -1,4 +1,5 @@
-"""Device models (machines, exciters, PSS, governors) assembled into a :class:`System`.
+"""Device models (machines, exciters, PSS, governors, SVCs, induction machines, non-conforming
+loads) assembled into a :class:`System`.
 
 ``build(case, op)`` initialises every device backwards from the operating point;
 the compiled stage evaluation the integrators call is :func:`synergrid.dynamics.system.evaluate`.

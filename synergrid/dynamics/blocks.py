@@ -15,7 +15,10 @@ State conventions (docs/models.md, "Blocks"):
 - washout ``s Tw/(1 + s Tw)``: ``y = u - x``, ``dx/dt = (u - x)/Tw`` (math.md §5.1);
 - lag ``K/(1 + s T)``: ``y = x``, ``dx/dt = (K u - x)/T``;
 - non-windup limited state: the state itself is held in ``[lo, hi]`` and its rate is
-  zeroed while it sits beyond a limit and pushes outwards (IEEE 421.5 non-windup limit).
+  zeroed while it sits beyond a limit and pushes outwards (IEEE 421.5 non-windup limit);
+- PST's limiter (:func:`pst_limit`, used under ``pst_compat``): the rate is computed from
+  the unlimited state, then the stored state is clamped and, where PST does so, an
+  outward rate zeroed (docs/models.md, "PST 3.0 behaviours").
 """
 
 from __future__ import annotations
@@ -69,6 +72,24 @@ def nonwindup(x: float, rate: float, lo: float, hi: float) -> float:
     if x <= lo and rate < 0.0:
         return 0.0
     return rate
+
+
+@njit(cache=True)
+def pst_limit(x: np.ndarray, k: int, rate: float, lo: float, hi: float,
+              zero_lo: bool, zero_hi: bool) -> tuple[float, float]:
+    """PST's derivative-stage limiter on ``x[k]``: clamp it in place, zero an outward rate
+    at the limits flagged ``zero_lo``/``zero_hi``; returns (clamped state, rate)."""
+    v = x[k]
+    if v > hi:
+        v = hi
+        if zero_hi and rate > 0.0:
+            rate = 0.0
+    elif v < lo:
+        v = lo
+        if zero_lo and rate < 0.0:
+            rate = 0.0
+    x[k] = v
+    return v, rate
 
 
 def leadlag_init(u: np.ndarray, T1: np.ndarray, T2: np.ndarray) -> np.ndarray:

@@ -232,6 +232,32 @@ def esat(p: np.ndarray, eqp: float) -> float:
 
 
 @njit(cache=True)
+def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
+                  pst_st3: bool) -> float:
+    """Field current of machine ``i`` (machine base): the term E_fd balances in (M-3)..(M-5).
+
+    ``pst_st3`` gives the value PST's ``exc_st3`` computes for its rectifier load, with
+    the saturated E'_q taken as max(E'_q, A E'_q^2 + B E'_q + C) at every stage.
+    """
+    o = NS * i
+    eqp = x[o + EQP]
+    if model == CLASSICAL:
+        return eqp
+    if model == ONE_AXIS:
+        return eqp + (p[XD] - p[XDP]) * Id
+    if pst_st3:
+        sat = max(eqp, p[SAT_A] * eqp * eqp + p[SAT_B] * eqp + p[SAT_C])
+    else:
+        sat = esat(p, eqp)
+    if model == TWO_AXIS:
+        return sat + (p[XD] - p[XDP]) * Id
+    k8 = p[XDP] - p[XL]
+    k9 = (p[XDPP] - p[XL]) / k8
+    k10 = (p[XDP] - p[XDPP]) / k8
+    return sat + (p[XD] - p[XDP]) / k8 * k10 * (eqp - x[o + PSIKD]) + (p[XD] - p[XDP]) * k9 * Id
+
+
+@njit(cache=True)
 def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
           Id: float, Iq: float, Te: float, vex: float, pm: float) -> None:
     """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap torque,
@@ -251,21 +277,14 @@ def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
     dx[o + EDP] = 0.0
     dx[o + PSIKD] = 0.0
     dx[o + PSIKQ] = 0.0
-    eqp = x[o + EQP]
-    if model == ONE_AXIS:
-        dx[o + EQP] = (vex - eqp - (p[XD] - p[XDP]) * Id) / p[TDOP]
-    elif model == TWO_AXIS:
-        dx[o + EQP] = (vex - esat(p, eqp) - (p[XD] - p[XDP]) * Id) / p[TDOP]
+    if model == ONE_AXIS or model == TWO_AXIS:
+        dx[o + EQP] = (vex - field_current(model, p, x, i, Id, False)) / p[TDOP]
+    if model == TWO_AXIS:
         dx[o + EDP] = (-x[o + EDP] + (p[XQ] - p[XQP]) * Iq) / p[TQOP]
     elif model == SUBTRANSIENT:
-        k8 = p[XDP] - p[XL]
-        k9 = (p[XDPP] - p[XL]) / k8
-        k10 = (p[XDP] - p[XDPP]) / k8
-        psikd = x[o + PSIKD]
-        fld = esat(p, eqp) + (p[XD] - p[XDP]) / k8 * k10 * (eqp - psikd) \
-            + (p[XD] - p[XDP]) * k9 * Id
-        dx[o + EQP] = (vex - fld) / p[TDOP]
-        dx[o + PSIKD] = (-psikd + eqp - k8 * Id) / p[TDOPP]
+        eqp = x[o + EQP]
+        dx[o + EQP] = (vex - field_current(model, p, x, i, Id, False)) / p[TDOP]
+        dx[o + PSIKD] = (-x[o + PSIKD] + eqp - (p[XDP] - p[XL]) * Id) / p[TDOPP]
         k13 = p[XQP] - p[XL]
         k14 = (p[XQPP] - p[XL]) / k13
         k15 = (p[XQP] - p[XQPP]) / k13

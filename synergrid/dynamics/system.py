@@ -3,12 +3,14 @@
 :func:`build` reads a case and its operating point into a :class:`System`: parameter
 arrays of every device type with a leading batch axis, the initial state of every batch
 element (initialised backwards so that an undisturbed run stays exactly flat), the
-Norton admittances of the machines and the constant load admittances, and a cache of
+Norton admittances of the sources (synchronous and induction machines), the constant
+load admittances, the retained buses (non-conforming loads and SVCs) and a cache of
 reduced networks keyed by :class:`~synergrid.network.topology.Topology`.
 
-:func:`evaluate` is one stage of any integrator for one batch element: machine sources,
-network solution (eq. N-1, N-2), machine outputs, PSS, exciters, governors and every
-state rate, in the order PST evaluates them (docs/models.md, "Evaluation order").
+:func:`evaluate` is one stage of any integrator for one batch element: sources, network
+solution (eqs. N-1, N-2, L-1), machine outputs, PSS, exciters, governors, SVCs, induction
+machines and every state rate, in the order PST evaluates them (docs/models.md,
+"Evaluation order").
 """
 
 from __future__ import annotations
@@ -20,20 +22,25 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from synergrid.dynamics import exciters, governors, machines, pss
+from synergrid.dynamics import exciters, governors, induction, loads, machines, pss, svc
 from synergrid.errors import SimulationError
-from synergrid.network.reduction import ReducedNetwork, reduce_network, solve_currents
+from synergrid.network.reduction import (PST_NC_TOLERANCE, ReducedNetwork, reduce_network,
+                                         solve_currents, solve_network)
 from synergrid.network.topology import Topology
 
 #: Per-machine signals written by :func:`evaluate` (columns of ``sig``).
-PE, QE, VT, EFD, VEX, PM, ID, IQ = range(8)
-NSIG = 8
+PE, QE, VT, EFD, VEX, PM, ID, IQ, VD, VQ = range(10)
+NSIG = 10
+#: Per-induction-machine signals (columns of the ``ind_sig`` work array): T_e, P, Q.
+IND_TE, IND_P, IND_Q = range(3)
 
-#: Tables of devices the engine does not model yet (issue 4); ``ignore=`` skips them.
+#: Tables of devices the engine does not model; ``ignore=`` skips them.
 #: (PST's load-modulation tables ``lmod_con``/``rlmod_con`` are inert without a user
 #: modulation signal, in PST as here, and are not listed.)
-UNSUPPORTED = ("svc_con", "shc_con", "ind_con", "mld_con", "svcm_ctrl", "tcsc_con", "dcsp_con",
-               "dcl_con", "dcc_con", "igen_con")
+UNSUPPORTED = ("tcsc_con", "dcsp_con", "dcl_con", "dcc_con", "igen_con")
+#: Modelled device tables that ``ignore=`` may leave out (with their companions).
+IGNORABLE = {"svc_con": ("svc_con",), "shc_con": ("shc_con", "svcm_ctrl"),
+             "ind_con": ("ind_con", "mld_con"), "load_con": ("load_con",)}
 
 _TABLES = {"mac_con": "mac", "exc_con": "exc", "pss_con": "pss", "tg_con": "tg"}
 _BATCH = {"mac_con": machines.BATCH_COLUMNS, "exc_con": exciters.BATCH_COLUMNS,
@@ -46,7 +53,12 @@ class System:
 
     Per-device arrays are in table row order.  ``x0`` is (B, nx); the state of machine
     ``i`` is at ``6 i``, of exciter ``k`` at ``off_exc + 5 k``, of PSS ``k`` at
-    ``off_pss + 3 k``, of governor ``k`` at ``off_tg + 3 k``.
+    ``off_pss + 3 k``, of governor ``k`` at ``off_tg + 3 k``, of SVC ``k`` at
+    ``off_svc + 3 k``, of induction machine ``k`` at ``off_ind + 3 k`` (``offsets``).
+    Sources are the machines, then the induction machines.  ``u_exc`` (B, nexc) and
+    ``u_svc`` (B, nsvc) are the supplementary inputs of the exciters (added to the PSS
+    output) and of the SVCs (added to V_ref), constant over a run (docs/models.md,
+    "Extension points").
     """
 
     case: object
@@ -73,6 +85,16 @@ class System:
     load_admittance: np.ndarray
     salient: np.ndarray
     salient_c: np.ndarray
+    svc_p: np.ndarray
+    svc_bus: np.ndarray
+    svc_ret: np.ndarray
+    ind_p: np.ndarray
+    ind_bus: np.ndarray
+    retained: np.ndarray
+    retained_loads: loads.RetainedLoads
+    v_retained0: np.ndarray
+    u_exc: np.ndarray
+    u_svc: np.ndarray
     params: dict | None = None
     _networks: dict = field(default_factory=dict, repr=False)
 
@@ -88,6 +110,16 @@ class System:
     def machine_numbers(self) -> np.ndarray:
         return np.rint(self.case.mac_con.number).astype(int)
 
+    @property
+    def svc_bus_numbers(self) -> np.ndarray:
+        """Bus number of each SVC (``pst`` SVCs first, then ``tcr``)."""
+        return np.rint(self.case.bus.number[self.svc_bus]).astype(int)
+
+    @property
+    def induction_numbers(self) -> np.ndarray:
+        return np.rint(self.case.ind_con.number).astype(int) if self.ind_bus.size else \
+            np.zeros(0, dtype=int)
+
     def network(self, topology: Topology,
                 pst_ghosts: tuple[tuple[int, int], ...] = ()) -> ReducedNetwork:
         """The reduced network of ``topology`` (built once, then cached).
@@ -99,17 +131,26 @@ class System:
         net = self._networks.get(key)
         if net is None:
             net = reduce_network(self.case, topology, self.load_admittance, self.source_bus,
-                                 self.source_y, self.op.V, self.pst_compat, key[1])
+                                 self.source_y, self.op.V, self.pst_compat, key[1],
+                                 retained=self.retained)
             self._networks[key] = net
         return net
 
     def static(self) -> tuple:
         """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
         return (self.models, self.exc_mac, self.exc_pss, self.pss_mac, self.tg_mac,
-                self.offsets, self.salient)
+                self.offsets, self.salient, self.svc_ret, self.ind_bus.size,
+                PST_NC_TOLERANCE if self.pst_compat else 0.0)
+
+    def element(self, b: int) -> tuple:
+        """The per-element parameter arrays :func:`evaluate` reads, for batch element ``b``."""
+        rl = self.retained_loads
+        return (self.mac_p[b], self.exc_p[b], self.pss_p[b], self.tg_p[b], self.svc_p[b],
+                self.ind_p[b], self.lo[b], self.hi[b], self.salient_c[b], self.u_exc[b],
+                self.u_svc[b], rl.SP, rl.SI, rl.ylv)
 
     def state_names(self) -> list[str]:
-        """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``."""
+        """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``, ``svc101.alpha``."""
         names = []
         num = self.machine_numbers
         for i in range(len(num)):
@@ -120,6 +161,11 @@ class System:
             names += [f"pss{num[i]}.{s}" for s in pss.STATE_NAMES]
         for k, i in enumerate(self.tg_mac):
             names += [f"tg{num[i]}.{s}" for s in governors.STATE_NAMES]
+        for k, b in enumerate(self.svc_bus_numbers):
+            kind = int(self.svc_p[0, k, svc.TYPE])
+            names += [f"svc{b}.{s}" for s in svc.STATE_NAMES[kind]]
+        for n in self.induction_numbers:
+            names += [f"ind{n}.{s}" for s in induction.STATE_NAMES]
         return names
 
 
@@ -138,15 +184,19 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     batch : B when ``params`` is empty (all elements equal); checked against ``params``.
     models : per-machine model override, machine number -> ``"classical"``,
         ``"one_axis"``, ``"two_axis"`` or ``"subtransient"``.
-    ignore : unsupported tables (``"ind_con"``, ...) to leave out instead of raising.
-    """
-    from synergrid.network import powerflow
+    ignore : device tables to leave out: the unsupported ones (``"tcsc_con"``, ...) and
+        any of ``"svc_con"``, ``"shc_con"``, ``"ind_con"``, ``"load_con"`` (the last
+        makes every load constant impedance).
 
+    Without ``op``, the load flow is solved with every ``shc_con`` SVC that asks for it
+    (column 8 = 1) holding its V_ref (:func:`~synergrid.dynamics.svc.svc_operating_point`).
+    """
+    case = _drop_ignored(case, ignore)
     _check_supported(case, ignore)
     if not case.has("mac_con"):
         raise SimulationError(f"case {case.name} has no machines (mac_con)")
     if op is None:
-        op = powerflow(case)
+        op = svc.svc_operating_point(case)
     nmac = len(case.mac_con)
     numbers = np.rint(case.mac_con.number).astype(int)
     mac_rows = {int(n): i for i, n in enumerate(numbers)}
@@ -178,8 +228,12 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
             raise SimulationError(f"machine {numbers[i]} has more than one PSS")
         exc_pss[mac_exc[i]] = k
 
+    bus_pos = op.index.positions(case.mac_con.bus, case=case, table="mac_con")
     ep = exciters.exciter_parameters(case, over["exc_con"], B, pst_compat)
-    xe = exciters.init_exciters(case, ep, vex0[:, exc_mac], vt0[:, exc_mac], pst_compat)
+    _check_st3_machines(case, ep, model, exc_mac)
+    vt_ph, it_ph = _terminal_phasors(op, bus_pos, mp, B)
+    xe = exciters.init_exciters(case, ep, vex0[:, exc_mac], vt0[:, exc_mac], pst_compat,
+                                vt_ph[:, exc_mac], it_ph[:, exc_mac])
     pp = pss.pss_parameters(case, over["pss_con"], B)
     pe0 = op.P_mach[None, :] * mp[..., machines.MPOT]
     u0 = np.where(pp[..., pss.TYPE] == 2, pe0[:, pss_mac], 1.0)
@@ -187,24 +241,44 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     tp = governors.governor_parameters(case, over["tg_con"], B)
     xg = governors.init_governors(case, tp, mp[:, tg_mac, machines.PM0])
 
-    nexc, npss, ntg = exc_mac.size, pss_mac.size, tg_mac.size
+    Pl, Ql = op.Pl.copy(), op.Ql.copy()
+    if case.has("ind_con"):
+        ip, xi, ind_bus, taken, ind_y = induction.motor_parameters(case, op, B)
+        np.add.at(Pl, ind_bus, -taken.real)
+        np.add.at(Ql, ind_bus, -taken.imag)
+    else:
+        ip, xi = np.zeros((B, 0, induction.NP)), np.zeros((B, 0, induction.NS))
+        ind_bus, ind_y = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=complex)
+    sp_, xs, svc_bus, where = svc.svc_parameters(case, op, B, pst_compat)
+    q_rest = _generation_not_taken(op, bus_pos, pst_compat)[1]
+    svc.init_svcs(sp_, xs, q_rest[svc_bus], op.V[svc_bus], where)
+    retained = loads.retained_buses(case, op, svc_bus)
+    rloads, Pz, Qz = loads.split_loads(case, op, Pl, Ql, retained)
+    svc_ret = np.array([int(np.flatnonzero(retained == b)[0]) for b in svc_bus], dtype=np.int64)
+
+    nexc, npss, ntg, nsvc, nind = exc_mac.size, pss_mac.size, tg_mac.size, svc_bus.size, \
+        ind_bus.size
     off_exc = machines.NS * nmac
     off_pss = off_exc + exciters.NS * nexc
     off_tg = off_pss + pss.NS * npss
-    nx = off_tg + governors.NS * ntg
+    off_svc = off_tg + governors.NS * ntg
+    off_ind = off_svc + svc.NS * nsvc
+    nx = off_ind + induction.NS * nind
     x0 = np.concatenate([xm.reshape(B, -1), xe.reshape(B, -1), xp.reshape(B, -1),
-                         xg.reshape(B, -1)], axis=1)
+                         xg.reshape(B, -1), xs.reshape(B, -1), xi.reshape(B, -1)], axis=1)
     lo = np.full((B, nx), -np.inf)
     hi = np.full((B, nx), np.inf)
     elo, ehi = exciters.state_limits(ep)
     lo[:, off_exc:off_pss] = elo.reshape(B, -1)
     hi[:, off_exc:off_pss] = ehi.reshape(B, -1)
+    slo, shi = svc.state_limits(sp_)
+    lo[:, off_svc:off_ind] = slo.reshape(B, -1)
+    hi[:, off_svc:off_ind] = shi.reshape(B, -1)
 
-    bus_pos = op.index.positions(case.mac_con.bus, case=case, table="mac_con")
     ra = case.mac_con.ra
     xnet = mp[0, :, machines.XNET]
-    source_y = 1.0 / ((ra + 1j * xnet) * mp[0, :, machines.MPOT])
-    load = _load_admittance(case, op, bus_pos, pst_compat)
+    mac_y = 1.0 / ((ra + 1j * xnet) * mp[0, :, machines.MPOT])
+    load = _load_admittance(op, bus_pos, pst_compat, Pz, Qz, svc_bus)
     c = (mp[..., machines.XQS] - mp[..., machines.XNET]) * mp[..., machines.MPOT]
     salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0))
     mp_vex = np.concatenate([mp, vex0[..., None]], axis=2)
@@ -212,10 +286,16 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         case=case, op=op, pst_compat=pst_compat, models=model.astype(np.int64),
         mac_p=np.ascontiguousarray(mp_vex), exc_p=ep, pss_p=pp, tg_p=tp,
         exc_mac=exc_mac, pss_mac=pss_mac, tg_mac=tg_mac, mac_exc=mac_exc, mac_tg=mac_tg,
-        exc_pss=exc_pss, offsets=np.array([off_exc, off_pss, off_tg], dtype=np.int64),
-        x0=x0, lo=lo, hi=hi, vex0=vex0, source_bus=bus_pos.astype(np.int64),
-        source_y=source_y, load_admittance=load, salient=salient.astype(np.int64),
-        salient_c=np.ascontiguousarray(c[:, salient]), params=params)
+        exc_pss=exc_pss, offsets=np.array([off_exc, off_pss, off_tg, off_svc, off_ind],
+                                          dtype=np.int64),
+        x0=x0, lo=lo, hi=hi, vex0=vex0,
+        source_bus=np.concatenate([bus_pos, ind_bus]).astype(np.int64),
+        source_y=np.concatenate([mac_y, ind_y]), load_admittance=load,
+        salient=salient.astype(np.int64), salient_c=np.ascontiguousarray(c[:, salient]),
+        svc_p=sp_, svc_bus=svc_bus, svc_ret=svc_ret, ind_p=np.ascontiguousarray(ip),
+        ind_bus=ind_bus, retained=retained, retained_loads=rloads,
+        v_retained0=(op.V * np.exp(1j * op.theta))[retained],
+        u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params)
 
 
 #: Column of the machine parameter array holding the constant field voltage of machines
@@ -223,22 +303,65 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
 VEX0 = machines.NP
 
 
+def _drop_ignored(case, ignore: tuple[str, ...]):
+    """The case without the modelled device tables named in ``ignore``."""
+    drop = [t for name in ignore for t in IGNORABLE.get(name, ()) if t in case.tables]
+    if not drop:
+        return case
+    new = case.copy()
+    for t in drop:
+        new.tables.pop(t)
+    return new
+
+
 def _check_supported(case, ignore) -> None:
     for name in UNSUPPORTED:
         arr = case.tables.get(name, case.extra.get(name))
         if arr is not None and np.size(arr) > 0 and name not in ignore:
-            raise SimulationError(f"{name} is not supported by the simulation engine yet "
-                                  f"(issue 4); pass build(..., ignore=({name!r},)) to simulate "
-                                  "without these devices", device=f"case {case.name}")
-    if case.has("load_con") and "load_con" not in ignore:
-        lc = case.load_con.array
-        if np.any(lc[:, 1:5] != 0):
-            row = int(np.flatnonzero(np.any(lc[:, 1:5] != 0, axis=1))[0])
-            raise SimulationError(
-                f"load_con row {row + 1} (bus {int(lc[row, 0])}) asks for constant-power or "
-                "constant-current load, which the engine does not model yet (issue 4); pass "
-                "ignore=('load_con',) to treat every load as constant impedance",
-                device=f"case {case.name}")
+            raise SimulationError(f"{name} is not supported by the simulation engine; pass "
+                                  f"build(..., ignore=({name!r},)) to simulate without these "
+                                  "devices", device=f"case {case.name}")
+
+
+def _check_st3_machines(case, ep: np.ndarray, model: np.ndarray, exc_mac: np.ndarray) -> None:
+    """The ST3 feeds on the machine's field current, which a classical machine lacks."""
+    for k, i in enumerate(exc_mac):
+        if ep[0, k, exciters.TYPE] == exciters.ST3 and model[i] == machines.CLASSICAL:
+            raise SimulationError("the ST3 exciter needs a machine with a field winding, not "
+                                  "the classical model", device=exciters._where(case, k))
+
+
+def _terminal_phasors(op, bus_pos: np.ndarray, mp: np.ndarray,
+                      B: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each machine's terminal voltage and current phasors (system frame, current on the
+    machine base), each (B, nmac)."""
+    V = op.V[bus_pos] * np.exp(1j * op.theta[bus_pos])
+    Ig = np.conj((op.P_mach + 1j * op.Q_mach) / V) * mp[..., machines.MPOT]
+    return np.broadcast_to(V, (B, V.size)), Ig
+
+
+def _generation_not_taken(op, bus_pos: np.ndarray, pst_compat: bool):
+    """(Pg, Qg) per bus that no machine takes; PST drops it at machine buses (quirk 10)."""
+    nbus = op.V.size
+    share_p = np.zeros(nbus)
+    share_q = np.zeros(nbus)
+    np.add.at(share_p, bus_pos, op.P_mach)
+    np.add.at(share_q, bus_pos, op.Q_mach)
+    has_mac = np.zeros(nbus, dtype=bool)
+    has_mac[bus_pos] = True
+    if pst_compat:
+        return np.where(has_mac, 0.0, op.Pg), np.where(has_mac, 0.0, op.Qg)
+    return op.Pg - share_p, op.Qg - share_q
+
+
+def _load_admittance(op, bus_pos: np.ndarray, pst_compat: bool, Pl: np.ndarray,
+                     Ql: np.ndarray, svc_bus: np.ndarray) -> np.ndarray:
+    """Constant admittance per bus: the loads ``Pl``, ``Ql`` (what machines and
+    non-conforming loads leave), and generation not taken by a machine or an SVC (eq. N-3)."""
+    gp, gq = _generation_not_taken(op, bus_pos, pst_compat)
+    gq = gq.copy()
+    gq[svc_bus] = 0.0
+    return ((Pl - gp) - 1j * (Ql - gq)) / op.V ** 2
 
 
 def _check_models(case, model: np.ndarray) -> None:
@@ -275,24 +398,6 @@ def _inverse(dev_mac: np.ndarray, nmac: int, case, table: str) -> np.ndarray:
                                   f"{table} row ({inv[i] + 1} and {k + 1})")
         inv[i] = k
     return inv
-
-
-def _load_admittance(case, op, bus_pos: np.ndarray, pst_compat: bool) -> np.ndarray:
-    """Constant admittance per bus: loads, and generation not taken by a machine (eq. N-3)."""
-    nbus = op.V.size
-    share_p = np.zeros(nbus)
-    share_q = np.zeros(nbus)
-    np.add.at(share_p, bus_pos, op.P_mach)
-    np.add.at(share_q, bus_pos, op.Q_mach)
-    has_mac = np.zeros(nbus, dtype=bool)
-    has_mac[bus_pos] = True
-    if pst_compat:
-        gp = np.where(has_mac, 0.0, op.Pg)
-        gq = np.where(has_mac, 0.0, op.Qg)
-    else:
-        gp = op.Pg - share_p
-        gq = op.Qg - share_q
-    return ((op.Pl - gp) - 1j * (op.Ql - gq)) / op.V ** 2
 
 
 def _overrides(case, params: dict | None, batch: int | None,
@@ -352,31 +457,54 @@ def _overrides(case, params: dict | None, batch: int | None,
 
 
 @njit(cache=True)
-def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
-             tg_p: np.ndarray, lo: np.ndarray, hi: np.ndarray, sal_c: np.ndarray,
-             Y: np.ndarray, dpm: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
-             vs: np.ndarray, vs_hold: np.ndarray, use_hold: bool, E: np.ndarray,
-             I: np.ndarray, dirs: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
+def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx: np.ndarray,
+             sig: np.ndarray, vs: np.ndarray, vs_hold: np.ndarray, use_hold: bool,
+             early: bool, W: tuple) -> int:
     """One stage for one batch element: rates ``dx`` and signals ``sig`` at state ``x``.
 
-    Limited states are first held within their limits (in place, as PST does).  ``vs``
-    receives the PSS outputs; with ``use_hold`` the simple exciters with T_A = 0 apply
-    ``vs_hold`` to their field voltage instead (PST's ordering at the first stage of a
-    step, pst_compat).  ``E`` receives the effective source emfs (for bus voltages).
+    ``S`` is :meth:`System.static`, ``P`` :meth:`System.element`, ``net``
+    :meth:`ReducedNetwork.arrays`.  With ``early`` the limited states are first held
+    within their limits (in place; the physical default, and PST's first stage after a
+    switching time); otherwise the devices clamp them after their rates (pst_compat).
+    ``vs`` receives the PSS outputs; with ``use_hold`` the simple exciters with T_A = 0
+    apply ``vs_hold`` to their field voltage instead (PST's ordering at the first stage
+    of a step, pst_compat).  ``W`` holds work arrays: E (source emfs, receives the
+    effective ones, for bus voltages), I, dirs, M, rhs, the retained-bus voltages (warm
+    start in, solution out), the SVC susceptances, Newton work arrays and the induction
+    machine signals.  Returns the network's Newton iterations, or -1 if it failed.
     """
-    models, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal = S
+    models, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal, svc_ret, nind, pst_tol = S
+    mac_p, exc_p, pss_p, tg_p, svc_p, ind_p, lo, hi, sal_c, u_exc, u_svc, SP, SI, ylv = P
+    E, I, dirs, M, rhs, Vr, Bsh, J, z, F, Ee, low, ind_sig = W
     nmac = models.size
-    for k in range(x.size):
-        if x[k] > hi[k]:
-            x[k] = hi[k]
-        elif x[k] < lo[k]:
-            x[k] = lo[k]
+    off_exc, off_pss, off_tg, off_svc, off_ind = offsets[0], offsets[1], offsets[2], \
+        offsets[3], offsets[4]
+    if early:
+        for k in range(x.size):
+            if x[k] > hi[k]:
+                x[k] = hi[k]
+            elif x[k] < lo[k]:
+                x[k] = lo[k]
     for i in range(nmac):
         ed, eq = machines.source(models[i], mac_p[i], x, i)
         d = x[machines.NS * i + machines.DELTA]
         dirs[i] = complex(math.sin(d), -math.cos(d))
         E[i] = complex(ed, eq) * dirs[i]
-    solve_currents(Y, E, sal, sal_c, dirs, I, M, rhs)
+    for k in range(nind):
+        o = off_ind + induction.NS * k
+        E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
+    iterations = 0
+    if Vr.size == 0:
+        solve_currents(net[0], E, sal, sal_c, dirs, I, M, rhs)
+    else:
+        for r in range(Bsh.size):
+            Bsh[r] = 0.0
+        for k in range(svc_ret.size):
+            Bsh[svc_ret[k]] += svc.susceptance(svc_p[k], x, off_svc + svc.NS * k)
+        iterations = solve_network(net, E, sal, sal_c, dirs, Bsh, SP, SI, ylv, Vr, I, J, z, F,
+                                   Ee, low, pst_tol)
+        if iterations < 0:
+            return -1
     for i in range(nmac):
         p = mac_p[i]
         im = I[i] * dirs[i].conjugate()
@@ -390,10 +518,11 @@ def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
         sig[i, VT] = math.sqrt(vd * vd + vq * vq)
         sig[i, ID] = idg
         sig[i, IQ] = iqg
+        sig[i, VD] = vd
+        sig[i, VQ] = vq
         sig[i, EFD] = p[VEX0]
         sig[i, VEX] = p[VEX0]
         sig[i, PM] = p[machines.PM0]
-    off_exc, off_pss, off_tg = offsets[0], offsets[1], offsets[2]
     for k in range(pss_mac.size):
         i = pss_mac[k]
         if pss_p[k, pss.TYPE] == 2:
@@ -404,10 +533,15 @@ def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
     for k in range(exc_mac.size):
         i = exc_mac[k]
         q = exc_pss[k]
-        v = vs[q] if q >= 0 else 0.0
-        v_vex = vs_hold[q] if (q >= 0 and use_hold) else v
-        efd, vex = exciters.evaluate(exc_p[k], x, dx, off_exc + exciters.NS * k, sig[i, VT],
-                                     v, v_vex)
+        v = (vs[q] if q >= 0 else 0.0) + u_exc[k]
+        v_vex = (vs_hold[q] + u_exc[k]) if (q >= 0 and use_hold) else v
+        p = exc_p[k]
+        ifd = 0.0
+        if p[exciters.TYPE] == exciters.ST3:
+            ifd = machines.field_current(models[i], mac_p[i], x, i, sig[i, ID],
+                                         p[exciters.COMPAT] != 0.0)
+        efd, vex = exciters.evaluate(p, x, dx, off_exc + exciters.NS * k, sig[i, VT], v, v_vex,
+                                     sig[i, VD], sig[i, VQ], sig[i, ID], sig[i, IQ], ifd)
         sig[i, EFD] = efd
         sig[i, VEX] = vex
     for k in range(tg_mac.size):
@@ -420,3 +554,11 @@ def evaluate(S: tuple, mac_p: np.ndarray, exc_p: np.ndarray, pss_p: np.ndarray,
         te = sig[i, PE] * mpot + p[machines.RA] * (sig[i, ID] ** 2 + sig[i, IQ] ** 2)
         machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
                        sig[i, PM] + dpm[i])
+    for k in range(svc_ret.size):
+        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
+    for k in range(nind):
+        te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k, I[nmac + k])
+        ind_sig[k, IND_TE] = te
+        ind_sig[k, IND_P] = pm
+        ind_sig[k, IND_Q] = qm
+    return iterations

@@ -1,17 +1,23 @@
-"""The network reduced onto the machine internal nodes, once per topology.
+"""The network reduced onto the sources and the retained buses, once per topology.
 
-Machines are Norton sources: internal node ``i`` (voltage ``E_i``, system frame) is tied
-to its terminal bus through ``y_i = 1/(r_a + j x_net)`` (system base).  Loads are
-constant admittances, the load-flow generation at buses without a machine is a negative
-admittance (as PST's ``red_ybus``).  Eliminating every bus (Kron reduction) gives
+Sources are Norton equivalents: internal node ``i`` (voltage ``E_i``, system frame) is tied
+to its terminal bus through ``y_i = 1/(r_a + j x_net)`` (system base); synchronous
+machines and induction motors are both sources.  Loads are constant admittances, the
+load-flow generation at buses without a machine is a negative admittance (as PST's
+``red_ybus``).  Buses with devices that are not admittances (constant-power and
+constant-current loads, SVCs) are *retained*; every other bus is eliminated (Kron
+reduction), which gives
 
-    I = Y_red E,          V_bus = R E,
+    I   = Y11 E + Y12 V_r,          (currents the sources inject into the network)
+    I_r = Y21 E + Y22 V_r,          (currents the retained-bus devices inject)
+    V_bus = R1 E + R2 V_r,
 
-with ``I`` the currents the machines inject into the network and ``R`` the bus-voltage
-recovery matrix (docs/models.md, "Network").  Both are dense and shared by every batch
-element of a run; :class:`ReducedNetwork` is built once per :class:`Topology` (the cache
-key) and the per-stage work is the jitted :func:`solve_currents`, which also solves the
-saliency correction of salient machines exactly (a small dense system per stage).
+(docs/models.md, eq. N-1).  With no retained bus this is ``I = Y_red E``.  The matrices
+are dense and shared by every batch element of a run; :class:`ReducedNetwork` is built
+once per :class:`Topology` (the cache key).  The per-stage work is jitted:
+:func:`solve_currents` (no retained bus) and :func:`solve_network` (retained buses: a
+small Newton iteration on their voltages); both solve the saliency correction of salient
+machines exactly (eq. N-2).
 
 Switching (physical default): a line out is removed; a bolted fault grounds its bus
 (the bus is eliminated with V = 0 exactly, rather than approximated by a large shunt); a
@@ -45,23 +51,38 @@ PST_OPEN_X = 1.0e7
 
 @dataclass(frozen=True)
 class ReducedNetwork:
-    """Internal-node admittance ``Y`` (n x n) and bus-voltage recovery ``R`` (nbus x n).
+    """The network of one topology reduced onto the sources and the retained buses (eq. N-1).
 
+    ``Y`` is ``Y11`` (n x n, n sources), ``R`` is ``R1`` (nbus x n); ``Y12`` (n x m),
+    ``Y21`` (m x n), ``Y22`` (m x m) and ``R2`` (nbus x m) couple the m retained buses.
     ``grounded`` flags buses held at zero voltage (bolted faults); their rows of ``R``
-    are zero.  Buses are in ``case.bus`` row order, sources in machine order.
+    and ``R2`` are zero.  ``fixed`` flags retained buses that are grounded: their voltage
+    is zero and their rows and columns of the coupling matrices are zero, except
+    ``Y22[k, k] = 1``.  Buses are in ``case.bus`` row order, sources in the order given.
     """
 
     topology: Topology
     Y: np.ndarray
     R: np.ndarray
     grounded: np.ndarray
+    Y12: np.ndarray
+    Y21: np.ndarray
+    Y22: np.ndarray
+    R2: np.ndarray
+    fixed: np.ndarray
+
+    def arrays(self) -> tuple:
+        """The matrices the compiled stage reads: (Y11, Y12, Y21, Y22, R1, R2, fixed)."""
+        return (self.Y, self.Y12, self.Y21, self.Y22, self.R, self.R2, self.fixed)
 
 
 def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
                    source_bus: np.ndarray, source_y: np.ndarray, v0: np.ndarray,
                    pst_compat: bool = False,
-                   pst_ghosts: tuple[tuple[int, int], ...] = ()) -> ReducedNetwork:
-    """Build and factorise the network of ``topology`` and reduce it onto the sources.
+                   pst_ghosts: tuple[tuple[int, int], ...] = (),
+                   retained: np.ndarray | None = None) -> ReducedNetwork:
+    """Build and factorise the network of ``topology`` and reduce it onto the sources
+    and the ``retained`` buses (0-based bus rows; none by default).
 
     ``load_admittance`` (nbus, complex) is the constant admittance of loads and negative
     generation, ``source_bus`` the 0-based bus row of each source, ``source_y`` its
@@ -149,27 +170,50 @@ def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
     n_all = bus.shape[0]
     n_src = source_bus.size
     ys = np.asarray(source_y, dtype=complex)
-    Ybus = Ybus + _incidence(source_bus, ys, n_all, n_src) @ _incidence(
-        source_bus, np.ones(n_src), n_all, n_src).T
-    keep = np.ones(n_all, dtype=bool)
-    keep[grounded] = False
-    kept = np.flatnonzero(keep)
-    Yd = Ybus[kept][:, kept].tocsc()
-    inj = _incidence(source_bus, ys, n_all, n_src).tocsr()[kept].toarray()
+    ret = np.zeros(0, dtype=np.int64) if retained is None else np.asarray(retained, np.int64)
+    m = ret.size
+    inc = _incidence(source_bus, ys, n_all, n_src).tocsr()
+    Ybus = (Ybus + inc @ _incidence(source_bus, np.ones(n_src), n_all, n_src).T).tocsr()
+    is_ground = np.zeros(n_all, dtype=bool)
+    is_ground[grounded] = True
+    fixed = is_ground[ret]
+    live = ret[~fixed]
+    elim = np.ones(n_all, dtype=bool)
+    elim[grounded] = False
+    elim[ret] = False
+    O = np.flatnonzero(elim)
+    Y_O = Ybus[O]
+    rhs = inc[O].toarray()
+    if m:
+        rhs = np.hstack([rhs, -Y_O[:, live].toarray()])
     try:
-        Rk = spla.splu(Yd).solve(inj) if kept.size else np.zeros((0, n_src), complex)
+        X = spla.splu(Y_O[:, O].tocsc()).solve(rhs) if O.size else rhs
     except RuntimeError as exc:
         raise SimulationError(f"the network of '{topology.describe(case)}' is singular "
                               f"(an island without a source or load?): {exc}") from None
-    Rall = np.zeros((n_all, n_src), dtype=complex)
-    Rall[kept] = Rk
-    Y = np.diag(ys) - ys[:, None] * Rall[source_bus]
+    free = np.flatnonzero(~fixed)
+    R1 = np.zeros((n_all, n_src), dtype=complex)
+    R2 = np.zeros((n_all, m), dtype=complex)
+    R1[O] = X[:, :n_src]
+    Y21 = np.zeros((m, n_src), dtype=complex)
+    Y22 = np.zeros((m, m), dtype=complex)
+    if m:
+        R2[np.ix_(O, free)] = X[:, n_src:]
+        R2[live, free] = 1.0
+        Y_K = Ybus[live]
+        Y_KO = Y_K[:, O]
+        Y21[free] = Y_KO @ R1[O] - inc[live].toarray()
+        Y22[np.ix_(free, free)] = Y_K[:, live].toarray() + Y_KO @ R2[np.ix_(O, free)]
+        Y22[np.flatnonzero(fixed), np.flatnonzero(fixed)] = 1.0
+    Y11 = np.diag(ys) - ys[:, None] * R1[source_bus]
+    Y12 = -ys[:, None] * R2[source_bus]
     g = np.zeros(nbus, dtype=bool)
     g[[i for i in grounded if i < nbus]] = True
-    if not np.all(np.isfinite(Y)):
+    if not all(np.all(np.isfinite(a)) for a in (Y11, Y12, Y21, Y22)):
         raise SimulationError(f"the network of '{topology.describe(case)}' could not be reduced")
-    return ReducedNetwork(topology=topology, Y=np.ascontiguousarray(Y),
-                          R=np.ascontiguousarray(Rall[:nbus]), grounded=g)
+    c = np.ascontiguousarray
+    return ReducedNetwork(topology=topology, Y=c(Y11), R=c(R1[:nbus]), grounded=g, Y12=c(Y12),
+                          Y21=c(Y21), Y22=c(Y22), R2=c(R2[:nbus]), fixed=fixed)
 
 
 def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int) -> sp.csc_matrix:
@@ -186,6 +230,40 @@ def _bus_row(index: BusIndex, number: int, what: str) -> int:
 def _check_row(case: Case, row: int) -> None:
     if not 0 <= row < len(case.line):
         raise SimulationError(f"line row {row} does not exist (the case has {len(case.line)} lines)")
+
+
+#: PST's switch of constant-power and constant-current loads to constant impedance (pu).
+LOW_VOLTAGE = 0.5
+#: PST's tolerance on the current mismatch of its non-conforming-load iteration (pu).
+PST_NC_TOLERANCE = 1e-5
+#: Newton iterations of :func:`solve_network` with PST's per-iterate low-voltage switch;
+#: the same number again with the switch frozen, before the solution is declared failed.
+NEWTON_ITERATIONS = 30
+
+
+@njit(cache=True)
+def dense_solve(M: np.ndarray, rhs: np.ndarray, n: int) -> None:
+    """Solve ``M[:n, :n] x = rhs[:n]`` in place (Gaussian elimination, partial pivoting);
+    ``rhs`` receives x and ``M`` is overwritten."""
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(M[r, col]) > abs(M[piv, col]):
+                piv = r
+        if piv != col:
+            for k in range(n):
+                M[col, k], M[piv, k] = M[piv, k], M[col, k]
+            rhs[col], rhs[piv] = rhs[piv], rhs[col]
+        for r in range(col + 1, n):
+            f = M[r, col] / M[col, col]
+            for k in range(col, n):
+                M[r, k] -= f * M[col, k]
+            rhs[r] -= f * rhs[col]
+    for r in range(n - 1, -1, -1):
+        acc = rhs[r]
+        for k in range(r + 1, n):
+            acc -= M[r, k] * rhs[k]
+        rhs[r] = acc / M[r, r]
 
 
 @njit(cache=True)
@@ -214,28 +292,151 @@ def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
         for b in range(s):
             ib = sal[b]
             M[a, b] = (1.0 if a == b else 0.0) - (back * Y[ia, ib] * dirs[ib]).imag * c[b]
-    for col in range(s):
-        piv = col
-        for r in range(col + 1, s):
-            if abs(M[r, col]) > abs(M[piv, col]):
-                piv = r
-        if piv != col:
-            for k in range(s):
-                M[col, k], M[piv, k] = M[piv, k], M[col, k]
-            rhs[col], rhs[piv] = rhs[piv], rhs[col]
-        for r in range(col + 1, s):
-            f = M[r, col] / M[col, col]
-            for k in range(col, s):
-                M[r, k] -= f * M[col, k]
-            rhs[r] -= f * rhs[col]
-    for r in range(s - 1, -1, -1):
-        acc = rhs[r]
-        for k in range(r + 1, s):
-            acc -= M[r, k] * rhs[k]
-        rhs[r] = acc / M[r, r]
+    dense_solve(M, rhs, s)
     for b in range(s):
         ib = sal[b]
         extra = c[b] * rhs[b] * dirs[ib]
         E[ib] += extra
         for i in range(n):
             I[i] += Y[i, ib] * extra
+
+
+@njit(cache=True)
+def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
+                   low: bool) -> tuple[complex, complex, complex]:
+    """Current a non-conforming load injects at voltage V, and its Wirtinger derivatives.
+
+    Constant power ``SP`` draws conj(SP/V); the constant-current part draws the current
+    of magnitude |SI| (``SI`` = S_I/|V0|) in phase with V shifted by the angle of SI; at
+    or below :data:`LOW_VOLTAGE` (``low``) both become the admittance ``ylv`` (PST
+    ``nc_load``, docs/models.md eq. L-1).  Returns (h, dh/dV, dh/dconj(V)).
+    """
+    if low:
+        return -ylv.conjugate() * V, -ylv.conjugate(), 0j
+    Vc = V.conjugate()
+    mag = abs(V)
+    h = -SP.conjugate() / Vc - SI.conjugate() * V / mag
+    hv = -SI.conjugate() / (2.0 * mag)
+    hvb = SP.conjugate() / (Vc * Vc) + SI.conjugate() * V / (2.0 * mag * Vc)
+    return h, hv, hvb
+
+
+@njit(cache=True)
+def solve_network(net: tuple, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+                  dirs: np.ndarray, Bsh: np.ndarray, SP: np.ndarray, SI: np.ndarray,
+                  ylv: np.ndarray, V: np.ndarray, I: np.ndarray, J: np.ndarray,
+                  z: np.ndarray, F: np.ndarray, Ee: np.ndarray, low: np.ndarray,
+                  pst_tol: float) -> int:
+    """Source currents and retained-bus voltages for source emfs ``E`` (eqs. N-1, N-2, L-1).
+
+    Solves, by Newton's method on the real unknowns (Re V, Im V, I_q of the salient
+    machines),
+
+        Y21 E_eff + (Y22 + j diag(Bsh)) V - h(V) = 0,      I = Y11 E_eff + Y12 V,
+
+    with ``h`` the non-conforming load injections (:func:`load_injection`) and ``Bsh``
+    the SVC susceptances at the retained buses.  ``V`` is the starting point and receives
+    the solution; ``I`` the source currents; ``E`` becomes ``E_eff``.  PST's low-voltage
+    switch is re-decided at every iterate; if that has not converged after
+    :data:`NEWTON_ITERATIONS`, the switch is frozen for as many more.  Returns the number
+    of iterations, or -1 if the iteration failed.
+
+    ``pst_tol > 0`` reproduces PST's ``nc_load`` instead (pst_compat): the iteration stops
+    as soon as the largest current mismatch is at most ``pst_tol`` (PST: 1e-5 pu), the
+    low-voltage buses enter its Jacobian with the opposite sign of their admittance (as
+    PST writes it), and it fails after :data:`NEWTON_ITERATIONS` steps.
+    """
+    Y11, Y12, Y21, Y22, _, _, fixed = net
+    n = E.size
+    m = V.size
+    s = sal.size
+    N = 2 * m + s
+    for k in range(m):
+        z[k] = V[k].real
+        z[m + k] = V[k].imag
+    for a in range(s):
+        z[2 * m + a] = 0.0
+    scale = 1.0
+    for k in range(m):
+        scale = max(scale, abs(Y22[k, k]) + abs(Bsh[k]))
+    tol = pst_tol if pst_tol > 0.0 else 1e-11 * scale
+    last = NEWTON_ITERATIONS if pst_tol > 0.0 else 2 * NEWTON_ITERATIONS
+    for it in range(last + 1):
+        for i in range(n):
+            Ee[i] = E[i]
+        for b in range(s):
+            Ee[sal[b]] += c[b] * z[2 * m + b] * dirs[sal[b]]
+        for k in range(m):
+            V[k] = complex(z[k], z[m + k])
+            if it < NEWTON_ITERATIONS or pst_tol > 0.0:
+                low[k] = abs(V[k]) <= LOW_VOLTAGE
+        worst = 0.0
+        for k in range(m):
+            for col in range(N):
+                J[k, col] = 0.0
+                J[m + k, col] = 0.0
+            if fixed[k]:
+                g = V[k]
+                J[k, k] = 1.0
+                J[m + k, m + k] = 1.0
+            else:
+                g = 0j
+                for j in range(n):
+                    g += Y21[k, j] * Ee[j]
+                for l in range(m):
+                    y = Y22[k, l]
+                    g += y * V[l]
+                    J[k, l] = y.real
+                    J[m + k, l] = y.imag
+                    J[k, m + l] = -y.imag
+                    J[m + k, m + l] = y.real
+                h, hv, hvb = load_injection(V[k], SP[k], SI[k], ylv[k], low[k])
+                if low[k] and pst_tol > 0.0:
+                    hv = -hv
+                g += 1j * Bsh[k] * V[k] - h
+                da = 1j * Bsh[k] - (hv + hvb)
+                db = -Bsh[k] - 1j * (hv - hvb)
+                J[k, k] += da.real
+                J[m + k, k] += da.imag
+                J[k, m + k] += db.real
+                J[m + k, m + k] += db.imag
+                for b in range(s):
+                    du = Y21[k, sal[b]] * c[b] * dirs[sal[b]]
+                    J[k, 2 * m + b] = du.real
+                    J[m + k, 2 * m + b] = du.imag
+            F[k] = -g.real
+            F[m + k] = -g.imag
+            worst = max(worst, abs(g))
+        for a in range(s):
+            ia = sal[a]
+            back = dirs[ia].conjugate()
+            cur = 0j
+            for j in range(n):
+                cur += Y11[ia, j] * Ee[j]
+            for l in range(m):
+                y = back * Y12[ia, l]
+                cur += Y12[ia, l] * V[l]
+                J[2 * m + a, l] = -y.imag
+                J[2 * m + a, m + l] = -y.real
+            for b in range(s):
+                J[2 * m + a, 2 * m + b] = (1.0 if a == b else 0.0) - \
+                    (back * Y11[ia, sal[b]] * dirs[sal[b]]).imag * c[b]
+            r = z[2 * m + a] - (back * cur).imag
+            F[2 * m + a] = -r
+            worst = max(worst, abs(r))
+        if worst <= tol:
+            for i in range(n):
+                acc = 0j
+                for j in range(n):
+                    acc += Y11[i, j] * Ee[j]
+                for l in range(m):
+                    acc += Y12[i, l] * V[l]
+                I[i] = acc
+                E[i] = Ee[i]
+            return it
+        if it == last:
+            break
+        dense_solve(J, F, N)
+        for q in range(N):
+            z[q] += F[q]
+    return -1

@@ -12,18 +12,20 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 
 import numpy as np
 
 from synergrid.dynamics import machines
 from synergrid.errors import SimulationError
-from synergrid.simulate.integrator import (DIVERGED, LOST_SYNCHRONISM, METHODS, N_OUT,
-                                           run_segment)
+from synergrid.network.topology import Topology
+from synergrid.simulate.integrator import (DIVERGED, IND_OUT, LOST_SYNCHRONISM, METHODS,
+                                           N_OUT, NETWORK_FAILED, run_segment, work_arrays)
 from synergrid.simulate.result import STATUS_KINDS, Result, Status
 from synergrid.simulate.scenario import (Event, Scenario, Segment, dump_scenario, load_scenario,
                                          pst_steps, scenario_from_sw_con, uniform_steps)
 
-__all__ = ["simulate", "Scenario", "Event", "Segment", "Result", "Status", "STATUS_KINDS",
+__all__ = ["simulate", "svc_step_limit", "Scenario", "Event", "Segment", "Result", "Status", "STATUS_KINDS",
            "pst_steps", "uniform_steps", "scenario_from_sw_con", "load_scenario", "dump_scenario"]
 
 #: Steps per compiled call; long segments are cut into chunks so a progress bar can move.
@@ -43,7 +45,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     system_or_case : a :class:`~synergrid.dynamics.System` or a Case (then
         ``build(case, pst_compat=..., params=..., ignore=...)`` is called).
     scenario : the events and time steps; None means the case's own ``sw_con`` if it has
-        one, else a flat run of ``t_end`` (default 10 s).
+        one, else a flat run of ``t_end`` (default 10 s) with ``dt`` (default 0.01 s, or
+        half of :func:`svc_step_limit` when a firing-angle SVC needs less).
     method : ``"pst"`` (PST's predictor-corrector), ``"heun"`` or ``"rk4"``.
     dt, t_end : override the scenario's requested step (everywhere) and end time.
     params, pst_compat : rebuild the system with these batch parameters / formulation.
@@ -69,7 +72,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     case = system.case
     if scenario is None:
         scenario = (scenario_from_sw_con(case) if case.has("sw_con")
-                    else Scenario(t_end=t_end or 10.0, dt=dt or 0.01))
+                    else Scenario(t_end=t_end or 10.0,
+                                  dt=dt or min(0.01, 0.5 * svc_step_limit(system, method))))
     if dt is not None:
         scenario = scenario.with_dt(dt)
     if t_end is not None and t_end != scenario.t_end:
@@ -89,16 +93,27 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
     nbus = len(case.bus)
     rule = pst_steps if method == METHODS["pst"] else uniform_steps
     steps = [rule(s.t0, s.t1, s.dt_requested) for s in segments]
+    _warn_stiff_svc(system, max(h for h, _ in steps), next(k for k, v in METHODS.items()
+                                                             if v == method))
     nt = sum(n for _, n in steps) + 1
     dpm = _pm_offsets(scenario, case, segments, nmac)
-    nets = [system.network(s.topology, g) for s, g in zip(segments, _pst_ghosts(segments))]
+    nets = [system.network(s.topology, g).arrays()
+            for s, g in zip(segments, _pst_ghosts(segments))]
     out_m = np.full((nt, B, nmac, N_OUT), np.nan)
     out_v = np.full((nt, B, nbus), np.nan + 0j)
     out_pss = np.full((nt, B, npss), np.nan)
     out_pm = np.full((nt, B, nmac), np.nan)
+    out_svc = np.full((nt, B, system.svc_bus.size), np.nan)
+    out_ind = np.full((nt, B, system.ind_bus.size, len(IND_OUT)), np.nan)
+    outs = (out_m, out_v, out_pss, out_pm, out_svc, out_ind)
     t = np.concatenate([seg.t0 + np.arange(n) * h for seg, (h, n) in zip(segments, steps)]
                        + [np.array([scenario.t_end])])
     x = system.x0.copy()
+    vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
+    W = work_arrays(system)
+    A = (system.mac_p, system.exc_p, system.pss_p, system.tg_p, system.svc_p, system.ind_p,
+         system.lo, system.hi, system.salient_c, system.u_exc, system.u_svc,
+         system.retained_loads.SP, system.retained_loads.SI, system.retained_loads.ylv)
     alive = np.ones(B, dtype=bool)
     status = np.zeros(B, dtype=np.int64)
     t_stop = np.full(B, np.nan)
@@ -107,7 +122,8 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
     ib = system.mac_p[0, :, machines.INF] != 0
     ref = int(np.flatnonzero(ib)[0]) if ib.any() else -1
     weights = np.where(ib, 0.0, system.mac_p[0, :, machines.H] / system.mac_p[0, :, machines.MPOT])
-    compat_hold = system.pst_compat and method == METHODS["pst"]
+    compat = system.pst_compat
+    compat_hold = compat and method == METHODS["pst"]
     bar = _progress(progress, nt, B, nmac)
     k = 0
     started = time.perf_counter()
@@ -119,13 +135,10 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
         while done < n:
             m = min(CHUNK, n - done)
             final = done + m == n
-            run_segment(method, S, system.mac_p, system.exc_p, system.pss_p, system.tg_p,
-                        system.lo, system.hi, system.salient_c, net.Y,
-                        nxt.Y if final else net.Y, net.R, dpm[s],
-                        dpm_next if final else dpm[s], x, h, m, seg.t0 + done * h, k,
-                        done == 0, compat_hold, s == len(segments) - 1 and final, alive,
-                        status, t_stop, hold, ref, weights, angle_limit, out_m, out_v,
-                        out_pss, out_pm)
+            run_segment(method, S, A, net, nxt if final else net, dpm[s],
+                        dpm_next if final else dpm[s], x, vr, W, h, m, seg.t0 + done * h, k,
+                        done == 0, compat, compat_hold, s == len(segments) - 1 and final,
+                        alive, status, t_stop, hold, ref, weights, angle_limit, outs)
             k += m
             done += m
             if bar is not None:
@@ -136,8 +149,46 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
             break
     if bar is not None:
         bar.close()
-    return _result(system, scenario, t, out_m, out_v, out_pss, out_pm, status, t_stop,
-                   time.perf_counter() - started)
+    return _result(system, scenario, t, outs, status, t_stop, time.perf_counter() - started)
+
+
+def svc_step_limit(system, method: str = "pst") -> float:
+    """The largest step (s) at which ``method`` follows the fastest firing-angle SVC loop.
+
+    That loop's pole is about -(1 + K_p |dV/dalpha|)/T_d, with dV/dalpha from the
+    Thevenin impedance at the SVC bus (the pre-disturbance reduced network) and dB/dalpha
+    of eq. (4.4); explicit two-stage methods are stable for h |lambda| <= 2, RK4 for 2.78.
+    Infinite without such an SVC.
+    """
+    from synergrid.dynamics import svc
+
+    tcr = np.flatnonzero((system.svc_p[0, :, svc.TYPE] == svc.TCR) &
+                         (system.svc_p[0, :, svc.REGULATED] != 0))
+    if tcr.size == 0:
+        return np.inf
+    net = system.network(Topology())
+    x0 = system.x0[0]
+    off = system.offsets[3]
+    bound = 2.785 if method == "rk4" else 2.0
+    limit = np.inf
+    for k in tcr:
+        p = system.svc_p[0, k]
+        alpha = x0[off + svc.NS * k + svc.ALPHA]
+        r = system.svc_ret[k]
+        b = svc.susceptance(p, x0, off + svc.NS * k)
+        z_th = 1.0 / abs(net.Y22[r, r] + 1j * b)
+        gain = p[svc.KP] * abs(system.v_retained0[r]) * z_th * 4.0 * np.sin(alpha) ** 2 / \
+            (np.pi * p[svc.XL])
+        limit = min(limit, bound * p[svc.TD] / (1.0 + gain))
+    return limit
+
+
+def _warn_stiff_svc(system, h: float, method: str) -> None:
+    limit = svc_step_limit(system, method)
+    if h > limit:
+        warnings.warn(f"a step of {h:g} s is unstable for the firing-angle SVC's voltage loop "
+                      f"(firing delay, K_p) with method {method!r}: use dt <= {limit:.2g} s",
+                      RuntimeWarning, stacklevel=4)
 
 
 def _pst_ghosts(segments) -> list[tuple[tuple[int, int], ...]]:
@@ -179,8 +230,8 @@ def _progress(progress: bool | None, nt: int, B: int, nmac: int):
     return tqdm(total=nt - 1, unit="step", file=sys.stderr, leave=False, desc="simulate")
 
 
-def _result(system, scenario, t, out_m, out_v, out_pss, out_pm, status, t_stop,
-            wall: float) -> Result:
+def _result(system, scenario, t, outs, status, t_stop, wall: float) -> Result:
+    out_m, out_v, out_pss, out_pm, out_svc, out_ind = outs
     case = system.case
     has_exc = system.mac_exc >= 0
     sig = {name: out_m[..., j] for j, name in enumerate(("delta", "omega", "Efd", "vex", "Vt",
@@ -195,17 +246,31 @@ def _result(system, scenario, t, out_m, out_v, out_pss, out_pm, status, t_stop,
         elif status[b] == DIVERGED:
             statuses.append(Status("diverged", float(t_stop[b]),
                                    "non-finite state or |omega - 1| > 0.5"))
+        elif status[b] == NETWORK_FAILED:
+            statuses.append(Status("diverged", float(t_stop[b]),
+                                   "the network solution with non-conforming loads did not "
+                                   "converge"))
         else:
             statuses.append(Status("completed"))
     numbers = system.machine_numbers
     extra = {"Pm": out_pm}
     extra_numbers = {"Pm": numbers}
+    units = {"Pm": "pu (machine base)", "pss_out": "pu"}
     if system.pss_mac.size:
         extra["pss_out"] = out_pss
         extra_numbers["pss_out"] = numbers[system.pss_mac]
+    if system.svc_bus.size:
+        extra["B_svc"] = out_svc
+        extra_numbers["B_svc"] = system.svc_bus_numbers
+        units["B_svc"] = "pu (system base, capacitive > 0)"
+    if system.ind_bus.size:
+        for j, name in enumerate(IND_OUT):
+            extra[f"{name}_ind"] = out_ind[..., j]
+            extra_numbers[f"{name}_ind"] = system.induction_numbers
+        units.update({"slip_ind": "pu", "P_ind": "pu (system base, drawn)",
+                      "Q_ind": "pu (system base, drawn)"})
     return Result(t=t, machine_numbers=numbers, bus_numbers=np.rint(case.bus.number).astype(int),
                   delta=sig["delta"], omega=sig["omega"], Efd=sig["Efd"], vex=sig["vex"],
                   Vt=sig["Vt"], Pe=sig["Pe"], Qe=sig["Qe"], V=np.abs(out_v),
-                  theta=np.angle(out_v), status=statuses, extra=extra,
-                  units={"Pm": "pu (machine base)", "pss_out": "pu"},
+                  theta=np.angle(out_v), status=statuses, extra=extra, units=units,
                   params=system.params, extra_numbers=extra_numbers)

@@ -9,14 +9,17 @@ Methods (docs/models.md, "Integration"):
   with the NEXT segment's network (PST's "the step ending at a switching time already
   uses the post-switching network").  With ``pst_compat`` the simple exciters with
   T_A = 0 see, at the first stage of a step, the PSS output of the previous step's
-  predicted state (PST evaluates the exciter interface before the PSS there).
+  predicted state (PST evaluates the exciter interface before the PSS there), and the
+  limited states are clamped after their rates except at the first stage of a segment
+  (PST recomputes that step from clamped states).
 - ``heun``: the same two-stage formula with every stage on the segment's own network.
 - ``rk4``: the classical fourth-order Runge-Kutta method.
 
 After each step an element is checked: non-finite states or |omega - 1| > 0.5 mark it
 diverged; a rotor angle further than ``angle_limit`` from the reference (the centre of
-inertia, or the infinite bus when there is one) marks it out of step.  Its status and
-time are recorded and it is no longer integrated; its outputs stay NaN from then on.
+inertia, or the infinite bus when there is one) marks it out of step; a network solution
+with non-conforming loads that does not converge marks it failed.  Its status and time
+are recorded and it is no longer integrated; its outputs stay NaN from then on.
 """
 
 from __future__ import annotations
@@ -24,21 +27,40 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.dynamics import exciters, machines
+from synergrid.dynamics import exciters, induction, machines, svc
 from synergrid.dynamics.blocks import T_MIN
-from synergrid.dynamics.system import EFD, NSIG, PE, PM, QE, VEX, VT, evaluate
+from synergrid.dynamics.system import EFD, IND_P, IND_Q, NSIG, PE, PM, QE, VEX, VT, evaluate
 
 METHODS = {"pst": 0, "heun": 1, "rk4": 2}
-RUNNING, LOST_SYNCHRONISM, DIVERGED = 0, 1, 2
+RUNNING, LOST_SYNCHRONISM, DIVERGED, NETWORK_FAILED = 0, 1, 2, 3
 #: Machine output columns of ``out_m``: delta, omega, Efd, vex, Vt, Pe, Qe.
 OUT_SIGNALS = ("delta", "omega", "Efd", "vex", "Vt", "Pe", "Qe")
 N_OUT = len(OUT_SIGNALS)
+#: Induction-machine output columns of ``out_ind``: slip, P, Q (system base).
+IND_OUT = ("slip", "P", "Q")
+
+
+def work_arrays(system) -> tuple:
+    """Scratch arrays of one stage evaluation (the ``W`` tuple of ``evaluate``)."""
+    nmac = system.models.size
+    nsrc = system.source_bus.size
+    s = system.salient.size
+    m = system.retained.size
+    N = 2 * m + s
+    return (np.empty(nsrc, dtype=np.complex128), np.empty(nsrc, dtype=np.complex128),
+            np.zeros(nmac, dtype=np.complex128), np.empty((s, s)), np.empty(s),
+            np.zeros(m, dtype=np.complex128), np.zeros(m), np.empty((N, N)), np.empty(N),
+            np.empty(N), np.empty(nsrc, dtype=np.complex128), np.zeros(m, dtype=np.bool_),
+            np.zeros((system.ind_bus.size, 3)))
 
 
 @njit(cache=True)
-def _record(k: int, b: int, x: np.ndarray, sig: np.ndarray, vs: np.ndarray, E: np.ndarray,
-            R: np.ndarray, out_m: np.ndarray, out_v: np.ndarray, out_pss: np.ndarray,
-            out_pm: np.ndarray) -> None:
+def _record(k: int, b: int, S: tuple, P: tuple, x: np.ndarray, sig: np.ndarray,
+            vs: np.ndarray, W: tuple, net: tuple, O: tuple) -> None:
+    out_m, out_v, out_pss, out_pm, out_svc, out_ind = O
+    E, Vr, ind_sig = W[0], W[5], W[12]
+    R1, R2 = net[4], net[5]
+    offsets = S[5]
     nmac = sig.shape[0]
     for i in range(nmac):
         out_m[k, b, i, 0] = x[machines.NS * i + machines.DELTA]
@@ -51,10 +73,19 @@ def _record(k: int, b: int, x: np.ndarray, sig: np.ndarray, vs: np.ndarray, E: n
         out_pm[k, b, i] = sig[i, PM]
     for q in range(vs.size):
         out_pss[k, b, q] = vs[q]
-    for r in range(R.shape[0]):
+    svc_p = P[4]
+    for q in range(out_svc.shape[2]):
+        out_svc[k, b, q] = svc.susceptance(svc_p[q], x, offsets[3] + svc.NS * q)
+    for q in range(out_ind.shape[2]):
+        out_ind[k, b, q, 0] = x[offsets[4] + induction.NS * q + induction.SLIP]
+        out_ind[k, b, q, 1] = ind_sig[q, IND_P]
+        out_ind[k, b, q, 2] = ind_sig[q, IND_Q]
+    for r in range(R1.shape[0]):
         acc = 0j
-        for i in range(nmac):
-            acc += R[r, i] * E[i]
+        for i in range(E.size):
+            acc += R1[r, i] * E[i]
+        for j in range(Vr.size):
+            acc += R2[r, j] * Vr[j]
         out_v[k, b, r] = acc
 
 
@@ -91,8 +122,11 @@ def _pst_final_efd(S: tuple, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
     for q in range(exc_mac.size):
         i = exc_mac[q]
         p = exc_p[q]
-        state = p[exciters.TE] >= T_MIN if p[exciters.TYPE] == exciters.DC1 \
-            else p[exciters.TA] >= T_MIN
+        kind = p[exciters.TYPE]
+        if kind == exciters.DC1 or kind == exciters.DC2:
+            state = p[exciters.TE] >= T_MIN
+        else:
+            state = kind == exciters.SMPEXC and p[exciters.TA] >= T_MIN
         if state:
             out_m[k, b, i, 2] = x[off_exc + exciters.NS * q + exciters.EFD]
         else:
@@ -100,27 +134,32 @@ def _pst_final_efd(S: tuple, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
 
 
 @njit(cache=True)
-def run_segment(method: int, S: tuple, mac_p: np.ndarray, exc_p: np.ndarray,
-                pss_p: np.ndarray, tg_p: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                sal_c: np.ndarray, Y: np.ndarray, Y_next: np.ndarray, R: np.ndarray,
-                dpm: np.ndarray, dpm_next: np.ndarray, x: np.ndarray, h: float, nsteps: int,
-                t0: float, k0: int, fresh_first: bool, compat_hold: bool, record_end: bool,
-                alive: np.ndarray, status: np.ndarray, t_stop: np.ndarray,
-                vs_hold: np.ndarray, ref: int, weights: np.ndarray, angle_limit: float,
-                out_m: np.ndarray, out_v: np.ndarray, out_pss: np.ndarray,
-                out_pm: np.ndarray) -> None:
+def _element(A: tuple, b: int) -> tuple:
+    return (A[0][b], A[1][b], A[2][b], A[3][b], A[4][b], A[5][b], A[6][b], A[7][b], A[8][b],
+            A[9][b], A[10][b], A[11], A[12], A[13])
+
+
+@njit(cache=True)
+def run_segment(method: int, S: tuple, A: tuple, net: tuple, net_next: tuple,
+                dpm: np.ndarray, dpm_next: np.ndarray, x: np.ndarray, vr: np.ndarray,
+                W: tuple, h: float, nsteps: int, t0: float, k0: int, fresh_first: bool,
+                compat: bool, compat_hold: bool, record_end: bool, alive: np.ndarray,
+                status: np.ndarray, t_stop: np.ndarray, vs_hold: np.ndarray, ref: int,
+                weights: np.ndarray, angle_limit: float, O: tuple) -> None:
     """Advance every live element of ``x`` (B, nx) by ``nsteps`` steps of length ``h``.
 
-    Records the state and signals at the start of each step into row ``k0 + step`` of
-    the outputs (and, with ``record_end``, the state after the last step into the next
-    row; under pst_compat its signals are those of the last predictor stage, as PST
-    reports them).  ``Y_next``/``dpm_next`` are the network and mechanical-power offsets of the
-    following segment (used by ``pst`` for the last corrector stage).
+    ``A`` holds the full-batch parameter arrays (see ``System.element``), ``net`` and
+    ``net_next`` the network of this segment and of the next one (used by ``pst`` for
+    the last corrector stage), ``vr`` (B, m) the retained-bus voltages of the latest
+    first stage, from which every network solution starts (PST's warm start), carried
+    across calls.  Records the state and signals at the
+    start of each step into row ``k0 + step`` of the outputs ``O`` (and, with
+    ``record_end``, the state after the last step into the next row; under pst_compat
+    its signals are those of the last predictor stage, as PST reports them).
     """
     B, nx = x.shape
     nmac = S[0].size
     npss = S[3].size
-    s = S[6].size
     d1 = np.empty(nx)
     d2 = np.empty(nx)
     d3 = np.empty(nx)
@@ -128,50 +167,54 @@ def run_segment(method: int, S: tuple, mac_p: np.ndarray, exc_p: np.ndarray,
     xt = np.empty(nx)
     sig = np.empty((nmac, NSIG))
     vs = np.zeros(npss)
-    E = np.empty(nmac, dtype=np.complex128)
-    I = np.empty(nmac, dtype=np.complex128)
-    dirs = np.empty(nmac, dtype=np.complex128)
-    M = np.empty((s, s))
-    rhs = np.empty(s)
+    Vr = W[5]
+    first = np.empty(Vr.size, dtype=np.complex128)
+    early = not compat
     for b in range(B):
         if not alive[b]:
             continue
         xb = x[b]
-        mp, ep, pp, tp = mac_p[b], exc_p[b], pss_p[b], tg_p[b]
-        lb, hb, cb, hold = lo[b], hi[b], sal_c[b], vs_hold[b]
+        P = _element(A, b)
+        hold = vs_hold[b]
+        for j in range(Vr.size):
+            first[j] = vr[b, j]
+        failed = False
         for step in range(nsteps):
             k = k0 + step
             use_hold = compat_hold and (step > 0 or not fresh_first)
-            evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y, dpm, xb, d1, sig, vs, hold, use_hold,
-                     E, I, dirs, M, rhs)
-            _record(k, b, xb, sig, vs, E, R, out_m, out_v, out_pss, out_pm)
-            if method == 2:
+            first_early = early or (step == 0 and fresh_first)
+            Vr[:] = first
+            if evaluate(S, P, net, dpm, xb, d1, sig, vs, hold, use_hold, first_early, W) < 0:
+                failed = True
+            first[:] = Vr
+            _record(k, b, S, P, xb, sig, vs, W, net, O)
+            if method == 2 and not failed:
                 for j in range(nx):
                     xt[j] = xb[j] + 0.5 * h * d1[j]
-                evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y, dpm, xt, d2, sig, vs, hold, False,
-                         E, I, dirs, M, rhs)
+                Vr[:] = first
+                failed = evaluate(S, P, net, dpm, xt, d2, sig, vs, hold, False, early, W) < 0
                 for j in range(nx):
                     xt[j] = xb[j] + 0.5 * h * d2[j]
-                evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y, dpm, xt, d3, sig, vs, hold, False,
-                         E, I, dirs, M, rhs)
+                Vr[:] = first
+                failed |= evaluate(S, P, net, dpm, xt, d3, sig, vs, hold, False, early, W) < 0
                 for j in range(nx):
                     xt[j] = xb[j] + h * d3[j]
-                evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y, dpm, xt, d4, sig, vs, hold, False,
-                         E, I, dirs, M, rhs)
+                Vr[:] = first
+                failed |= evaluate(S, P, net, dpm, xt, d4, sig, vs, hold, False, early, W) < 0
                 for j in range(nx):
                     xb[j] += h / 6.0 * (d1[j] + 2.0 * d2[j] + 2.0 * d3[j] + d4[j])
-            else:
+            elif not failed:
                 last = method == 0 and step == nsteps - 1
                 for j in range(nx):
                     xt[j] = xb[j] + h * d1[j]
-                evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y_next if last else Y,
-                         dpm_next if last else dpm, xt, d2, sig, vs, hold, False,
-                         E, I, dirs, M, rhs)
+                Vr[:] = first
+                failed = evaluate(S, P, net_next if last else net, dpm_next if last else dpm,
+                                  xt, d2, sig, vs, hold, False, early, W) < 0
                 for q in range(npss):
                     hold[q] = vs[q]
                 for j in range(nx):
                     xb[j] += 0.5 * h * (d1[j] + d2[j])
-            code = _check(xb, nmac, ref, weights, angle_limit)
+            code = NETWORK_FAILED if failed else _check(xb, nmac, ref, weights, angle_limit)
             if code != RUNNING:
                 alive[b] = False
                 status[b] = code
@@ -179,8 +222,10 @@ def run_segment(method: int, S: tuple, mac_p: np.ndarray, exc_p: np.ndarray,
                 break
         if record_end and alive[b]:
             if not (compat_hold and nsteps > 0):
-                evaluate(S, mp, ep, pp, tp, lb, hb, cb, Y, dpm, xb, d1, sig, vs, hold, False,
-                         E, I, dirs, M, rhs)
-            _record(k0 + nsteps, b, xb, sig, vs, E, R, out_m, out_v, out_pss, out_pm)
+                Vr[:] = first
+                evaluate(S, P, net, dpm, xb, d1, sig, vs, hold, False, True, W)
+            _record(k0 + nsteps, b, S, P, xb, sig, vs, W, net, O)
             if compat_hold and nsteps > 0:
-                _pst_final_efd(S, ep, xb, k0 + nsteps, b, out_m)
+                _pst_final_efd(S, P[1], xb, k0 + nsteps, b, O[0])
+        for j in range(Vr.size):
+            vr[b, j] = first[j]
