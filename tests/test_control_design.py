@@ -118,7 +118,7 @@ def test_smib_svc_form_follows_the_svc_susceptance():
 
     net = DesignNetwork.smib(svc=svc)
     X1, X2 = 0.5, 1 / (1 / 0.93 + 1 / 0.5)
-    with_svc = smib_controller(variant="B", svc=SMIBSVC(X1=X1, X2=X2))
+    with_svc = smib_controller(variant="B", svc=SMIBSVC(X1=X1, X2=X2, bus=2))
     model = DesignModel(net, [with_svc], oracle=True)
     run = model.simulate(perturbed(model), 2.0, 1e-3)
     assert exponential_error(run, [K])[0] < 1e-8

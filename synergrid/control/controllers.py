@@ -64,12 +64,14 @@ class SMIBSVC:
     """The chapter-4 SMIB+SVC network seen from the generator (math.md 3.1).
 
     ``X1 = x'_d + x_T`` (generator internal node to the SVC bus) and ``X2`` (SVC bus to
-    the infinite bus), so that x'_ds = X1 + X2 - X1 X2 B_svc follows the measured SVC
-    susceptance.
+    the infinite bus), per unit on the machine base, so that x'_ds = X1 + X2 - X1 X2 B_svc
+    follows the susceptance of the SVC at bus ``bus`` (the generator's own station),
+    which the controller measures.
     """
 
     X1: float
     X2: float
+    bus: int
 
 
 class Controller:
@@ -79,6 +81,8 @@ class Controller:
     kind: ClassVar[int]
     #: ``params`` names -> parameter-row columns they set.
     tunable: ClassVar[dict[str, tuple[int, ...]]]
+    #: Names of the controller's NZ states (``System.state_names``).
+    state_names: ClassVar[tuple[str, ...]]
     name: str | None
 
     @property
@@ -178,6 +182,7 @@ class SynergeticExciterController(Controller):
         "gamma2": (L.GAMMA2,), "iq_min": (L.IQMIN,), "out_min": (L.OUTMIN,),
         "out_max": (L.OUTMAX,)}
     reach: ClassVar[float] = L.REACH_SYNERGETIC
+    state_names: ClassVar[tuple[str, ...]] = ("c1_hat", "c2_hat", "x1")
 
     def __post_init__(self) -> None:
         for attr, choices in _CHOICES.items():
@@ -291,6 +296,7 @@ class _LeadLag(Controller):
     """Gain, washout and two lead-lag stages with output limits (the PSS block chain)."""
 
     kind: ClassVar[int] = L.LEADLAG
+    state_names: ClassVar[tuple[str, ...]] = ("washout", "leadlag1", "leadlag2")
 
     def _check(self, p: np.ndarray) -> None:
         self._require(p[:, L.LL_TW] > 0, "the washout time constant must be > 0")

@@ -8,9 +8,10 @@ load admittances, the retained buses (non-conforming loads and SVCs) and a cache
 reduced networks keyed by :class:`~synergrid.network.topology.Topology`.
 
 :func:`evaluate` is one stage of any integrator for one batch element: sources, network
-solution (eqs. N-1, N-2, L-1), machine outputs, PSS, exciters, governors, SVCs, induction
-machines and every state rate, in the order PST evaluates them (docs/models.md,
-"Evaluation order").
+solution (eqs. N-1, N-2, L-1), machine outputs, PSS, controllers, exciters, governors,
+SVCs, induction machines and every state rate, in the order PST evaluates them
+(docs/models.md, "Evaluation order"; the controllers of :mod:`synergrid.control` are
+hosted by :mod:`synergrid.dynamics.controllers`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from synergrid.dynamics import controllers as ctlhost
 from synergrid.dynamics import exciters, governors, induction, loads, machines, pss, svc
 from synergrid.errors import SimulationError
 from synergrid.network.reduction import (PST_NC_TOLERANCE, ReducedNetwork, reduce_network,
@@ -54,11 +56,13 @@ class System:
     Per-device arrays are in table row order.  ``x0`` is (B, nx); the state of machine
     ``i`` is at ``6 i``, of exciter ``k`` at ``off_exc + 5 k``, of PSS ``k`` at
     ``off_pss + 3 k``, of governor ``k`` at ``off_tg + 3 k``, of SVC ``k`` at
-    ``off_svc + 3 k``, of induction machine ``k`` at ``off_ind + 3 k`` (``offsets``).
+    ``off_svc + 3 k``, of induction machine ``k`` at ``off_ind + 3 k``, of controller ``k``
+    at ``off_ctl + 3 k`` (``offsets``).
     Sources are the machines, then the induction machines.  ``u_exc`` (B, nexc) and
     ``u_svc`` (B, nsvc) are the supplementary inputs of the exciters (added to the PSS
     output) and of the SVCs (added to V_ref), constant over a run (docs/models.md,
-    "Extension points").
+    "Extension points"); the ``controllers`` add their outputs to them.  ``ctl`` holds
+    the controllers' compiled-stage arrays and parameter rows.
     """
 
     case: object
@@ -95,6 +99,8 @@ class System:
     v_retained0: np.ndarray
     u_exc: np.ndarray
     u_svc: np.ndarray
+    controllers: tuple = ()
+    ctl: ctlhost.ControllerArrays | None = None
     params: dict | None = None
     _networks: dict = field(default_factory=dict, repr=False)
 
@@ -140,14 +146,36 @@ class System:
         """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
         return (self.models, self.exc_mac, self.exc_pss, self.pss_mac, self.tg_mac,
                 self.offsets, self.salient, self.svc_ret, self.ind_bus.size,
-                PST_NC_TOLERANCE if self.pst_compat else 0.0)
+                PST_NC_TOLERANCE if self.pst_compat else 0.0,
+                self.ctl.static(int(self.offsets[3]), int(self.offsets[5])))
 
     def element(self, b: int) -> tuple:
         """The per-element parameter arrays :func:`evaluate` reads, for batch element ``b``."""
         rl = self.retained_loads
         return (self.mac_p[b], self.exc_p[b], self.pss_p[b], self.tg_p[b], self.svc_p[b],
                 self.ind_p[b], self.lo[b], self.hi[b], self.salient_c[b], self.u_exc[b],
-                self.u_svc[b], rl.SP, rl.SI, rl.ylv)
+                self.u_svc[b], rl.SP, rl.SI, rl.ylv, self.ctl.p[b])
+
+    def batch_arrays(self) -> tuple:
+        """The full-batch parameter arrays, in :meth:`element` order (``integrator._element``
+        takes element ``b`` of the first eleven and of the last)."""
+        rl = self.retained_loads
+        return (self.mac_p, self.exc_p, self.pss_p, self.tg_p, self.svc_p, self.ind_p,
+                self.lo, self.hi, self.salient_c, self.u_exc, self.u_svc, rl.SP, rl.SI,
+                rl.ylv, self.ctl.p)
+
+    def work_arrays(self) -> tuple:
+        """Scratch arrays of one stage evaluation (the ``W`` tuple of :func:`evaluate`)."""
+        nmac = self.models.size
+        nsrc = self.source_bus.size
+        s = self.salient.size
+        m = self.retained.size
+        N = 2 * m + s
+        return (np.empty(nsrc, dtype=np.complex128), np.empty(nsrc, dtype=np.complex128),
+                np.zeros(nmac, dtype=np.complex128), np.empty((s, s)), np.empty(s),
+                np.zeros(m, dtype=np.complex128), np.zeros(m), np.empty((N, N)), np.empty(N),
+                np.empty(N), np.empty(nsrc, dtype=np.complex128), np.zeros(m, dtype=np.bool_),
+                np.zeros((self.ind_bus.size, 3)), ctlhost.work(self))
 
     def state_names(self) -> list[str]:
         """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``, ``svc101.alpha``."""
@@ -166,12 +194,14 @@ class System:
             names += [f"svc{b}.{s}" for s in svc.STATE_NAMES[kind]]
         for n in self.induction_numbers:
             names += [f"ind{n}.{s}" for s in induction.STATE_NAMES]
+        for c in self.controllers:
+            names += [f"{c.key}.{s}" for s in c.state_names]
         return names
 
 
 def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None,
           batch: int | None = None, models: dict | None = None,
-          ignore: tuple[str, ...] = ()) -> System:
+          ignore: tuple[str, ...] = (), controllers=()) -> System:
     """Build the :class:`System` of ``case`` at operating point ``op`` (solved if None).
 
     Parameters
@@ -187,6 +217,9 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     ignore : device tables to leave out: the unsupported ones (``"tcsc_con"``, ...) and
         any of ``"svc_con"``, ``"shc_con"``, ``"ind_con"``, ``"load_con"`` (the last
         makes every load constant impedance).
+    controllers : controllers of :mod:`synergrid.control` (synergetic, sliding-mode, PSS,
+        SVC damping), each attached to its own generator or SVC; their parameters vary
+        over the batch as ``params={"<key>.<name>": (B,) array}``, e.g. ``"syn2.alpha"``.
 
     Without ``op``, the load flow is solved with every ``shc_con`` SVC that asks for it
     (column 8 = 1) holding its V_ref (:func:`~synergrid.dynamics.svc.svc_operating_point`).
@@ -200,7 +233,14 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     nmac = len(case.mac_con)
     numbers = np.rint(case.mac_con.number).astype(int)
     mac_rows = {int(n): i for i, n in enumerate(numbers)}
-    B, over = _overrides(case, params, batch, mac_rows)
+    controllers = tuple(controllers)
+    engine_params, ctl_params = ctlhost.split_params(params, controllers)
+    sizes = {np.shape(v)[0] for v in (params or {}).values() if np.ndim(v) >= 1}
+    if len(sizes) > 1:
+        raise SimulationError(f"params: the arrays disagree on the batch size ({sorted(sizes)})")
+    if batch is not None and sizes and batch != min(sizes):
+        raise SimulationError(f"params give {min(sizes)} parameter sets but batch={batch}")
+    B, over = _overrides(case, engine_params, min(sizes) if sizes else batch, mac_rows)
     model = machines.default_models(case)
     for number, name in (models or {}).items():
         if int(number) not in mac_rows:
@@ -282,11 +322,11 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     c = (mp[..., machines.XQS] - mp[..., machines.XNET]) * mp[..., machines.MPOT]
     salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0))
     mp_vex = np.concatenate([mp, vex0[..., None]], axis=2)
-    return System(
+    system = System(
         case=case, op=op, pst_compat=pst_compat, models=model.astype(np.int64),
         mac_p=np.ascontiguousarray(mp_vex), exc_p=ep, pss_p=pp, tg_p=tp,
         exc_mac=exc_mac, pss_mac=pss_mac, tg_mac=tg_mac, mac_exc=mac_exc, mac_tg=mac_tg,
-        exc_pss=exc_pss, offsets=np.array([off_exc, off_pss, off_tg, off_svc, off_ind],
+        exc_pss=exc_pss, offsets=np.array([off_exc, off_pss, off_tg, off_svc, off_ind, nx],
                                           dtype=np.int64),
         x0=x0, lo=lo, hi=hi, vex0=vex0,
         source_bus=np.concatenate([bus_pos, ind_bus]).astype(np.int64),
@@ -295,7 +335,37 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         svc_p=sp_, svc_bus=svc_bus, svc_ret=svc_ret, ind_p=np.ascontiguousarray(ip),
         ind_bus=ind_bus, retained=retained, retained_loads=rloads,
         v_retained0=(op.V * np.exp(1j * op.theta))[retained],
-        u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params)
+        u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params,
+        ctl=ctlhost.empty(B))
+    if controllers:
+        ctl = ctlhost.attach(system, controllers, ctl_params)
+        nz = ctl.z0.shape[1]
+        system.x0 = np.concatenate([system.x0, ctl.z0], axis=1)
+        system.lo = np.concatenate([system.lo, np.full((B, nz), -np.inf)], axis=1)
+        system.hi = np.concatenate([system.hi, np.full((B, nz), np.inf)], axis=1)
+        system.controllers = controllers
+        system.ctl = ctl
+    return system
+
+
+def initial_stage(system) -> tuple:
+    """One stage evaluation of every batch element at ``x0`` on the pre-disturbance
+    network: (x, sig (B, nmac, NSIG), the work arrays per element, the network arrays)."""
+    net = system.network(Topology()).arrays()
+    B = system.batch_size
+    n = system.models.size
+    x = system.x0.copy()
+    sig = np.zeros((B, n, NSIG))
+    S = system.static()
+    W = []
+    for b in range(B):
+        w = system.work_arrays()
+        w[5][:] = system.v_retained0
+        npss = system.pss_mac.size
+        evaluate(S, system.element(b), net, np.zeros(n), x[b], np.zeros(system.n_states),
+                 sig[b], np.zeros(npss), np.zeros(npss), False, True, w)
+        W.append(w)
+    return x, sig, W, net
 
 
 #: Column of the machine parameter array holding the constant field voltage of machines
@@ -473,9 +543,10 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
     start in, solution out), the SVC susceptances, Newton work arrays and the induction
     machine signals.  Returns the network's Newton iterations, or -1 if it failed.
     """
-    models, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal, svc_ret, nind, pst_tol = S
-    mac_p, exc_p, pss_p, tg_p, svc_p, ind_p, lo, hi, sal_c, u_exc, u_svc, SP, SI, ylv = P
-    E, I, dirs, M, rhs, Vr, Bsh, J, z, F, Ee, low, ind_sig = W
+    models, exc_mac, exc_pss, pss_mac, tg_mac, offsets, sal, svc_ret, nind, pst_tol, C = S
+    mac_p, exc_p, pss_p, tg_p, svc_p, ind_p, lo, hi, sal_c, u_exc, u_svc, SP, SI, ylv, ctl_p = P
+    E, I, dirs, M, rhs, Vr, Bsh, J, z, F, Ee, low, ind_sig, CW = W
+    u_exc_tot, u_svc_tot, field = CW[1], CW[2], CW[3]
     nmac = models.size
     off_exc, off_pss, off_tg, off_svc, off_ind = offsets[0], offsets[1], offsets[2], \
         offsets[3], offsets[4]
@@ -530,11 +601,12 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
         else:
             u = x[machines.NS * i + machines.OMEGA]
         vs[k] = pss.evaluate(pss_p[k], x, dx, off_pss + pss.NS * k, u)
+    ctlhost.run(C, ctl_p, x, dx, sig, mac_p, svc_p, net, E, Vr, u_exc, u_svc, CW)
     for k in range(exc_mac.size):
         i = exc_mac[k]
         q = exc_pss[k]
-        v = (vs[q] if q >= 0 else 0.0) + u_exc[k]
-        v_vex = (vs_hold[q] + u_exc[k]) if (q >= 0 and use_hold) else v
+        v = (vs[q] if q >= 0 else 0.0) + u_exc_tot[k]
+        v_vex = (vs_hold[q] + u_exc_tot[k]) if (q >= 0 and use_hold) else v
         p = exc_p[k]
         ifd = 0.0
         if p[exciters.TYPE] == exciters.ST3:
@@ -544,6 +616,10 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
                                      sig[i, VD], sig[i, VQ], sig[i, ID], sig[i, IQ], ifd)
         sig[i, EFD] = efd
         sig[i, VEX] = vex
+    for i in range(nmac):
+        if not np.isnan(field[i]):
+            sig[i, EFD] = field[i]
+            sig[i, VEX] = field[i]
     for k in range(tg_mac.size):
         i = tg_mac[k]
         sig[i, PM] = governors.evaluate(tg_p[k], x, dx, off_tg + governors.NS * k,
@@ -555,7 +631,7 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
         machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
                        sig[i, PM] + dpm[i])
     for k in range(svc_ret.size):
-        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
+        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc_tot[k])
     for k in range(nind):
         te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k, I[nmac + k])
         ind_sig[k, IND_TE] = te

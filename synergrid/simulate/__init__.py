@@ -17,10 +17,11 @@ import warnings
 import numpy as np
 
 from synergrid.dynamics import machines
+from synergrid.dynamics.controllers import line_status
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
 from synergrid.simulate.integrator import (DIVERGED, IND_OUT, LOST_SYNCHRONISM, METHODS,
-                                           N_OUT, NETWORK_FAILED, run_segment, work_arrays)
+                                           N_OUT, NETWORK_FAILED, run_segment)
 from synergrid.simulate.result import STATUS_KINDS, Result, Status
 from synergrid.simulate.scenario import (Event, Scenario, Segment, dump_scenario, load_scenario,
                                          pst_steps, scenario_from_sw_con, uniform_steps)
@@ -37,7 +38,8 @@ PROGRESS_AFTER = 2.0
 def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = "pst",
              dt: float | None = None, t_end: float | None = None, params: dict | None = None,
              pst_compat: bool | None = None, progress: bool | None = None,
-             angle_limit: float = np.pi, ignore: tuple[str, ...] = ()) -> Result:
+             angle_limit: float = np.pi, ignore: tuple[str, ...] = (),
+             controllers=None) -> Result:
     """Simulate ``scenario`` for every batch element of a system (or of a case, built here).
 
     Parameters
@@ -50,6 +52,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     method : ``"pst"`` (PST's predictor-corrector), ``"heun"`` or ``"rk4"``.
     dt, t_end : override the scenario's requested step (everywhere) and end time.
     params, pst_compat : rebuild the system with these batch parameters / formulation.
+    controllers : controllers of :mod:`synergrid.control` to attach (a System given with
+        ``controllers`` is rebuilt with them; otherwise it keeps its own).
     progress : show a tqdm bar on stderr; None = only for long runs on a terminal.
     angle_limit : largest rotor-angle distance (rad) from the centre of inertia (or the
         infinite bus) before an element is declared out of step.
@@ -60,15 +64,19 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
         raise SimulationError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
     if isinstance(system_or_case, System):
         system = system_or_case
-        rebuild = params is not None or (pst_compat is not None and
-                                         bool(pst_compat) != system.pst_compat)
+        rebuild = params is not None or controllers is not None or (
+            pst_compat is not None and bool(pst_compat) != system.pst_compat)
         if rebuild:
+            models = {int(n): machines.MODEL_NAMES[int(m)]
+                      for n, m in zip(system.machine_numbers, system.models)}
             system = build(system.case, system.op,
                            pst_compat=system.pst_compat if pst_compat is None else bool(pst_compat),
                            params=params if params is not None else system.params,
-                           ignore=ignore)
+                           ignore=ignore, models=models,
+                           controllers=system.controllers if controllers is None else controllers)
     else:
-        system = build(system_or_case, pst_compat=bool(pst_compat), params=params, ignore=ignore)
+        system = build(system_or_case, pst_compat=bool(pst_compat), params=params, ignore=ignore,
+                       controllers=controllers or ())
     case = system.case
     if scenario is None:
         scenario = (scenario_from_sw_con(case) if case.has("sw_con")
@@ -105,15 +113,14 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
     out_pm = np.full((nt, B, nmac), np.nan)
     out_svc = np.full((nt, B, system.svc_bus.size), np.nan)
     out_ind = np.full((nt, B, system.ind_bus.size, len(IND_OUT)), np.nan)
-    outs = (out_m, out_v, out_pss, out_pm, out_svc, out_ind)
+    out_ctl = np.full((nt, B, len(system.controllers), 2), np.nan)
+    outs = (out_m, out_v, out_pss, out_pm, out_svc, out_ind, out_ctl)
     t = np.concatenate([seg.t0 + np.arange(n) * h for seg, (h, n) in zip(segments, steps)]
                        + [np.array([scenario.t_end])])
     x = system.x0.copy()
     vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
-    W = work_arrays(system)
-    A = (system.mac_p, system.exc_p, system.pss_p, system.tg_p, system.svc_p, system.ind_p,
-         system.lo, system.hi, system.salient_c, system.u_exc, system.u_svc,
-         system.retained_loads.SP, system.retained_loads.SI, system.retained_loads.ylv)
+    W = system.work_arrays()
+    A = system.batch_arrays()
     alive = np.ones(B, dtype=bool)
     status = np.zeros(B, dtype=np.int64)
     t_stop = np.full(B, np.nan)
@@ -131,6 +138,7 @@ def _run(system, scenario: Scenario, method: int, progress: bool | None,
         net = nets[s]
         nxt = nets[s + 1] if s + 1 < len(segments) else net
         dpm_next = dpm[s + 1] if s + 1 < len(segments) else dpm[s]
+        W[13][5][:] = line_status(system, seg.topology)
         done = 0
         while done < n:
             m = min(CHUNK, n - done)
@@ -231,7 +239,7 @@ def _progress(progress: bool | None, nt: int, B: int, nmac: int):
 
 
 def _result(system, scenario, t, outs, status, t_stop, wall: float) -> Result:
-    out_m, out_v, out_pss, out_pm, out_svc, out_ind = outs
+    out_m, out_v, out_pss, out_pm, out_svc, out_ind, out_ctl = outs
     case = system.case
     has_exc = system.mac_exc >= 0
     sig = {name: out_m[..., j] for j, name in enumerate(("delta", "omega", "Efd", "vex", "Vt",
@@ -269,6 +277,13 @@ def _result(system, scenario, t, outs, status, t_stop, wall: float) -> Result:
             extra_numbers[f"{name}_ind"] = system.induction_numbers
         units.update({"slip_ind": "pu", "P_ind": "pu (system base, drawn)",
                       "Q_ind": "pu (system base, drawn)"})
+    if system.controllers:
+        sites = np.array([c.site for c in system.controllers])
+        extra["control"] = out_ctl[..., 0]
+        extra["phi"] = out_ctl[..., 1]
+        extra_numbers["control"] = extra_numbers["phi"] = sites
+        units.update({"control": "pu (each controller's output, in build order)",
+                      "phi": "rad/s^2 (macro-variable of the synergetic laws)"})
     return Result(t=t, machine_numbers=numbers, bus_numbers=np.rint(case.bus.number).astype(int),
                   delta=sig["delta"], omega=sig["omega"], Efd=sig["Efd"], vex=sig["vex"],
                   Vt=sig["Vt"], Pe=sig["Pe"], Qe=sig["Qe"], V=np.abs(out_v),

@@ -42,23 +42,14 @@ IND_OUT = ("slip", "P", "Q")
 
 def work_arrays(system) -> tuple:
     """Scratch arrays of one stage evaluation (the ``W`` tuple of ``evaluate``)."""
-    nmac = system.models.size
-    nsrc = system.source_bus.size
-    s = system.salient.size
-    m = system.retained.size
-    N = 2 * m + s
-    return (np.empty(nsrc, dtype=np.complex128), np.empty(nsrc, dtype=np.complex128),
-            np.zeros(nmac, dtype=np.complex128), np.empty((s, s)), np.empty(s),
-            np.zeros(m, dtype=np.complex128), np.zeros(m), np.empty((N, N)), np.empty(N),
-            np.empty(N), np.empty(nsrc, dtype=np.complex128), np.zeros(m, dtype=np.bool_),
-            np.zeros((system.ind_bus.size, 3)))
+    return system.work_arrays()
 
 
 @njit(cache=True)
 def _record(k: int, b: int, S: tuple, P: tuple, x: np.ndarray, sig: np.ndarray,
             vs: np.ndarray, W: tuple, net: tuple, O: tuple) -> None:
-    out_m, out_v, out_pss, out_pm, out_svc, out_ind = O
-    E, Vr, ind_sig = W[0], W[5], W[12]
+    out_m, out_v, out_pss, out_pm, out_svc, out_ind, out_ctl = O
+    E, Vr, ind_sig, ctl_out = W[0], W[5], W[12], W[13][4]
     R1, R2 = net[4], net[5]
     offsets = S[5]
     nmac = sig.shape[0]
@@ -80,6 +71,9 @@ def _record(k: int, b: int, S: tuple, P: tuple, x: np.ndarray, sig: np.ndarray,
         out_ind[k, b, q, 0] = x[offsets[4] + induction.NS * q + induction.SLIP]
         out_ind[k, b, q, 1] = ind_sig[q, IND_P]
         out_ind[k, b, q, 2] = ind_sig[q, IND_Q]
+    for c in range(ctl_out.shape[0]):
+        out_ctl[k, b, c, 0] = ctl_out[c, 0]
+        out_ctl[k, b, c, 1] = ctl_out[c, 1]
     for r in range(R1.shape[0]):
         acc = 0j
         for i in range(E.size):
@@ -136,7 +130,7 @@ def _pst_final_efd(S: tuple, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
 @njit(cache=True)
 def _element(A: tuple, b: int) -> tuple:
     return (A[0][b], A[1][b], A[2][b], A[3][b], A[4][b], A[5][b], A[6][b], A[7][b], A[8][b],
-            A[9][b], A[10][b], A[11], A[12], A[13])
+            A[9][b], A[10][b], A[11], A[12], A[13], A[14][b])
 
 
 @njit(cache=True)
