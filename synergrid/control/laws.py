@@ -21,8 +21,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.dynamics import pss as _pss
-
 # ---------------------------------------------------------------------------------------
 # Local measurements of one generator (machine base, per unit; angle in rad).
 #: rotor angle (synchronous frame), speed, electrical power, terminal reactive power,
@@ -199,3 +197,8 @@ def lyapunov(phi: np.ndarray, c_err: np.ndarray, gamma: np.ndarray, sigma: float
 
 __all__ = ["macro_variable", "reaching", "field_law", "synergetic", "synergetic_output", "leadlag",
            "evaluate", "lyapunov", "raw_field_input"]
+
+# Imported last: synergrid.dynamics hosts these laws and imports this module while it
+# initialises; by then every name above exists.  (The lead-lag law reuses the PSS block
+# chain of synergrid.dynamics.pss.)
+from synergrid.dynamics import pss as _pss  # noqa: E402

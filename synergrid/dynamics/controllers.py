@@ -23,8 +23,6 @@ import numpy as np
 from numba import njit
 
 from synergrid.control import laws
-from synergrid.control.controllers import (TO_EXCITER, TO_FIELD, TO_SVC, BusVoltage,
-                                           LocalMachine, LocalSite, Speed, TieLinePower)
 from synergrid.dynamics import exciters, machines, svc
 from synergrid.errors import SimulationError
 
@@ -97,9 +95,9 @@ def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
     The initial local measurements come from one stage evaluation at ``system.x0`` on the
     pre-disturbance network, gathered exactly as the compiled stage gathers them.
     """
+    from synergrid.control.controllers import TO_FIELD, TO_SVC, LocalSite
     from synergrid.dynamics.system import initial_stage
 
-    case = system.case
     B = system.batch_size
     numbers = list(system.machine_numbers)
     nctl = len(controllers)
@@ -157,13 +155,15 @@ def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
     return arrays
 
 
-def _local(system, c, i: int, m0: np.ndarray) -> LocalMachine:
+def _local(system, c, i: int, m0: np.ndarray):
     """Generator ``i``'s own constants, on its own base: all its controller may know."""
+    from synergrid.control.controllers import LocalMachine
+    from synergrid.network.topology import Topology
+
     mp = system.mac_p[:, i]
     e = system.mac_exc[i]
     limits = (-np.inf, np.inf) if e < 0 else \
         (system.exc_p[:, e, exciters.VRMIN], system.exc_p[:, e, exciters.VRMAX])
-    from synergrid.network.topology import Topology
     bii = system.network(Topology()).Y[i, i].imag * mp[:, machines.MPOT]
     return LocalMachine(name=f"machine {system.machine_numbers[i]}", m0=m0,
                         H=mp[:, machines.H], D=mp[:, machines.D], Tdop=mp[:, machines.TDOP],
@@ -186,6 +186,7 @@ def _station_svc(system, c) -> int:
 
 def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     """(SVC index, signal row, tie-line admittances, line row) of an SVC damping controller."""
+    from synergrid.control.controllers import BusVoltage, Speed, TieLinePower
     from synergrid.network.ybus import BusIndex, branch_admittances
 
     case = system.case
