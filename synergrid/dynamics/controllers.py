@@ -316,6 +316,6 @@ def line_status(system, topology) -> np.ndarray:
     """1 for each controller whose tie line is in service in ``topology``, else 0."""
     on = np.ones(system.ctl.kind.size)
     for c, row in enumerate(system.ctl.line_row):
-        if row >= 0 and row in topology.lines_disconnected:
+        if row >= 0 and row in topology.lines_disconnected():
             on[c] = 0.0
     return on
