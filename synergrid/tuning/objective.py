@@ -173,11 +173,17 @@ class SimulationObjective:
         (module level, so that worker processes can receive it).
     options : keyword arguments of the cost; ``t_final`` defaults to the scenario's end.
     method, pst_compat : integrator and formulation of :func:`~synergrid.simulate.simulate`.
+    controllers : controllers of :mod:`synergrid.control` attached to every run (their
+        gains are the starting values; ``space`` names such as ``"syn1.alpha"`` vary them).
+    models : machine model per machine number (``"one_axis"``, ...), as in ``build``.
     """
 
     def __init__(self, case, scenario, space: ParameterSpace, cost: str | Callable = "ise",
-                 options: Mapping | None = None, method: str = "pst", pst_compat: bool = False):
+                 options: Mapping | None = None, method: str = "pst", pst_compat: bool = False,
+                 controllers: Sequence = (), models: Mapping[int, str] | None = None):
         self.case = case
+        self.controllers = tuple(controllers)
+        self.models = dict(models) if models else None
         self.scenario = scenario.validate(case)
         self.space = space
         self.cost = cost
@@ -199,7 +205,8 @@ class SimulationObjective:
         from synergrid.simulate import simulate
 
         if self._system is None:
-            self._system = build(self.case, pst_compat=self.pst_compat)
+            self._system = build(self.case, pst_compat=self.pst_compat,
+                                 controllers=self.controllers, models=self.models)
         params = None if X is None else self.space.params(X, self.case)
         return simulate(self._system, self.scenario, method=self.method, params=params,
                         progress=False)
