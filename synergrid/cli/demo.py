@@ -1,6 +1,9 @@
 """``synergrid demo``: the main job of ``make demo``.
 
-Solves the power flow of every built-in case and prints one summary line per case.
+Runs :func:`synergrid.studies.demo.run_demo` (exciter only, the GA-tuned PSS and the
+synergetic controllers on the two-area system through the fault on line 3-101), prints
+the table of objectives and the files written, after one power-flow line per built-in
+case.
 """
 
 from __future__ import annotations
@@ -10,26 +13,35 @@ import time
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the demonstration (power flow of every built-in case)")
+    p = sub.add_parser("demo", help="compare excitation controllers on the two-area system "
+                                    "(figures and a J table in out/demo)")
+    p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    p.add_argument("--model", default="one_axis",
+                   choices=("one_axis", "two_axis", "case"),
+                   help="machine model of every generator (default one_axis, math.md M6; "
+                        "'case': the case file's own)")
+    p.add_argument("--no-figures", action="store_true", help="write the table only")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from synergrid import cases
     from synergrid.network import powerflow
+    from synergrid.studies.demo import run_demo
 
-    header = (f"{'case':<12} {'buses':>5} {'machines':>8} {'iter':>4} {'mismatch':>9} "
-              f"{'Vmin':>7} {'Vmax':>7} {'Pgen':>9} {'Pload':>9} {'losses':>8} {'ms':>6}")
-    print("Power flow of every built-in case (system base, pu)\n")
-    print(header)
-    print("-" * len(header))
+    started = time.perf_counter()
+    print("Power flow of the built-in cases (system base, pu):")
     for name in cases.names():
         case = cases.load(name)
-        t0 = time.perf_counter()
         op = powerflow(case)
-        ms = 1e3 * (time.perf_counter() - t0)
-        print(f"{name:<12} {len(case.bus):>5} {len(case.mac_con):>8} {op.iterations:>4} "
-              f"{op.max_mismatch:>9.1e} {op.V.min():>7.4f} {op.V.max():>7.4f} "
-              f"{op.Pg.sum():>9.4f} {op.Pl.sum():>9.4f} {op.losses.real:>8.4f} "
-              f"{ms:>6.1f}")
+        print(f"  {name:<11} {len(case.bus):>4} buses {len(case.mac_con):>3} machines  "
+              f"{op.iterations} iterations, mismatch {op.max_mismatch:.1e}, "
+              f"losses {op.losses.real:.4f}")
+    print("\nTwo-area system (kundur): fault on line 3-101 near bus 3 at 0.1 s, line removed "
+          "at 0.19 s, reclosed at 0.24 s")
+    report = run_demo(args.out, model=None if args.model == "case" else args.model,
+                      figures=not args.no_figures)
+    print(report.text())
+    print("\nwrote " + ", ".join(str(p) for p in report.files))
+    print(f"done in {time.perf_counter() - started:.1f} s")
     return 0

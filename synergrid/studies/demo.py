@@ -1,0 +1,227 @@
+"""The demonstration behind ``make demo``: excitation control of the two-area system.
+
+On the built-in ``kundur`` case (appendix C) with the fault of
+``examples/scenarios/kundur.toml`` (three-phase fault on line 3-101 near bus 3 at 0.1 s,
+line removed at 0.19 s, reclosed at 0.24 s), four excitation-control configurations are
+simulated and compared:
+
+- **exciter only**: the simple exciters, no stabiliser;
+- **PSS**: the dissertation's GA-tuned PSS on generators 2 and 3 (the case's ``pss_con``);
+- **synergetic**: the adaptive synergetic controllers on generators 2 and 3 with the
+  chapter-3 gains of math.md 9.2 (variant A, output mode B, sigma = -1);
+- **synergetic, no adaptation**: the same with Gamma1 = Gamma2 = 0, which separates the
+  effect of the adaptive coupling estimate from that of the manifold (a diagnostic row).
+
+Machines are simulated with the one-axis flux-decay model using x_q (math.md M6; the
+two-axis model of the case file is a keyword away), the controller's output mode B
+injects u_f - u_f0 at the AVR summing junction (M5).  :func:`run_demo` writes the
+figures (relative angles delta31 and delta41, speeds, tie-line power) and the table of
+the objectives J per configuration to ``out_dir``.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synergrid.control import SynergeticExciterController
+
+#: The seed's chapter-3 two-area gains (math.md 9.2): generator -> (alpha, Gamma1, Gamma2, K, k_c).
+CHAPTER3_GAINS: dict[int, dict[str, float]] = {
+    2: {"alpha": 19.21, "gamma1": 18.5, "gamma2": 65.045, "K": 0.775, "kc": 3.172},
+    3: {"alpha": 20.1, "gamma1": 112.076, "gamma2": 0.5, "K": 0.943, "kc": 1.75},
+}
+#: The seed's chapter-3 SMIB gains (math.md 9.2; no adaptation there, variant B per 1.4).
+SMIB_GAINS = {"alpha": 10.3131, "K": 0.228, "kc": 1.0}
+#: The tie line whose power is plotted: both 101-13 circuits, measured at bus 101.
+TIE_LINE = ((101, 13, 1), (101, 13, 2))
+#: The machines whose relative angles are plotted (against machine 1).
+ANGLE_PAIRS = ((3, 1), (4, 1))
+#: Step (s) and method: the mode-B loop through K_A = 200 is stiff (docs/control.md).
+DT, METHOD = 5e-4, "rk4"
+
+
+@dataclass
+class DemoRun:
+    """One configuration: its label, controllers, whether the case's PSS is on, its Result
+    and objectives (J of eq. 3.76 over every machine and over the controlled ones, ITAE of
+    eq. 5.34 over the controlled ones)."""
+
+    label: str
+    controllers: tuple
+    with_pss: bool
+    result: object = None
+    J: float = float("nan")
+    J_controlled: float = float("nan")
+    itae: float = float("nan")
+    seconds: float = 0.0
+
+
+@dataclass
+class DemoReport:
+    """Every run, the files written, and the table as text."""
+
+    runs: list[DemoRun]
+    files: list[Path] = field(default_factory=list)
+
+    def table(self) -> list[dict[str, object]]:
+        """One row per configuration: status and objectives."""
+        return [{"controller": r.label, "status": str(r.result.status[0]),
+                 "J_3.76_all": r.J, "J_3.76_controlled": r.J_controlled, "ITAE_5.34": r.itae}
+                for r in self.runs]
+
+    def text(self) -> str:
+        head = (f"{'controller':<28} {'J (3.76), all':>14} {'J, controlled':>14} "
+                f"{'ITAE (5.34)':>12}  status")
+        lines = [head, "-" * len(head)]
+        for row in self.table():
+            lines.append(f"{row['controller']:<28} {row['J_3.76_all']:>14.4g} "
+                         f"{row['J_3.76_controlled']:>14.4g} {row['ITAE_5.34']:>12.4g}  "
+                         f"{row['status']}")
+        return "\n".join(lines)
+
+
+def kundur_configurations() -> list[DemoRun]:
+    """The four configurations of the demo, in table order."""
+    def synergetic(adaptive: bool) -> tuple:
+        out = []
+        for machine, gains in CHAPTER3_GAINS.items():
+            g = dict(gains)
+            if not adaptive:
+                g.update(gamma1=0.0, gamma2=0.0)
+            out.append(SynergeticExciterController(machine=machine, variant="A", output="B", **g))
+        return tuple(out)
+
+    return [DemoRun("exciter only", (), False),
+            DemoRun("PSS (GA-tuned, gens 2, 3)", (), True),
+            DemoRun("synergetic (chapter 3)", synergetic(True), False),
+            DemoRun("synergetic, no adaptation", synergetic(False), False)]
+
+
+def smib_configurations() -> list[DemoRun]:
+    """Chapter 3's SMIB comparison: exciter only, the eq.-3.72 PSS, the synergetic law."""
+    syn = SynergeticExciterController(machine=1, variant="B", output="B", **SMIB_GAINS)
+    return [DemoRun("exciter only", (), False), DemoRun("PSS (eq. 3.72)", (), True),
+            DemoRun("synergetic (chapter 3)", (syn,), False)]
+
+
+def compare(case_name: str, scenario: str | Path, runs: list[DemoRun], *,
+            controlled: tuple[int, ...] | None, model: str | None = "one_axis",
+            dt: float = DT, method: str = METHOD) -> list[DemoRun]:
+    """Simulate each configuration on a built-in case and score it (in place; returned).
+
+    ``controlled``: the machines of the "controlled" objectives (None: every machine);
+    ``model``: the machine model of every generator (None: the case file's).
+    """
+    from synergrid import cases
+    from synergrid.analysis.objectives import ise, itae
+    from synergrid.dynamics import build
+    from synergrid.simulate import load_scenario, simulate
+
+    case = cases.load(case_name)
+    bare = case.copy()
+    bare.tables.pop("pss_con", None)
+    sc = load_scenario(scenario).with_dt(dt)
+    ib = case.ibus_con.astype(bool)
+    models = None if model is None else \
+        {int(n): model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    machines = None if controlled is None else list(controlled)
+    for run in runs:
+        started = time.perf_counter()
+        system = build(case if run.with_pss else bare, models=models,
+                       controllers=run.controllers)
+        run.result = simulate(system, sc, method=method)
+        run.J = float(ise(run.result)[0])
+        run.J_controlled = float(ise(run.result, machines=machines)[0])
+        run.itae = float(itae(run.result, machines=machines, case=case)[0])
+        run.seconds = time.perf_counter() - started
+    return runs
+
+
+def run_demo(out_dir: str | Path = "out/demo", *, model: str | None = "one_axis",
+             dt: float = DT, method: str = METHOD, figures: bool = True,
+             runs: list[DemoRun] | None = None) -> DemoReport:
+    """The demo: :func:`kundur_configurations` on kundur, figures and ``J.csv`` in ``out_dir``.
+
+    ``model``: the machine model of every generator (None: the case file's, two-axis).
+    """
+    from synergrid import cases
+    from synergrid.simulate import load_scenario
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = scenario_path("kundur")
+    report = DemoReport(runs=compare("kundur", path,
+                                     kundur_configurations() if runs is None else runs,
+                                     controlled=tuple(CHAPTER3_GAINS), model=model, dt=dt,
+                                     method=method))
+    report.files.append(_write_table(report, out / "J.csv"))
+    if figures:
+        report.files += _figures(report, cases.load("kundur"), load_scenario(path), out)
+    return report
+
+
+def scenario_path(name: str) -> Path:
+    """examples/scenarios/<name>.toml of this checkout (the dissertation's fault sequences)."""
+    path = Path(__file__).resolve().parents[2] / "examples" / "scenarios" / f"{name}.toml"
+    if not path.is_file():
+        from synergrid.errors import SynergridError
+        raise SynergridError(f"the scenario file {path} is missing: the demo runs from a "
+                             "checkout of the repository (examples/scenarios/)")
+    return path
+
+
+def _write_table(report: DemoReport, path: Path) -> Path:
+    rows = report.table()
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    return path
+
+
+def _figures(report: DemoReport, case, scenario, out: Path) -> list[Path]:
+    from synergrid.analysis.objectives import tie_line_power
+    from synergrid.studies.figures import new_figure, save_figure
+
+    files = []
+    fig = new_figure(len(ANGLE_PAIRS), "Two-area system, fault on 3-101: relative rotor angles")
+    for ax, (i, j) in zip(fig.axes, ANGLE_PAIRS):
+        for run in report.runs:
+            r = run.result
+            rel = r.delta[:, 0, r.machine_index(i)] - r.delta[:, 0, r.machine_index(j)]
+            ax.plot(r.t, np.degrees(rel), linewidth=1.0, label=run.label)
+        ax.set_ylabel(f"delta{i}{j} (deg)")
+    files.append(_finish(fig, out / "relative_angles.png", save_figure))
+    numbers = [int(n) for n in case.mac_con.number]
+    fig = new_figure(len(numbers), "Rotor speeds", height=1.9)
+    for ax, n in zip(fig.axes, numbers):
+        for run in report.runs:
+            r = run.result
+            ax.plot(r.t, r.omega[:, 0, r.machine_index(n)], linewidth=1.0, label=run.label)
+        ax.set_ylabel(f"omega{n} (pu)")
+    files.append(_finish(fig, out / "speeds.png", save_figure))
+    fig = new_figure(1, "Tie-line power, both 101-13 circuits at bus 101")
+    for run in report.runs:
+        p = tie_line_power(run.result, case, TIE_LINE, scenario)[:, 0]
+        fig.axes[0].plot(run.result.t, p * case.basmva, linewidth=1.0, label=run.label)
+    fig.axes[0].set_ylabel("P tie (MW)")
+    files.append(_finish(fig, out / "tie_line_power.png", save_figure))
+    return files
+
+
+def _finish(fig, path: Path, save) -> Path:
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    fig.axes[0].legend(fontsize=8)
+    fig.axes[-1].set_xlabel("time (s)")
+    return save(fig, path)
+
+
+__all__ = ["run_demo", "compare", "kundur_configurations", "smib_configurations", "DemoRun",
+           "DemoReport", "CHAPTER3_GAINS", "SMIB_GAINS", "scenario_path"]
