@@ -1,14 +1,18 @@
 """Speed of PSO tuning with whole-swarm batched simulations (issue 6, "Benchmark").
 
-Tunes 10 controller parameters of ``kundur`` (generators 2 and 3) with the appendix-E
-PSO, 30 particles x 50 iterations (the stall limit is set to the iteration limit, so
-every iteration runs), each particle a 10 s simulation of the two-area fault
-(examples/scenarios/kundur.toml cut at 10 s), scored with eq. 3.76 on the two
-controlled generators.  Printed: the wall time of the whole run against the target
+Tunes the two synergetic controllers of ``kundur`` (generators 2 and 3; alpha, K, k_c,
+Gamma1, Gamma2 each: 10 parameters, math.md section 6 ranges; variant A, output mode B,
+the chapter-3 gains of math.md 9.2 as the untuned reference, one-axis machines as in the
+demo) with the appendix-E PSO, 30 particles x 50 iterations (the stall limit is set to
+the iteration limit, so every iteration runs), each particle a 10 s simulation of the
+two-area fault (examples/scenarios/kundur.toml cut at 10 s), scored with eq. 3.76 on the
+two controlled generators.  Printed: the wall time of the whole run against the target
 (< 60 s), evaluations per second, and the same figure for a loop of separate
 single-particle simulations, ours and ANDES's (one 10 s run of the classical-machine
-kundur export of bench_engine.py, which is less work than our detailed models), with
-the ratios.
+kundur export of bench_engine.py, which is less work than our detailed models), with the
+ratios; J of the chapter-3 gains, of the case's PSS and of the tuned gains, and the tuned
+gains re-scored with rk4 at a twentieth of the step.  ``--controllers pss2,pss3`` tunes
+the PSSs instead (K, T1..T4 each).
 
 Run ``python benchmarks/bench_tuning.py`` (or ``make bench`` for every benchmark).
 """
@@ -31,8 +35,11 @@ SCENARIO = ROOT / "examples" / "scenarios" / "kundur.toml"
 #: Target of issue 6: the whole tuning run.
 TARGET_S = 60.0
 #: The tuned parameters: five per controller, on generators 2 and 3.
-PARAMETERS = {"pss": ("K", "T1", "T2", "T3", "T4")}
-CONTROLLERS = ("pss2", "pss3")
+PARAMETERS = {"syn": ("alpha", "K", "kc", "gamma1", "gamma2"),
+              "pss": ("K", "T1", "T2", "T3", "T4")}
+CONTROLLERS = ("syn2", "syn3")
+#: The re-scoring of the tuned gains: rk4 at the tuning step divided by this.
+REFINEMENT = 20
 
 
 def space_for(controllers):
@@ -45,6 +52,25 @@ def space_for(controllers):
         for name in PARAMETERS[kind]:
             ranges[f"{dev}.{name}"] = DEFAULT_RANGES[kind][name]
     return ParameterSpace(ranges)
+
+
+def problem(controllers, scenario, machines, method="pst"):
+    """The objective: synergetic controllers on the case without its PSS, or its PSSs."""
+    from synergrid import cases
+    from synergrid.control import SynergeticExciterController
+    from synergrid.studies.demo import CHAPTER3_GAINS
+    from synergrid.tuning.objective import SimulationObjective
+
+    case = cases.load("kundur")
+    models = {int(n): "one_axis" for n in case.mac_con.number}
+    space = space_for(controllers)
+    attached = tuple(SynergeticExciterController(machine=m, variant="A", output="B",
+                                                 **CHAPTER3_GAINS[m])
+                     for m in machines if f"syn{m}" in controllers)
+    if attached:
+        del case.tables["pss_con"]
+    return SimulationObjective(case, scenario, space, "ise", {"machines": machines},
+                               method=method, controllers=attached, models=models)
 
 
 def andes_per_run(t_end: float, dt: float) -> float:
@@ -61,6 +87,16 @@ def andes_per_run(t_end: float, dt: float) -> float:
     return t_run
 
 
+def fine(objective, scenario, machines):
+    """The same objective at rk4 and a finer step: is the tuned optimum a property of the
+    controllers rather than of the integration step?"""
+    from synergrid.tuning.objective import SimulationObjective
+
+    return SimulationObjective(objective.case, scenario.with_dt(scenario.dt / REFINEMENT),
+                               objective.space, "ise", {"machines": machines}, method="rk4",
+                               controllers=objective.controllers, models=objective.models)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=30)
@@ -73,17 +109,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     args = parser.parse_args(argv)
 
-    from synergrid import cases
     from synergrid.simulate import load_scenario
     from synergrid.tuning import make_executor, pso
-    from synergrid.tuning.objective import SimulationObjective
 
-    case = cases.load("kundur")
     scenario = load_scenario(SCENARIO).until(args.t_end)
     controllers = args.controllers.split(",")
-    space = space_for(controllers)
     machines = [int(re.sub(r"\D", "", d)) for d in controllers]
-    objective = SimulationObjective(case, scenario, space, "ise", {"machines": machines})
+    objective = problem(controllers, scenario, machines)
+    space = objective.space
+    pss_J = problem([f"pss{m}" for m in machines], scenario, machines).score_case()
     rng = np.random.default_rng(0)
     b = space.bounds
     X = b[:, 0] + (b[:, 1] - b[:, 0]) * rng.random((args.particles, len(space)))
@@ -114,9 +148,13 @@ def main(argv: list[str] | None = None) -> int:
         (f"loop of {len(singles)} single simulations, per run", seconds(per_single)),
         ("evaluations per second, loop of single runs", f"{rate_single:.0f}"),
         ("speed-up of batched tuning over the loop", f"{rate_tune / rate_single:.1f}x"),
-        ("best J (eq 3.76, generators "
-         f"{', '.join(map(str, machines))}) initial -> final",
-         f"{result.history[0]:.5g} -> {result.fun:.5g}"),
+        (f"J (eq 3.76, gens {', '.join(map(str, machines))}) of the untuned "
+         f"{'chapter-3 gains' if objective.controllers else 'case PSS'}",
+         f"{objective.score_case():.5g}"),
+        ("J of the case's (GA-tuned) PSS", f"{pss_J:.5g}"),
+        ("best J of the initial swarm -> tuned", f"{result.history[0]:.5g} -> {result.fun:.5g}"),
+        (f"tuned gains re-scored with rk4 at step {scenario.dt / REFINEMENT:g} s",
+         f"{fine(objective, scenario, machines)(result.x[None])[0]:.5g}"),
     ]
     try:
         t_andes = andes_per_run(args.t_end, scenario.dt)
