@@ -139,8 +139,8 @@ def test_adaptation_lyapunov_function_never_increases(sigma):
     V = L.lyapunov(run.phi[:, 0], np.array(c12)[None, :] - run.z[:, 0, :2], gam, sigma,
                    net.w0, net.H[0])
     assert np.max(np.diff(V)) <= 1e-9 * V[0]
-    dissipated = np.concatenate([[0.0], np.cumsum(np.diff(run.t) * 0.5 *
-                                                  (run.phi[1:, 0] ** 2 + run.phi[:-1, 0] ** 2))]) / K
+    power = run.phi[:, 0] ** 2 / K
+    dissipated = np.concatenate([[0.0], np.cumsum(np.diff(run.t) * 0.5 * (power[1:] + power[:-1]))])
     assert np.max(np.abs(V - (V[0] - dissipated))) < 1e-3 * V[0]      # trapezoid error
     assert V[-1] < 0.6 * V[0]
 

@@ -93,3 +93,15 @@ def test_demo_command(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "PSS (GA-tuned" in text and "kundur" in text
     assert (tmp_path / "J.csv").is_file() and not (tmp_path / "speeds.png").exists()
+
+
+@pytest.mark.slow
+def test_api_example_runs(tmp_path, monkeypatch, capsys):
+    import runpy
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "demo_kundur.py"
+    monkeypatch.setattr("sys.argv", [str(script), str(tmp_path)])
+    runpy.run_path(str(script), run_name="__main__")
+    assert "synergetic controllers:" in capsys.readouterr().out
+    assert (tmp_path / "J.csv").is_file()

@@ -370,7 +370,8 @@ class LeadLagPSS(_LeadLag):
 
 @dataclass(frozen=True)
 class TieLinePower:
-    """Active power entering line ``from_bus``-``to_bus`` (``circuit``-th such row) at its from end."""
+    """Active power entering line ``from_bus``-``to_bus`` at its from end (the
+    ``circuit``-th row joining the two buses)."""
 
     from_bus: int
     to_bus: int

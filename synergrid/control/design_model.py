@@ -285,8 +285,8 @@ class DesignModel:
             Efd[i] = L.synergetic_output(self.p[k], uf[k])
         dEq = np.where(net.fixed, 0.0, (Efd - Eq - (net.xd - net.xdp) * Id) / net.Tdop)
         x3 = Pe - net.Pm0
-        dEq += np.where(net.fixed, 0.0, self.sigma * (self.dist[:, 0] * x3 + self.dist[:, 1] * x3 ** 2)
-                        / np.where(Iq == 0, 1.0, Iq))
+        matched = self.sigma * (self.dist[:, 0] * x3 + self.dist[:, 1] * x3 ** 2)
+        dEq += np.where(net.fixed, 0.0, matched / np.where(Iq == 0, 1.0, Iq))
         ddelta = net.w0 * x2
         domega = np.where(net.fixed, 0.0, (net.Pm0 - Pe - net.D * x2) / (2.0 * net.H))
         return np.concatenate([ddelta, domega, dEq, dz.ravel()]), phi, uf, Efd

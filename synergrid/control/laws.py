@@ -89,7 +89,7 @@ def pseudo_reactive_power(qe: float, eqp: float, bii: float) -> float:
 
 @njit(cache=True)
 def svc_driving_point(x1n: float, x2n: float, bsvc: float) -> float:
-    """B_11 of the SMIB+SVC network, -(1 - X2 B_svc)/x'_ds with x'_ds = X1 + X2 - X1 X2 B_svc (§3.1)."""
+    """B_11 of the SMIB+SVC network, -(1 - X2 B)/x'_ds with x'_ds = X1 + X2 - X1 X2 B (§3.1)."""
     xds = x1n + x2n - x1n * x2n * bsvc
     return -(1.0 - x2n * bsvc) / xds
 

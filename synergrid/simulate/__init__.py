@@ -26,8 +26,9 @@ from synergrid.simulate.result import STATUS_KINDS, Result, Status
 from synergrid.simulate.scenario import (Event, Scenario, Segment, dump_scenario, load_scenario,
                                          pst_steps, scenario_from_sw_con, uniform_steps)
 
-__all__ = ["simulate", "svc_step_limit", "Scenario", "Event", "Segment", "Result", "Status", "STATUS_KINDS",
-           "pst_steps", "uniform_steps", "scenario_from_sw_con", "load_scenario", "dump_scenario"]
+__all__ = ["simulate", "svc_step_limit", "Scenario", "Event", "Segment", "Result", "Status",
+           "STATUS_KINDS", "pst_steps", "uniform_steps", "scenario_from_sw_con", "load_scenario",
+           "dump_scenario"]
 
 #: Steps per compiled call; long segments are cut into chunks so a progress bar can move.
 CHUNK = 400

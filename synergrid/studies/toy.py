@@ -67,7 +67,7 @@ def _rk4_sampled(f: Callable, law: Callable, x0: Sequence[float], t_end: float,
 
 def example2(lam: float, K: float, x0: Sequence[float] = X0_EXAMPLE2, t_end: float = 6.0,
              dt: float = 1e-3) -> ToyRun:
-    """Example 2 under the synergetic law (3.18): phi = x3 + 2 lam x2 + lam^2 x1, K phi' + phi = 0."""
+    """Example 2 under the synergetic law (3.18): phi = x3 + 2 lam x2 + lam^2 x1, K phi' = -phi."""
 
     def f(x: np.ndarray, u: float) -> np.ndarray:
         return np.array([x[1], x[2], -ALPHA1 * x[2] ** 2 - ALPHA2 * x[1] ** 5 * np.sin(4 * x[0])
