@@ -38,7 +38,7 @@ def test_tune_writes_gains_that_simulate_to_the_reported_J(tmp_path, capsys):
     J = ise(simulate(case, load_scenario(SMIB).until(2.0), params=params), t_final=2.0)[0]
     assert J == pytest.approx(meta["tuning"]["J"], rel=1e-12)
     own = ise(simulate(case, load_scenario(SMIB).until(2.0)), t_final=2.0)[0]
-    assert meta["tuning"]["J_case_settings"] == pytest.approx(own, rel=1e-12)
+    assert meta["tuning"]["J_start"] == pytest.approx(own, rel=1e-12)
     rows = list(csv.DictReader((out / "history.csv").open()))
     assert [int(r["iteration"]) for r in rows] == [1, 2, 3, 4, 5]
     best = np.array([float(r["best_J"]) for r in rows])
@@ -53,6 +53,35 @@ def test_resume_rebuilds_the_problem_from_the_checkpoint(tmp_path):
     a = json.loads((first / "gains.json").read_text())
     b = json.loads((second / "gains.json").read_text())
     assert a["params"] == b["params"] and a["tuning"]["J"] == b["tuning"]["J"]
+
+
+def test_synergetic_controllers_are_attached_by_name(tmp_path, capsys):
+    """--controllers syn1 attaches a synergetic controller to generator 1 (its starting
+    gains from --start) and tunes alpha, K, k_c; the case's PSS is removed."""
+    start = tmp_path / "start.toml"
+    start.write_text('[params]\n"syn1.alpha" = 10.3131\n"syn1.K" = 0.228\n"syn1.kc" = 1.0\n')
+    bounds = tmp_path / "bounds.toml"
+    bounds.write_text('[bounds]\n"syn.alpha" = [1, 70]\n"syn.K" = [0.01, 2]\n'
+                      '"syn.kc" = [0.5, 10]\n')
+    out = tmp_path / "syn"
+    assert main(["tune", "smib", "--controllers", "syn1", "--bounds", str(bounds),
+                 "--start", str(start), "--without-pss", "--variant", "B", "--model",
+                 "one_axis", "--scenario", SMIB, "--t-end", "2", "--particles", "6",
+                 "--iters", "4", "--out", str(out), "--no-plot"]) == 0
+    meta = json.loads((out / "gains.json").read_text())
+    assert set(meta["params"]) == {"syn1.alpha", "syn1.K", "syn1.kc"}
+    assert meta["tuning"]["J"] <= meta["tuning"]["J_start"] < 1e3
+
+    from synergrid.control import SynergeticExciterController
+    from synergrid.dynamics import build
+
+    case = cases.load("smib")
+    del case.tables["pss_con"]
+    chapter3 = SynergeticExciterController(machine=1, alpha=10.3131, K=0.228, kc=1.0,
+                                           variant="B")
+    r = simulate(build(case, models={1: "one_axis"}, controllers=(chapter3,)),
+                 load_scenario(SMIB).until(2.0))
+    assert meta["tuning"]["J_start"] == pytest.approx(ise(r, t_final=2.0)[0], rel=1e-12)
 
 
 def test_convergence_figure(tmp_path):

@@ -4,8 +4,10 @@ Tunes controller parameters with the dissertation's PSO (:func:`synergrid.tuning
 every swarm one batched simulation of the scenario, scored by eq. 3.70/3.76 (``ise``) or
 5.34 (``itae``).  ``--controllers`` names devices (``pss2``, ``syn3``, ...); their
 parameters and ranges come from ``--bounds`` (a TOML/JSON file, see docs/tuning.md) or
-from math.md's default ranges.  Without ``--controllers`` the bounds file names the
-parameters directly (``pss_con.K[1]``, ``exc1.KA``...).
+from math.md's default ranges.  Synergetic and sliding-mode controllers (``synN``,
+``smcN``) are attached to generator N, with starting gains from ``--start``.  Without
+``--controllers`` the bounds file names the parameters directly (``pss_con.K[1]``,
+``exc1.KA``...).
 
 Writes to ``--out``: ``gains.toml`` and ``gains.json`` (the best parameters, readable by
 :func:`synergrid.tuning.objective.load_gains` as ``simulate(..., params=...)``),
@@ -46,6 +48,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--t-end", type=float, metavar="T", help="cut the scenario at T s")
     p.add_argument("--dt", type=float, metavar="DT", help="time step in s")
     p.add_argument("--method", choices=("pst", "rk4", "heun"), default="pst", help="integrator")
+    p.add_argument("--model", choices=("classical", "one_axis", "two_axis", "subtransient"),
+                   help="model of every machine that is not classical in the case (default: "
+                        "the case file's; the synergetic design assumes one_axis, math.md M6)")
+    p.add_argument("--start", metavar="FILE",
+                   help="gains file (as written by tune) with starting values of synN/smcN "
+                        "controllers: the untuned reference and the values not tuned")
+    p.add_argument("--variant", choices=("A", "B"), default="A",
+                   help="synergetic law variant: A multimachine (default), B SMIB (math.md M1)")
+    p.add_argument("--output", choices=("A", "B"), default="B",
+                   help="synergetic output mode: B at the AVR junction (default), A E_fd (M5)")
+    p.add_argument("--without-pss", action="store_true",
+                   help="remove the case's pss_con (e.g. when synergetic controllers replace it)")
     p.add_argument("--cost", choices=("ise", "itae"), default="ise",
                    help="objective: ise (eq 3.70/3.76, default) or itae (eq 5.34)")
     p.add_argument("--t-final", type=float, metavar="T",
@@ -97,11 +111,11 @@ def run(args: argparse.Namespace) -> int:
     finally:
         executor.close()
     wall = time.perf_counter() - started
-    baseline = float(objective.score_case())
+    baseline = objective.score_case()
     _write_outputs(out, result, space, problem, baseline, wall, not args.no_plot)
     print(f"best J = {result.fun:.6g} after {result.nit} iterations ({result.stop}), "
           f"{result.nfev} evaluations in {wall:.1f} s")
-    print(f"J with the case's own settings = {baseline:.6g}")
+    print(f"J with the starting settings = {baseline:.6g}")
     for name, value in space.as_dict(result.x).items():
         print(f"  {name} = {value:.6g}")
     print(f"gains, history and figure written to {out}/")
@@ -128,6 +142,11 @@ def _problem(args: argparse.Namespace) -> dict:
         space = ParameterSpace.from_file(args.bounds, controllers or None)
     else:
         space = ParameterSpace.for_controllers(controllers)
+    start = {}
+    if args.start:
+        from synergrid.tuning.objective import load_gains
+
+        start = {k: float(v[0]) for k, v in load_gains(args.start).items()}
     options = {}
     if args.t_final is not None:
         options["t_final"] = args.t_final
@@ -136,20 +155,30 @@ def _problem(args: argparse.Namespace) -> dict:
     return {"case": args.case, "scenario": scenario.to_dict(),
             "space": {"bounds": dict(zip(space.names, space.bounds.tolist())),
                       "ties": space.ties, "fixed": space.fixed},
-            "cost": args.cost, "options": options, "method": args.method}
+            "cost": args.cost, "options": options, "method": args.method,
+            "controllers": controllers, "start": start, "variant": args.variant,
+            "output": args.output, "without_pss": args.without_pss, "model": args.model}
 
 
 def _objective(problem: dict):
     from synergrid.case import load_case
     from synergrid.simulate.scenario import Scenario
-    from synergrid.tuning.objective import ParameterSpace, SimulationObjective
+    from synergrid.tuning.objective import (ParameterSpace, SimulationObjective,
+                                            generator_controllers)
 
     case = load_case(problem["case"])
+    if problem["without_pss"] and case.has("pss_con"):
+        del case.tables["pss_con"]
     scenario = Scenario.from_dict(problem["scenario"])
     s = problem["space"]
     space = ParameterSpace(s["bounds"], s.get("ties"), s.get("fixed"))
+    attached = generator_controllers(problem["controllers"], space, problem["start"],
+                                     variant=problem["variant"], output=problem["output"])
+    models = ({int(n): problem["model"] for n, xd in zip(case.mac_con.number, case.mac_con.xd)
+               if xd > 0} if problem["model"] else None)
     objective = SimulationObjective(case, scenario, space, problem["cost"], problem["options"],
-                                    method=problem["method"])
+                                    method=problem["method"], controllers=attached,
+                                    models=models)
     return objective, space, case.name
 
 
@@ -183,7 +212,7 @@ def _write_outputs(out: Path, result, space, problem: dict, baseline: float, wal
     except OSError as exc:
         raise SynergridError(f"cannot create {out}: {exc.strerror or exc}") from None
     meta = {"case": problem["case"], "cost": problem["cost"], "J": float(result.fun),
-            "J_case_settings": baseline, "iterations": int(result.nit),
+            "J_start": baseline, "iterations": int(result.nit),
             "evaluations": int(result.nfev), "stop": result.stop, "seconds": round(wall, 3)}
     gains = space.as_dict(result.x)
     save_gains(out / "gains.toml", gains, meta)

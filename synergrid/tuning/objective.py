@@ -246,6 +246,36 @@ class SumObjective:
         return sum(w * np.asarray(fn(X), dtype=float) for w, fn in self.parts)
 
 
+def generator_controllers(devices: Sequence[str], space: ParameterSpace,
+                          start: Mapping[str, float] | None = None, *, variant: str = "A",
+                          output: str = "B") -> tuple:
+    """Synergetic (``synN``) and sliding-mode (``smcN``) controllers of generator N to
+    attach to every run, so that the ``space`` can vary their parameters.
+
+    A parameter's starting value (used where it is not tuned, and in the untuned
+    reference run) is taken from ``start`` (``"syn2.alpha": value``, e.g. a gains file),
+    else from the space's fixed values, else the middle of its tuned range, else the
+    controller's default.  Other device names are left out (PSSs are case tables).
+    """
+    from synergrid.control import SlidingModeExciterController, SynergeticExciterController
+
+    kinds = {"syn": SynergeticExciterController, "smc": SlidingModeExciterController}
+    middle = {n: float(b.mean()) for n, b in zip(space.names, space.bounds)}
+    known = {**middle, **space.fixed, **dict(start or {})}
+    out = []
+    for dev in devices:
+        m = _DEVICE.fullmatch(dev)
+        if m is None or m.group(1) not in kinds:
+            continue
+        cls = kinds[m.group(1)]
+        gains = {k.split(".", 1)[1]: float(v) for k, v in known.items()
+                 if k.split(".", 1)[0] == dev and k.split(".", 1)[1] in cls.tunable}
+        if "alpha" not in gains:
+            raise TuningError(f"{dev}: alpha is neither tuned nor given a starting value")
+        out.append(cls(machine=int(m.group(2)), variant=variant, output=output, **gains))
+    return tuple(out)
+
+
 def save_gains(path: str | Path, gains: Mapping[str, float], meta: Mapping | None = None) -> None:
     """Write tuned gains as TOML (``.toml``) or JSON (``.json``): a ``[params]`` table of
     name = value (the names of the ParameterSpace, readable by :func:`load_gains`) and an
