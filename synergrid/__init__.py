@@ -10,3 +10,7 @@ The layers, in the order data flows through them:
 """
 
 __version__ = "0.1.0"
+
+from synergrid import _jitcache
+
+_jitcache.configure()

@@ -56,10 +56,11 @@ def test_unknown_case_name_exits_2_and_lists_builtin_cases(capsys):
     assert "kundur" in err
 
 
-def test_demo_prints_a_converged_power_flow_for_every_case(capsys):
+def test_demo_prints_a_converged_power_flow_for_every_case(tmp_path, capsys):
     from synergrid import cases
 
-    assert main(["demo"]) == 0
+    assert main(["demo", "--out", str(tmp_path), "--no-figures"]) == 0
+    assert (tmp_path / "J.csv").is_file()
     out = capsys.readouterr().out
     for name in cases.names():
         assert name in out
