@@ -20,13 +20,10 @@ FORMATS = {".png": "png", ".svg": "svg"}
 LEGEND_MAX = 12
 
 
-def plot_result(result, path: str | Path, batch: int = 0, title: str | None = None):
-    """Draw one batch element of a :class:`~synergrid.simulate.result.Result` in a 2x2 figure.
+def figure_target(path: str | Path):
+    """Check that ``path`` names a figure file synergrid can write and that matplotlib is there.
 
-    Panels: rotor angles relative to machine 1 (deg), speeds (pu), terminal voltages
-    (pu), electrical power (pu, system base).  The file type follows the suffix of
-    ``path`` (.png or .svg).  A batch element that stopped early gets a dashed line at
-    the time it stopped.  Returns the matplotlib Figure.
+    Returns ``(path, format, Figure)``; raises :class:`SynergridError` with what to change.
     """
     path = Path(path)
     fmt = FORMATS.get(path.suffix.lower())
@@ -37,6 +34,18 @@ def plot_result(result, path: str | Path, batch: int = 0, title: str | None = No
         from matplotlib.figure import Figure
     except ImportError:
         raise SynergridError("plotting needs matplotlib: pip install 'synergrid[plot]'") from None
+    return path, fmt, Figure
+
+
+def plot_result(result, path: str | Path, batch: int = 0, title: str | None = None):
+    """Draw one batch element of a :class:`~synergrid.simulate.result.Result` in a 2x2 figure.
+
+    Panels: rotor angles relative to machine 1 (deg), speeds (pu), terminal voltages
+    (pu), electrical power (pu, system base).  The file type follows the suffix of
+    ``path`` (.png or .svg).  A batch element that stopped early gets a dashed line at
+    the time it stopped.  Returns the matplotlib Figure.
+    """
+    path, fmt, Figure = figure_target(path)
 
     one = result.select(batch)
     t = one.t

@@ -23,3 +23,16 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip(f"{SHARED} is not present")
     return SHARED
+
+
+#: PST reference run (stem of the CSVs in tests/data/pst_ref) -> the data file it ran, as
+#: synergrid's re-written copy under tests/data/pst (each .md in ../shared/refs/pst-ref names it).
+PST_REFERENCE_FILES = {
+    "twoarea_tra_smpexc": "pstess_data/d2atra.m.gz",
+    "3m9b_tra_dc1": "pstess_data/data3m9b.m.gz",
+    "50m": "pst3_archive/data50m.m.gz",
+    "smib_st3": "pst3_archive/datasmib.m.gz",
+    "smib_svc": "pst3_archive/datasmib_svc.m.gz",
+    "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
+    "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
+}

@@ -20,17 +20,10 @@ from synergrid.dynamics import build
 from synergrid.errors import SimulationError
 from synergrid.simulate import Scenario, simulate, svc_step_limit
 
+from conftest import PST_REFERENCE_FILES
+
 DATA = Path(__file__).resolve().parent / "data"
-#: PST reference stem -> its data file (synergrid's re-written copy)
-REFERENCES = {
-    "twoarea_tra_smpexc": "pstess_data/d2atra.m.gz",
-    "3m9b_tra_dc1": "pstess_data/data3m9b.m.gz",
-    "50m": "pst3_archive/data50m.m.gz",
-    "smib_st3": "pst3_archive/datasmib.m.gz",
-    "smib_svc": "pst3_archive/datasmib_svc.m.gz",
-    "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
-    "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
-}
+REFERENCES = PST_REFERENCE_FILES
 
 FLAT = Scenario(t_end=10.0, dt=0.01)
 

@@ -19,16 +19,10 @@ from synergrid.case import read_pst
 from synergrid.dynamics import build
 from synergrid.simulate import scenario_from_sw_con, simulate
 
+from conftest import PST_REFERENCE_FILES
+
 DATA = Path(__file__).resolve().parent / "data"
-CASES = {
-    "twoarea_tra_smpexc": "pstess_data/d2atra.m.gz",
-    "3m9b_tra_dc1": "pstess_data/data3m9b.m.gz",
-    "50m": "pst3_archive/data50m.m.gz",
-    "smib_st3": "pst3_archive/datasmib.m.gz",
-    "smib_svc": "pst3_archive/datasmib_svc.m.gz",
-    "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
-    "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
-}
+CASES = PST_REFERENCE_FILES
 #: Columns beyond the machine signals: Result.extra name -> tolerance at the CSV's precision.
 EXTRA = {"Pm": 1e-9, "pss_out": 1e-9, "B_svc": 1e-8}
 

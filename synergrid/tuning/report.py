@@ -24,17 +24,9 @@ def write_history(path: str | Path, history: np.ndarray, particles: int) -> None
 def plot_convergence(path: str | Path, history: np.ndarray, title: str = ""):
     """Draw the best cost against the iteration (log scale when it spans a decade or more);
     the figure type follows the suffix (.png or .svg).  Returns the Figure."""
-    from synergrid.plots import FORMATS
+    from synergrid.plots import figure_target
 
-    path = Path(path)
-    fmt = FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise TuningError(f"cannot plot to {path.name}: the file must end in "
-                          f"{' or '.join(FORMATS)}")
-    try:
-        from matplotlib.figure import Figure
-    except ImportError:
-        raise TuningError("plotting needs matplotlib: pip install 'synergrid[plot]'") from None
+    path, fmt, Figure = figure_target(path)
     history = np.asarray(history, dtype=float)
     fig = Figure(figsize=(6.5, 4), layout="constrained")
     ax = fig.subplots()
