@@ -17,13 +17,14 @@ from scipy.optimize import fsolve
 
 from synergrid.case import read_pst
 from synergrid.dynamics import build, machines
-from synergrid.dynamics.system import NSIG, PE, QE, VT, evaluate
+from synergrid.dynamics.system import PE, QE, VT
 from synergrid.errors import SynergridError
 from synergrid.network.reduction import LOW_VOLTAGE, load_injection
 from synergrid.network.topology import Topology
 from synergrid.network.ybus import ybus
 from synergrid.simulate import Event, Scenario, simulate
-from synergrid.simulate.integrator import work_arrays
+
+from stage_check import engine_stage, stator_currents
 
 DATA = Path(__file__).resolve().parent / "data" / "pst"
 
@@ -70,7 +71,6 @@ def full_network_solve(system, x: np.ndarray, fault: tuple[int, complex] | None 
     Y = ybus(case).toarray() + np.diag(system.load_admittance)
     if fault is not None:
         Y[op.bus_index(fault[0]), op.bus_index(fault[0])] += 1 / fault[1]
-    mp = system.mac_p[0]
     pos = system.source_bus
     lc = case.load_con
     lbus = [op.bus_index(b) for b in lc.bus]
@@ -79,16 +79,7 @@ def full_network_solve(system, x: np.ndarray, fault: tuple[int, complex] | None 
     v0 = op.V[lbus]
 
     def currents(V):
-        I = np.zeros(pos.size, complex)
-        for i in range(pos.size):
-            ed, eq = machines.source(int(system.models[i]), mp[i], x, i)
-            d = np.exp(1j * (x[machines.NS * i] - np.pi / 2))
-            vm = V[pos[i]] / d
-            Z = np.array([[mp[i, machines.RA], -mp[i, machines.XQS]],
-                          [mp[i, machines.XNET], mp[i, machines.RA]]])
-            idq = np.linalg.solve(Z, [ed - vm.real, eq - vm.imag])
-            I[i] = complex(*idq) / mp[i, machines.MPOT] * d
-        return I
+        return stator_currents(system, x, V)
 
     def residual(v):
         V = v[:nbus] + 1j * v[nbus:]
@@ -107,19 +98,6 @@ def full_network_solve(system, x: np.ndarray, fault: tuple[int, complex] | None 
     assert np.max(np.abs(residual(v))) < 1e-10
     V = v[:nbus] + 1j * v[nbus:]
     return V, currents(V)
-
-
-def engine_stage(system, x: np.ndarray, topology: Topology = Topology()):
-    n = system.models.size
-    sig = np.zeros((n, NSIG))
-    net = system.network(topology)
-    W = work_arrays(system)
-    W[5][:] = system.v_retained0
-    iterations = evaluate(system.static(), system.element(0), net.arrays(), np.zeros(n),
-                          x.copy(), np.zeros_like(x), sig, np.zeros(system.pss_mac.size),
-                          np.zeros(system.pss_mac.size), False, True, W)
-    assert iterations >= 0
-    return sig, net.R @ W[0] + net.R2 @ W[5], iterations
 
 
 @pytest.mark.parametrize("p_frac, fault", [(0.0, None), (0.3, None), (0.3, (3, 0.02j))])

@@ -11,12 +11,12 @@ import pytest
 from synergrid import cases
 from synergrid.case import read_pst
 from synergrid.dynamics import blocks, build, exciters, machines
-from synergrid.dynamics.system import ID, IQ, NSIG, PE, QE, VT, evaluate
+from synergrid.dynamics.system import ID, IQ, PE, QE, VT
 from synergrid.errors import SimulationError
-from synergrid.network.topology import Topology
 from synergrid.network.ybus import ybus
 from synergrid.simulate import Event, Scenario, simulate
-from synergrid.simulate.integrator import work_arrays
+
+from stage_check import engine_stage, stator_currents
 
 DATA = Path(__file__).resolve().parent / "data" / "pst"
 
@@ -87,21 +87,10 @@ def direct_solve(system, x: np.ndarray):
     case = system.case
     nbus = len(case.bus)
     Y = ybus(case).toarray() + np.diag(system.load_admittance)
-    mp = system.mac_p[0]
-    n = system.models.size
     pos = system.source_bus
 
     def currents(V):
-        I = np.zeros(n, complex)
-        for i in range(n):
-            ed, eq = machines.source(int(system.models[i]), mp[i], x, i)
-            d = np.exp(1j * (x[machines.NS * i] - np.pi / 2))
-            vm = V[pos[i]] / d
-            Z = np.array([[mp[i, machines.RA], -mp[i, machines.XQS]],
-                          [mp[i, machines.XNET], mp[i, machines.RA]]])
-            idq = np.linalg.solve(Z, [ed - vm.real, eq - vm.imag])
-            I[i] = complex(*idq) / mp[i, machines.MPOT] * d
-        return I
+        return stator_currents(system, x, V)
 
     def residual(v):
         V = v[:nbus] + 1j * v[nbus:]
@@ -117,17 +106,6 @@ def direct_solve(system, x: np.ndarray):
     return V, currents(V)
 
 
-def engine_stage(system, x: np.ndarray):
-    n = system.models.size
-    sig = np.zeros((n, NSIG))
-    net = system.network(Topology())
-    W = work_arrays(system)
-    evaluate(system.static(), system.element(0), net.arrays(), np.zeros(n), x,
-             np.zeros_like(x), sig, np.zeros(system.pss_mac.size),
-             np.zeros(system.pss_mac.size), False, True, W)
-    return sig, net.R @ W[0]
-
-
 @pytest.mark.parametrize("models", [None, {1: "one_axis", 3: "one_axis"}])
 def test_exact_saliency_equals_a_direct_network_solve(models):
     system = build(cases.load("kundur"), models=models)        # x'_q = 0.55, x'_d = 0.30
@@ -138,7 +116,7 @@ def test_exact_saliency_equals_a_direct_network_solve(models):
         x[machines.NS * i + machines.DELTA] += rng.uniform(-0.6, 0.6)
         x[machines.NS * i + machines.EQP] *= rng.uniform(0.8, 1.2)
         x[machines.NS * i + machines.EDP] += rng.uniform(-0.2, 0.2)
-    sig, Vbus = engine_stage(system, x)
+    sig, Vbus, _ = engine_stage(system, x)
     V, I = direct_solve(system, x)
     np.testing.assert_allclose(Vbus, V, atol=1e-10)
     pos = system.source_bus
