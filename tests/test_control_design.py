@@ -126,23 +126,42 @@ def test_smib_svc_form_follows_the_svc_susceptance():
     assert exponential_error(fixed.simulate(perturbed(fixed), 2.0, 1e-3), [K])[0] > 1e-4
 
 
+GAMMAS, C12 = (5.0, 8.0), (0.8, -1.5)      # adaptation gains, matched disturbance
+
+
+def matched_run(sigma: int, adaptation: str):
+    """The seed SMIB with d = c1 x3 + c2 x3^2 injected and estimated; (run, V(t))."""
+    net = DesignNetwork.smib()
+    ctl = smib_controller(variant="B", gamma1=GAMMAS[0], gamma2=GAMMAS[1], sigma=sigma,
+                          adaptation=adaptation)
+    model = DesignModel(net, [ctl], disturbance={1: C12})
+    run = model.simulate(perturbed(model), 5.0, 1e-3)
+    V = L.lyapunov(run.phi[:, 0], np.array(C12)[None, :] - run.z[:, 0, :2], GAMMAS, sigma,
+                   net.w0, net.H[0])
+    return run, V
+
+
 @pytest.mark.parametrize("sigma", [-1, 1])
 def test_adaptation_lyapunov_function_never_increases(sigma):
     """Matched d = c1 x3 + c2 x3^2 (math.md 2.4): V' = -phi^2/K, so V is non-increasing and
     V(t) - V(0) = -integral phi^2/K."""
-    gam = (5.0, 8.0)
-    c12 = (0.8, -1.5)
-    net = DesignNetwork.smib()
-    ctl = smib_controller(variant="B", gamma1=gam[0], gamma2=gam[1], sigma=sigma)
-    model = DesignModel(net, [ctl], disturbance={1: c12})
-    run = model.simulate(perturbed(model), 5.0, 1e-3)
-    V = L.lyapunov(run.phi[:, 0], np.array(c12)[None, :] - run.z[:, 0, :2], gam, sigma,
-                   net.w0, net.H[0])
+    run, V = matched_run(sigma, "lyapunov")
     assert np.max(np.diff(V)) <= 1e-9 * V[0]
     power = run.phi[:, 0] ** 2 / K
     dissipated = np.concatenate([[0.0], np.cumsum(np.diff(run.t) * 0.5 * (power[1:] + power[:-1]))])
     assert np.max(np.abs(V - (V[0] - dissipated))) < 1e-3 * V[0]      # trapezoid error
     assert V[-1] < 0.6 * V[0]
+
+
+def test_literal_law_is_the_lyapunov_law_only_at_sigma_minus_one():
+    """The seed's printed c_k^' = Gamma_k phi x3^k (3.55/3.56): at sigma = -1 it is the law
+    of 2.4; at sigma = +1 (the default, docs/control.md M3) it is not, and V rises."""
+    lit, V_lit = matched_run(-1, "literal")
+    lyap, _ = matched_run(-1, "lyapunov")
+    assert np.array_equal(lit.z, lyap.z)
+    assert np.max(np.diff(V_lit)) <= 1e-9 * V_lit[0]
+    _, V = matched_run(1, "literal")
+    assert np.max(np.diff(V)) > 100 * 1e-9 * V[0]       # 500 times the tolerance above
 
 
 def test_adaptation_without_gains_leaves_the_estimates_alone():

@@ -42,6 +42,31 @@ def test_batched_parameters_by_name():
     assert np.allclose(p[:, L.UF0] * 2.0, DesignNetwork.smib().Efd0[0])
 
 
+@pytest.mark.parametrize("sigma, adaptation, factor", [
+    (-1, "literal", 1.0), (-1, "lyapunov", 1.0), (1, "literal", 1.0),
+    (1, "lyapunov", -2 * np.pi * 60 / (2 * 3.5))])
+def test_adaptation_rates_and_the_sign_of_the_estimate(sigma, adaptation, factor):
+    """c_k^' = factor Gamma_k phi x3^k (factor 1: the seed's printed 3.55/3.56; -omega0/2H:
+    the 2.4 law at sigma = +1), and d^ enters v_f as -sigma T'do d^."""
+    loc = smib_local()
+    ctl = SynergeticExciterController(machine=1, alpha=10.0, K=0.2, gamma1=3.0, gamma2=7.0,
+                                      sigma=sigma, adaptation=adaptation, variant="B")
+    p = ctl.rows(loc)[0]
+    m = loc.m0[0].copy()
+    m[L.M_PE] += 0.1
+    m[L.M_OMEGA] += 1e-3
+    z = np.array([0.4, -0.2, 0.0])
+    dz = np.zeros(L.NZ)
+    uf, phi = L.synergetic(p, m, z, dz)
+    x3 = 0.1
+    assert dz[L.Z_C1] == pytest.approx(factor * 3.0 * phi * x3, rel=1e-12)
+    assert dz[L.Z_C2] == pytest.approx(factor * 7.0 * phi * x3 ** 2, rel=1e-12)
+    dhat = 0.4 * x3 - 0.2 * x3 ** 2
+    uf0, _ = L.field_law(p, m, m[L.M_DELTA] - p[L.DELTA0], 0.0)
+    iq = m[L.M_IQ]
+    assert (uf - uf0) * p[L.KC] * iq == pytest.approx(-sigma * p[L.TDOP] * dhat, rel=1e-9)
+
+
 def test_unknown_or_invalid_parameters_are_named():
     ctl = SynergeticExciterController(machine=1, alpha=10.0, K=0.2)
     with pytest.raises(SimulationError, match="syn1 has no parameter 'eta'"):
@@ -54,6 +79,8 @@ def test_unknown_or_invalid_parameters_are_named():
         SynergeticExciterController(machine=1, alpha=1.0, variant="C")
     with pytest.raises(SimulationError, match="sigma"):
         SynergeticExciterController(machine=1, alpha=1.0, sigma=0)
+    with pytest.raises(SimulationError, match="adaptation must be one of"):
+        SynergeticExciterController(machine=1, alpha=1.0, adaptation="gradient")
     with pytest.raises(SimulationError, match="B_ii"):
         SynergeticExciterController(machine=1, alpha=1.0, variant="B").rows(
             LocalMachine(name="m", m0=smib_local().m0, H=np.ones(1), D=np.ones(1),

@@ -137,7 +137,8 @@ class Controller:
 
 _CHOICES = {"variant": {"A": L.VARIANT_A, "B": L.VARIANT_B},
             "output": {"A": L.OUTPUT_A, "B": L.OUTPUT_B},
-            "angle": {"delta": L.ANGLE_DELTA, "integral": L.ANGLE_INTEGRAL}}
+            "angle": {"delta": L.ANGLE_DELTA, "integral": L.ANGLE_INTEGRAL},
+            "adaptation": {"literal": L.ADAPT_LITERAL, "lyapunov": L.ADAPT_LYAPUNOV}}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -150,8 +151,13 @@ class SynergeticExciterController(Controller):
 
     ``variant`` "A" (physical Q_e, multimachine, 3.43) or "B" (pseudo Q~_e, SMIB, 4.20);
     ``output`` "A" (E_fd = k_c u_f, replacing the AVR) or "B" (V_s = u_f - u_f0 at the
-    AVR summing junction, the default for case studies); ``sigma`` -1 (the seed's
-    literal adaptation law, M3) or +1; ``angle`` "delta" (x1 = delta - delta0) or
+    AVR summing junction, the default for case studies); ``sigma`` the sign with which
+    the coupling d enters dx3/dt (3.45), so that v_f cancels it with -sigma T'do d^;
+    ``adaptation`` "literal" (the seed's c_k^' = Gamma_k phi x3^k) or "lyapunov" (the law
+    of math.md 2.4 for this sigma; the same as "literal" at sigma = -1).  The defaults,
+    sigma = +1 with the literal law, are the reading under which the seed's gains keep
+    the two-area system stable (docs/control.md, M3); they are not covered by the
+    Lyapunov argument of 2.4.  ``angle`` "delta" (x1 = delta - delta0) or
     "integral" (the controller integrates omega0 (omega - 1) itself).  ``Bii`` (variant
     B) overrides the host's driving-point susceptance; ``svc`` selects the chapter-4
     SMIB+SVC form, in which x'_ds follows the measured B_svc.  ``out_min``/``out_max``:
@@ -166,7 +172,8 @@ class SynergeticExciterController(Controller):
     gamma2: float = 0.0
     variant: str = "A"
     output: str = "B"
-    sigma: int = -1
+    sigma: int = 1
+    adaptation: str = "literal"
     angle: str = "delta"
     iq_min: float = 0.05
     out_min: float | None = None
@@ -212,6 +219,7 @@ class SynergeticExciterController(Controller):
         p[:, L.OUTPUT] = _CHOICES["output"][self.output]
         p[:, L.ANGLE] = _CHOICES["angle"][self.angle]
         p[:, L.SIGMA] = self.sigma
+        p[:, L.ADAPT] = _CHOICES["adaptation"][self.adaptation]
         p[:, L.IQMIN] = self.iq_min
         lo, hi = local.efd_limits if self.output == "A" else (-np.inf, np.inf)
         p[:, L.OUTMIN] = lo if self.out_min is None else self.out_min

@@ -37,7 +37,8 @@ SYNERGETIC, LEADLAG = 0, 1
 
 # Parameter row of the synergetic / sliding-mode exciter controller.
 (ALPHA, K, KC, GAMMA1, GAMMA2, ETA, EPS, REACH, VARIANT, SIGMA, OUTPUT, IQMIN, OUTMIN,
- OUTMAX, ANGLE, H, D, TDOP, XD, XDP, W0, PM0, DELTA0, BII, X1N, X2N, SVC, UF0, BIAS) = range(29)
+ OUTMAX, ANGLE, H, D, TDOP, XD, XDP, W0, PM0, DELTA0, BII, X1N, X2N, SVC, UF0, BIAS,
+ ADAPT) = range(30)
 NP = 32
 
 #: Reaching laws: K phi' + phi = 0 (synergetic), phi' = -eta sgn(phi) (sliding mode),
@@ -49,6 +50,9 @@ VARIANT_A, VARIANT_B = 0.0, 1.0
 OUTPUT_A, OUTPUT_B = 0.0, 1.0
 #: x1 from the rotor angle (delta - delta0) or from the integral of omega0 (omega - 1).
 ANGLE_DELTA, ANGLE_INTEGRAL = 0.0, 1.0
+#: Adaptation law: the seed's printed c_k^' = Gamma_k phi x3^k whatever sigma is, or the
+#: law that makes V' = -phi^2/K for the sigma in use (math.md 2.4; the two agree at sigma = -1).
+ADAPT_LITERAL, ADAPT_LYAPUNOV = 0.0, 1.0
 
 # States of the synergetic controller.
 Z_C1, Z_C2, Z_X1 = range(3)
@@ -129,9 +133,10 @@ def synergetic(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> t
     """The adaptive synergetic (or sliding-mode) exciter law: (u_f, phi), adaptation rates in dz.
 
     x1 = delta - delta0, or the controller's own integral of omega0 x2; the estimate
-    d^ = c1^ x3 + c2^ x3^2 and its adaptation law (2.4): with sigma = -1 the seed's
-    literal c_k^' = Gamma_k phi x3^k (omega0/2H absorbed into Gamma), with sigma = +1
-    c_k^' = -Gamma_k (omega0/2H) phi x3^k (M3).
+    d^ = c1^ x3 + c2^ x3^2 enters v_f as -sigma T'do d^.  Its adaptation law (M3): the
+    seed's printed c_k^' = Gamma_k phi x3^k (3.55/3.56), or the Lyapunov law of 2.4 for
+    this sigma, which is the same for sigma = -1 (omega0/2H absorbed into Gamma) and
+    c_k^' = -Gamma_k (omega0/2H) phi x3^k for sigma = +1.
     """
     if p[ANGLE] == ANGLE_INTEGRAL:
         x1 = z[Z_X1]
@@ -139,7 +144,7 @@ def synergetic(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> t
         x1 = m[M_DELTA] - p[DELTA0]
     x3 = m[M_PE] - p[PM0]
     uf, phi = field_law(p, m, x1, z[Z_C1] * x3 + z[Z_C2] * x3 * x3)
-    g = 1.0 if p[SIGMA] < 0.0 else -p[W0] / (2.0 * p[H])
+    g = 1.0 if p[SIGMA] < 0.0 or p[ADAPT] == ADAPT_LITERAL else -p[W0] / (2.0 * p[H])
     dz[Z_C1] = g * p[GAMMA1] * phi * x3
     dz[Z_C2] = g * p[GAMMA2] * phi * x3 * x3
     dz[Z_X1] = p[W0] * (m[M_OMEGA] - 1.0)

@@ -8,15 +8,19 @@ simulated and compared:
 - **exciter only**: the simple exciters, no stabiliser;
 - **PSS**: the dissertation's GA-tuned PSS on generators 2 and 3 (the case's ``pss_con``);
 - **synergetic**: the adaptive synergetic controllers on generators 2 and 3 with the
-  chapter-3 gains of math.md 9.2 (variant A, output mode B, sigma = -1);
+  chapter-3 gains of math.md 9.2 (variant A, output mode B, the seed's literal
+  adaptation law with the coupling cancelled as -T'do d^: sigma = +1, docs/control.md M3);
 - **synergetic, no adaptation**: the same with Gamma1 = Gamma2 = 0, which separates the
   effect of the adaptive coupling estimate from that of the manifold (a diagnostic row).
 
 Machines are simulated with the one-axis flux-decay model using x_q (math.md M6; the
 two-axis model of the case file is a keyword away), the controller's output mode B
-injects u_f - u_f0 at the AVR summing junction (M5).  :func:`run_demo` writes the
-figures (relative angles delta31 and delta41, speeds, tie-line power) and the table of
-the objectives J per configuration to ``out_dir``.
+injects u_f - u_f0 at the AVR summing junction (M5).  J (3.76) takes every machine's
+angle deviation from its own pre-fault angle (:data:`ANGLE_REFERENCE`).  :func:`run_demo`
+writes the figures (relative angles delta31 and delta41, speeds, tie-line power) and the
+table of the objectives J per configuration to ``out_dir``.
+
+:func:`smib_case` is chapter 3's SMIB: the ``smib`` case with appendix A's SVC at bus 2.
 """
 
 from __future__ import annotations
@@ -35,28 +39,49 @@ CHAPTER3_GAINS: dict[int, dict[str, float]] = {
     2: {"alpha": 19.21, "gamma1": 18.5, "gamma2": 65.045, "K": 0.775, "kc": 3.172},
     3: {"alpha": 20.1, "gamma1": 112.076, "gamma2": 0.5, "K": 0.943, "kc": 1.75},
 }
+#: The seed's other two-area gain sets (math.md 9.2): chapter 4 without the SVC, and
+#: chapter 5's Table 5.2 (printed as plain text, so free of the equation garbling).
+CHAPTER4_GAINS: dict[int, dict[str, float]] = {
+    2: {"alpha": 27.5519, "gamma1": 18.0618, "gamma2": 30.7813, "K": 0.946, "kc": 5.32},
+    3: {"alpha": 28.8901, "gamma1": 36.4021, "gamma2": 0.3819, "K": 0.8806, "kc": 5.7895},
+}
+CHAPTER5_GAINS: dict[int, dict[str, float]] = {
+    2: {"alpha": 21.95, "gamma1": 32.74, "gamma2": 31.75, "K": 0.578, "kc": 3.341},
+    3: {"alpha": 32.47, "gamma1": 21.65, "gamma2": 17.96, "K": 0.706, "kc": 8.962},
+}
 #: The seed's chapter-3 SMIB gains (math.md 9.2; no adaptation there, variant B per 1.4).
 SMIB_GAINS = {"alpha": 10.3131, "K": 0.228, "kc": 1.0}
 #: The tie line whose power is plotted: both 101-13 circuits, measured at bus 101.
 TIE_LINE = ((101, 13, 1), (101, 13, 2))
 #: The machines whose relative angles are plotted (against machine 1).
 ANGLE_PAIRS = ((3, 1), (4, 1))
-#: Step (s) and method: the mode-B loop through K_A = 200 is stiff (docs/control.md).
-DT, METHOD = 5e-4, "rk4"
+#: Step (s) and method.  The synergetic runs use :data:`SYNERGETIC_DT`: with the adapted
+#: estimate the x3 loop through K_A = 200 has a time constant of about 0.1 ms, and RK4 at a
+#: larger step leaves E_fd oscillating between its limits at the step rate
+#: (docs/control.md, "Step size").
+DT, SYNERGETIC_DT, METHOD = 5e-4, 5e-5, "rk4"
+#: Points per plotted line, about (the figures cannot show more).
+PLOT_POINTS = 5000
+#: Angle deviations in J (3.76): each machine's own (None) rather than relative to machine
+#: 1.  The dissertation's 9-bus J_i of the PSS (Table 3.2: 0.3238, 0.3231, 0.3269) are
+#: nearly equal, generator 1 included, which only own-angle deviations give.
+ANGLE_REFERENCE = None
 
 
 @dataclass
 class DemoRun:
-    """One configuration: its label, controllers, whether the case's PSS is on, its Result
-    and objectives (J of eq. 3.76 over every machine and over the controlled ones, ITAE of
-    eq. 5.34 over the controlled ones)."""
+    """One configuration: its label, controllers, whether the case's PSS is on, its step
+    (None: :data:`DT`), its Result and objectives (J of eq. 3.76 over every machine with
+    own-angle deviations, and with angles relative to machine 1; ITAE of eq. 5.34 over the
+    controlled machines)."""
 
     label: str
     controllers: tuple
     with_pss: bool
+    dt: float | None = None
     result: object = None
     J: float = float("nan")
-    J_controlled: float = float("nan")
+    J_rel1: float = float("nan")
     itae: float = float("nan")
     seconds: float = 0.0
 
@@ -71,16 +96,16 @@ class DemoReport:
     def table(self) -> list[dict[str, object]]:
         """One row per configuration: status and objectives."""
         return [{"controller": r.label, "status": str(r.result.status[0]),
-                 "J_3.76_all": r.J, "J_3.76_controlled": r.J_controlled, "ITAE_5.34": r.itae}
+                 "J_3.76_all": r.J, "J_3.76_rel1": r.J_rel1, "ITAE_5.34": r.itae}
                 for r in self.runs]
 
     def text(self) -> str:
-        head = (f"{'controller':<28} {'J (3.76), all':>14} {'J, controlled':>14} "
+        head = (f"{'controller':<28} {'J (3.76), all':>14} {'J, rel. to 1':>14} "
                 f"{'ITAE (5.34)':>12}  status")
         lines = [head, "-" * len(head)]
         for row in self.table():
             lines.append(f"{row['controller']:<28} {row['J_3.76_all']:>14.4g} "
-                         f"{row['J_3.76_controlled']:>14.4g} {row['ITAE_5.34']:>12.4g}  "
+                         f"{row['J_3.76_rel1']:>14.4g} {row['ITAE_5.34']:>12.4g}  "
                          f"{row['status']}")
         return "\n".join(lines)
 
@@ -98,8 +123,8 @@ def kundur_configurations() -> list[DemoRun]:
 
     return [DemoRun("exciter only", (), False),
             DemoRun("PSS (GA-tuned, gens 2, 3)", (), True),
-            DemoRun("synergetic (chapter 3)", synergetic(True), False),
-            DemoRun("synergetic, no adaptation", synergetic(False), False)]
+            DemoRun("synergetic (chapter 3)", synergetic(True), False, SYNERGETIC_DT),
+            DemoRun("synergetic, no adaptation", synergetic(False), False, SYNERGETIC_DT)]
 
 
 def smib_configurations() -> list[DemoRun]:
@@ -109,23 +134,46 @@ def smib_configurations() -> list[DemoRun]:
             DemoRun("synergetic (chapter 3)", (syn,), False)]
 
 
-def compare(case_name: str, scenario: str | Path, runs: list[DemoRun], *,
-            controlled: tuple[int, ...] | None, model: str | None = "one_axis",
-            dt: float = DT, method: str = METHOD) -> list[DemoRun]:
-    """Simulate each configuration on a built-in case and score it (in place; returned).
+def smib_case(svc: bool = True):
+    """Chapter 3's SMIB: the ``smib`` case, with appendix A's SVC at bus 2 if ``svc``.
 
-    ``controlled``: the machines of the "controlled" objectives (None: every machine);
-    ``model``: the machine model of every generator (None: the case file's).
+    Appendix A gives the SMIB data once, for chapters 3 and 4, and lists an SVC at bus 2
+    (``shc_con``, ``svcm_ctrl``: voltage control to 1.00 pu); chapter 3 says "dynamic
+    loads are connected at bus 2", a bus with no load.  Without it the exciter-only SMIB
+    is oscillatorily unstable (docs/control.md, "Results"), while the dissertation
+    reports a finite J for it.  The SVC rows are taken from the ``smib_svc`` case, which
+    carries appendix A's rows unchanged; the machine stays appendix A's.
+    """
+    from synergrid import cases
+
+    case = cases.load("smib")
+    if svc:
+        rows = cases.load("smib_svc")
+        for name in ("shc_con", "svcm_ctrl"):
+            case = case.with_table(name, rows.tables[name])
+    return case
+
+
+def compare(case, scenario: str | Path, runs: list[DemoRun], *,
+            controlled: tuple[int, ...] | None, model: str | None = "one_axis",
+            dt: float | None = None, method: str = METHOD) -> list[DemoRun]:
+    """Simulate each configuration on a case (or built-in case name) and score it (in
+    place; returned).
+
+    ``controlled``: the machines of the ITAE (None: every machine); ``model``: the machine
+    model of every generator (None: the case file's); ``dt``: one step for every run
+    (None: each run's own, :data:`DT` unless it says otherwise).
     """
     from synergrid import cases
     from synergrid.analysis.objectives import ise, itae
     from synergrid.dynamics import build
     from synergrid.simulate import load_scenario, simulate
 
-    case = cases.load(case_name)
+    if isinstance(case, str):
+        case = cases.load(case)
     bare = case.copy()
     bare.tables.pop("pss_con", None)
-    sc = load_scenario(scenario).with_dt(dt)
+    sc = load_scenario(scenario)
     ib = case.ibus_con.astype(bool)
     models = None if model is None else \
         {int(n): model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
@@ -134,20 +182,29 @@ def compare(case_name: str, scenario: str | Path, runs: list[DemoRun], *,
         started = time.perf_counter()
         system = build(case if run.with_pss else bare, models=models,
                        controllers=run.controllers)
-        run.result = simulate(system, sc, method=method)
-        run.J = float(ise(run.result)[0])
-        run.J_controlled = float(ise(run.result, machines=machines)[0])
+        step = dt if dt is not None else (run.dt or DT)
+        run.result = simulate(system, sc.with_dt(step), method=method)
+        run.J = float(ise(run.result, reference=ANGLE_REFERENCE)[0])
+        run.J_rel1 = float(ise(run.result, reference=_first_machine(case))[0])
         run.itae = float(itae(run.result, machines=machines, case=case)[0])
         run.seconds = time.perf_counter() - started
     return runs
 
 
+def _first_machine(case) -> int | None:
+    """The angle reference "relative to machine 1": the first machine that is not an
+    infinite bus (None, own angles, where the case has an infinite bus)."""
+    ib = case.ibus_con.astype(bool)
+    return None if ib.any() else int(case.mac_con.number[0])
+
+
 def run_demo(out_dir: str | Path = "out/demo", *, model: str | None = "one_axis",
-             dt: float = DT, method: str = METHOD, figures: bool = True,
+             dt: float | None = None, method: str = METHOD, figures: bool = True,
              runs: list[DemoRun] | None = None) -> DemoReport:
     """The demo: :func:`kundur_configurations` on kundur, figures and ``J.csv`` in ``out_dir``.
 
-    ``model``: the machine model of every generator (None: the case file's, two-axis).
+    ``model``: the machine model of every generator (None: the case file's, two-axis);
+    ``dt``: one step for every run (None: each configuration's own).
     """
     from synergrid import cases
     from synergrid.simulate import load_scenario
@@ -190,27 +247,32 @@ def _figures(report: DemoReport, case, scenario, out: Path) -> list[Path]:
     from synergrid.analysis.objectives import tie_line_power
     from synergrid.studies.figures import new_figure, save_figure
 
+    def every(r) -> slice:
+        """At most about PLOT_POINTS points per line (the fine-step runs have 400 000)."""
+        return slice(None, None, max(1, r.t.size // PLOT_POINTS))
+
     files = []
     fig = new_figure(len(ANGLE_PAIRS), "Two-area system, fault on 3-101: relative rotor angles")
     for ax, (i, j) in zip(fig.axes, ANGLE_PAIRS):
         for run in report.runs:
-            r = run.result
-            rel = r.delta[:, 0, r.machine_index(i)] - r.delta[:, 0, r.machine_index(j)]
-            ax.plot(r.t, np.degrees(rel), linewidth=1.0, label=run.label)
+            r, k = run.result, every(run.result)
+            rel = r.delta[k, 0, r.machine_index(i)] - r.delta[k, 0, r.machine_index(j)]
+            ax.plot(r.t[k], np.degrees(rel), linewidth=1.0, label=run.label)
         ax.set_ylabel(f"delta{i}{j} (deg)")
     files.append(_finish(fig, out / "relative_angles.png", save_figure))
     numbers = [int(n) for n in case.mac_con.number]
     fig = new_figure(len(numbers), "Rotor speeds", height=1.9)
     for ax, n in zip(fig.axes, numbers):
         for run in report.runs:
-            r = run.result
-            ax.plot(r.t, r.omega[:, 0, r.machine_index(n)], linewidth=1.0, label=run.label)
+            r, k = run.result, every(run.result)
+            ax.plot(r.t[k], r.omega[k, 0, r.machine_index(n)], linewidth=1.0, label=run.label)
         ax.set_ylabel(f"omega{n} (pu)")
     files.append(_finish(fig, out / "speeds.png", save_figure))
     fig = new_figure(1, "Tie-line power, both 101-13 circuits at bus 101")
     for run in report.runs:
-        p = tie_line_power(run.result, case, TIE_LINE, scenario)[:, 0]
-        fig.axes[0].plot(run.result.t, p * case.basmva, linewidth=1.0, label=run.label)
+        k = every(run.result)
+        p = tie_line_power(run.result, case, TIE_LINE, scenario)[k, 0]
+        fig.axes[0].plot(run.result.t[k], p * case.basmva, linewidth=1.0, label=run.label)
     fig.axes[0].set_ylabel("P tie (MW)")
     files.append(_finish(fig, out / "tie_line_power.png", save_figure))
     return files
@@ -224,5 +286,6 @@ def _finish(fig, path: Path, save) -> Path:
     return save(fig, path)
 
 
-__all__ = ["run_demo", "compare", "kundur_configurations", "smib_configurations", "DemoRun",
-           "DemoReport", "CHAPTER3_GAINS", "SMIB_GAINS", "scenario_path"]
+__all__ = ["run_demo", "compare", "kundur_configurations", "smib_configurations", "smib_case",
+           "DemoRun", "DemoReport", "CHAPTER3_GAINS", "CHAPTER4_GAINS", "CHAPTER5_GAINS",
+           "SMIB_GAINS", "scenario_path", "ANGLE_REFERENCE"]
