@@ -13,7 +13,8 @@ from synergrid.analysis.objectives import ise
 from synergrid.control import SynergeticExciterController
 from synergrid.dynamics import build
 from synergrid.simulate import load_scenario, simulate
-from synergrid.studies.demo import CHAPTER3_GAINS, run_demo, scenario_path
+from synergrid.studies.demo import (ANGLE_REFERENCE, CHAPTER3_GAINS, SYNERGETIC_DT, run_demo,
+                                    scenario_path)
 
 # 1. The case without its conventional PSS, and the chapter-3 synergetic controllers on
 #    generators 2 and 3 (math.md 9.2): variant A, output mode B (the defaults).
@@ -27,9 +28,12 @@ system = build(case, controllers=controllers, models={n: "one_axis" for n in (1,
 
 # 3. The fault of examples/scenarios/kundur.toml, with a step small enough for the stiff
 #    mode-B loop (docs/control.md).  Gains can be batched: params={"syn2.alpha": [...]}.
-scenario = load_scenario(scenario_path("kundur")).with_dt(5e-4)
+scenario = load_scenario(scenario_path("kundur")).with_dt(SYNERGETIC_DT)
 result = simulate(system, scenario, method="rk4")
-print("synergetic controllers:", result.status[0], "  J (3.76) =", ise(result)[0])
+# J of eq 3.76 with each machine's angle measured from its own pre-fault value
+# (ANGLE_REFERENCE = None; docs/control.md says why).
+J = ise(result, reference=ANGLE_REFERENCE)[0]
+print("synergetic controllers:", result.status[0], "  J (3.76) =", J)
 
 # 4. All four configurations, with figures and the J table.
 report = run_demo(sys.argv[1] if len(sys.argv) > 1 else "out/demo")
