@@ -119,6 +119,12 @@ class Case:
             return None
         return lines[row]
 
+    def where(self, name: str, row: int) -> str:
+        """``"(table row N (file:line))"`` for messages about row ``row`` (0-based) of ``name``."""
+        line = self.line_of(name, row)
+        src = f" ({self.source}:{line})" if self.source and line else ""
+        return f"({name} row {row + 1}{src})"
+
     # Named shortcuts for the matrices everyone uses.
     @property
     def bus(self) -> Table:

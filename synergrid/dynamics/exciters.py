@@ -30,6 +30,7 @@ from numba import njit
 
 from synergrid.dynamics.blocks import (T_MIN, clip, lag, leadlag, leadlag_init, nonwindup,
                                        pst_limit)
+from synergrid.dynamics.parameters import fill_columns
 from synergrid.errors import SimulationError
 
 SMPEXC, DC1, DC2, ST3 = 0, 1, 2, 3
@@ -63,9 +64,7 @@ def exciter_parameters(case, overrides: dict, batch: int, pst_compat: bool) -> n
                                   device=_where(case, k))
     p = np.zeros((batch, n, NP))
     p[..., TYPE] = types
-    for name, k in BATCH_COLUMNS.items():
-        v = overrides.get(name)
-        p[..., k] = exc[name] if v is None else v
+    fill_columns(p, exc, BATCH_COLUMNS, overrides)
     p[..., COMPAT] = 1.0 if pst_compat else 0.0
     st3 = types == ST3
     if np.any(st3):
@@ -85,9 +84,7 @@ def exciter_parameters(case, overrides: dict, batch: int, pst_compat: bool) -> n
 
 
 def _where(case, k: int) -> str:
-    line = case.line_of("exc_con", k)
-    src = f" ({case.source}:{line})" if case.source and line else ""
-    return f"exciter of machine {int(case.exc_con.machine[k])} (exc_con row {k + 1}{src})"
+    return f"exciter of machine {int(case.exc_con.machine[k])} {case.where('exc_con', k)}"
 
 
 def dc_saturation(case, p: np.ndarray) -> None:

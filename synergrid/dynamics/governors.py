@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.dynamics.blocks import clip, lag, lag_init, leadlag, leadlag_init
+from synergrid.dynamics.parameters import fill_columns
 from synergrid.errors import SimulationError
 
 NS = 3
@@ -38,16 +39,12 @@ def governor_parameters(case, overrides: dict, batch: int) -> np.ndarray:
             raise SimulationError(f"turbine-governor type {tg.type[k]:g} is not supported "
                                   "(1: simple thermal)", device=_where(case, k))
     p = np.zeros((batch, n, NP))
-    for name, k in BATCH_COLUMNS.items():
-        v = overrides.get(name)
-        p[..., k] = tg[name] if v is None else v
+    fill_columns(p, tg, BATCH_COLUMNS, overrides)
     return p
 
 
 def _where(case, k: int) -> str:
-    line = case.line_of("tg_con", k)
-    src = f" ({case.source}:{line})" if case.source and line else ""
-    return f"governor of machine {int(case.tg_con.machine[k])} (tg_con row {k + 1}{src})"
+    return f"governor of machine {int(case.tg_con.machine[k])} {case.where('tg_con', k)}"
 
 
 def init_governors(case, p: np.ndarray, pm0: np.ndarray) -> np.ndarray:

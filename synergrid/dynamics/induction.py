@@ -39,10 +39,8 @@ NP = 11
 
 
 def _where(case, k: int) -> str:
-    line = case.line_of("ind_con", k)
-    src = f" ({case.source}:{line})" if case.source and line else ""
     return (f"induction machine {int(case.ind_con.number[k])} at bus {int(case.ind_con.bus[k])} "
-            f"(ind_con row {k + 1}{src})")
+            f"{case.where('ind_con', k)}")
 
 
 def impedance(s, rs, xs, Xm, rr, xr):

@@ -146,9 +146,7 @@ def _check(case, models: np.ndarray, p: np.ndarray) -> None:
 
 
 def _where(case, i: int) -> str:
-    line = case.line_of("mac_con", i)
-    src = f" ({case.source}:{line})" if case.source and line else ""
-    return f"machine {int(case.mac_con.number[i])} (mac_con row {i + 1}{src})"
+    return f"machine {int(case.mac_con.number[i])} {case.where('mac_con', i)}"
 
 
 def init_machines(case, op, models: np.ndarray, p: np.ndarray,

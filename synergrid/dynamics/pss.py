@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.dynamics.blocks import T_MIN, clip, leadlag, washout, washout_init
+from synergrid.dynamics.parameters import fill_columns
 from synergrid.errors import SimulationError
 
 NS = 3
@@ -35,9 +36,7 @@ def pss_parameters(case, overrides: dict, batch: int) -> np.ndarray:
     n = len(pss)
     p = np.zeros((batch, n, NP))
     p[..., TYPE] = np.rint(pss.type)
-    for name, k in BATCH_COLUMNS.items():
-        v = overrides.get(name)
-        p[..., k] = pss[name] if v is None else v
+    fill_columns(p, pss, BATCH_COLUMNS, overrides)
     for k in range(n):
         where = _where(case, k)
         if p[0, k, TYPE] not in (1, 2):
@@ -53,9 +52,7 @@ def pss_parameters(case, overrides: dict, batch: int) -> np.ndarray:
 
 
 def _where(case, k: int) -> str:
-    line = case.line_of("pss_con", k)
-    src = f" ({case.source}:{line})" if case.source and line else ""
-    return f"PSS of machine {int(case.pss_con.machine[k])} (pss_con row {k + 1}{src})"
+    return f"PSS of machine {int(case.pss_con.machine[k])} {case.where('pss_con', k)}"
 
 
 def init_pss(p: np.ndarray, u0: np.ndarray) -> np.ndarray:

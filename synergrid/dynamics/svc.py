@@ -90,9 +90,7 @@ def svc_operating_point(case):
 
 
 def _where(case, table: str, k: int) -> str:
-    line = case.line_of(table, k)
-    src = f" ({case.source}:{line})" if case.source and line else ""
-    return f"SVC at bus {int(case.table(table).bus[k])} ({table} row {k + 1}{src})"
+    return f"SVC at bus {int(case.table(table).bus[k])} {case.where(table, k)}"
 
 
 def svc_parameters(case, op, batch: int, pst_compat: bool):
