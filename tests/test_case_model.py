@@ -62,3 +62,10 @@ def test_power_fractions_follow_pst_rule_for_zero_pairs():
     p, q = case.power_fractions()
     np.testing.assert_array_equal(p, [0.25, 0.75, 1.0])
     np.testing.assert_array_equal(q, [0.5, 0.0, 1.0])
+
+
+def test_where_names_table_row_and_source_line():
+    case = Case("w", tables={"bus": pad_table("bus", np.array([[1, 1, 0, 0, 0, 0, 0, 0, 0, 1.0]]))},
+                source="w.m", origin={"bus": [7]})
+    assert case.where("bus", 0) == "(bus row 1 (w.m:7))"
+    assert Case("x").where("mac_con", 2) == "(mac_con row 3)"
