@@ -28,13 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"synergrid {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"synergrid.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"synergrid.cli.{name}":
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f"synergrid.cli.{name}").add_parser(sub)
     return parser
 
 
