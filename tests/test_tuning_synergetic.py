@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 
 from synergrid import cases
 from synergrid.control import SynergeticExciterController
