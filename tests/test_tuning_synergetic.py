@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 from synergrid import cases
 from synergrid.control import SynergeticExciterController
 from synergrid.simulate import load_scenario
