@@ -601,12 +601,17 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
         else:
             u = x[machines.NS * i + machines.OMEGA]
         vs[k] = pss.evaluate(pss_p[k], x, dx, off_pss + pss.NS * k, u)
-    ctlhost.run(C, ctl_p, x, dx, sig, mac_p, svc_p, net, E, Vr, u_exc, u_svc, CW)
+    # Without controllers the supplementary inputs are the constant ones and no field
+    # voltage is overridden; skipping the host call saves a fifth of a classical stage.
+    has_ctl = C[0].size > 0
+    if has_ctl:
+        ctlhost.run(C, ctl_p, x, dx, sig, mac_p, svc_p, net, E, Vr, u_exc, u_svc, CW)
+        u_exc, u_svc = u_exc_tot, u_svc_tot
     for k in range(exc_mac.size):
         i = exc_mac[k]
         q = exc_pss[k]
-        v = (vs[q] if q >= 0 else 0.0) + u_exc_tot[k]
-        v_vex = (vs_hold[q] + u_exc_tot[k]) if (q >= 0 and use_hold) else v
+        v = (vs[q] if q >= 0 else 0.0) + u_exc[k]
+        v_vex = (vs_hold[q] + u_exc[k]) if (q >= 0 and use_hold) else v
         p = exc_p[k]
         ifd = 0.0
         if p[exciters.TYPE] == exciters.ST3:
@@ -616,10 +621,11 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
                                      sig[i, VD], sig[i, VQ], sig[i, ID], sig[i, IQ], ifd)
         sig[i, EFD] = efd
         sig[i, VEX] = vex
-    for i in range(nmac):
-        if not np.isnan(field[i]):
-            sig[i, EFD] = field[i]
-            sig[i, VEX] = field[i]
+    if has_ctl:
+        for i in range(nmac):
+            if not np.isnan(field[i]):
+                sig[i, EFD] = field[i]
+                sig[i, VEX] = field[i]
     for k in range(tg_mac.size):
         i = tg_mac[k]
         sig[i, PM] = governors.evaluate(tg_p[k], x, dx, off_tg + governors.NS * k,
@@ -631,7 +637,7 @@ def evaluate(S: tuple, P: tuple, net: tuple, dpm: np.ndarray, x: np.ndarray, dx:
         machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
                        sig[i, PM] + dpm[i])
     for k in range(svc_ret.size):
-        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc_tot[k])
+        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
     for k in range(nind):
         te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k, I[nmac + k])
         ind_sig[k, IND_TE] = te

@@ -128,6 +128,14 @@ def _pst_final_efd(S: tuple, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
 
 
 @njit(cache=True)
+def _copy(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:] = src`` for arrays of one size, as a plain loop: the slice assignment's
+    shape check compiles an error-message formatter that costs seconds of JIT."""
+    for j in range(src.size):
+        dst[j] = src[j]
+
+
+@njit(cache=True)
 def _element(A: tuple, b: int) -> tuple:
     return (A[0][b], A[1][b], A[2][b], A[3][b], A[4][b], A[5][b], A[6][b], A[7][b], A[8][b],
             A[9][b], A[10][b], A[11], A[12], A[13], A[14][b])
@@ -164,6 +172,9 @@ def run_segment(method: int, S: tuple, A: tuple, net: tuple, net_next: tuple,
     Vr = W[5]
     first = np.empty(Vr.size, dtype=np.complex128)
     early = not compat
+    # Flags passed to evaluate as run-time booleans: a literal True/False argument would
+    # compile evaluate once more per combination of constants.
+    off, on = bool(False), bool(True)
     for b in range(B):
         if not alive[b]:
             continue
@@ -177,33 +188,33 @@ def run_segment(method: int, S: tuple, A: tuple, net: tuple, net_next: tuple,
             k = k0 + step
             use_hold = compat_hold and (step > 0 or not fresh_first)
             first_early = early or (step == 0 and fresh_first)
-            Vr[:] = first
+            _copy(Vr, first)
             if evaluate(S, P, net, dpm, xb, d1, sig, vs, hold, use_hold, first_early, W) < 0:
                 failed = True
-            first[:] = Vr
+            _copy(first, Vr)
             _record(k, b, S, P, xb, sig, vs, W, net, O)
             if method == 2 and not failed:
                 for j in range(nx):
                     xt[j] = xb[j] + 0.5 * h * d1[j]
-                Vr[:] = first
-                failed = evaluate(S, P, net, dpm, xt, d2, sig, vs, hold, False, early, W) < 0
+                _copy(Vr, first)
+                failed = evaluate(S, P, net, dpm, xt, d2, sig, vs, hold, off, early, W) < 0
                 for j in range(nx):
                     xt[j] = xb[j] + 0.5 * h * d2[j]
-                Vr[:] = first
-                failed |= evaluate(S, P, net, dpm, xt, d3, sig, vs, hold, False, early, W) < 0
+                _copy(Vr, first)
+                failed |= evaluate(S, P, net, dpm, xt, d3, sig, vs, hold, off, early, W) < 0
                 for j in range(nx):
                     xt[j] = xb[j] + h * d3[j]
-                Vr[:] = first
-                failed |= evaluate(S, P, net, dpm, xt, d4, sig, vs, hold, False, early, W) < 0
+                _copy(Vr, first)
+                failed |= evaluate(S, P, net, dpm, xt, d4, sig, vs, hold, off, early, W) < 0
                 for j in range(nx):
                     xb[j] += h / 6.0 * (d1[j] + 2.0 * d2[j] + 2.0 * d3[j] + d4[j])
             elif not failed:
                 last = method == 0 and step == nsteps - 1
                 for j in range(nx):
                     xt[j] = xb[j] + h * d1[j]
-                Vr[:] = first
+                _copy(Vr, first)
                 failed = evaluate(S, P, net_next if last else net, dpm_next if last else dpm,
-                                  xt, d2, sig, vs, hold, False, early, W) < 0
+                                  xt, d2, sig, vs, hold, off, early, W) < 0
                 for q in range(npss):
                     hold[q] = vs[q]
                 for j in range(nx):
@@ -216,8 +227,8 @@ def run_segment(method: int, S: tuple, A: tuple, net: tuple, net_next: tuple,
                 break
         if record_end and alive[b]:
             if not (compat_hold and nsteps > 0):
-                Vr[:] = first
-                evaluate(S, P, net, dpm, xb, d1, sig, vs, hold, False, True, W)
+                _copy(Vr, first)
+                evaluate(S, P, net, dpm, xb, d1, sig, vs, hold, off, on, W)
             _record(k0 + nsteps, b, S, P, xb, sig, vs, W, net, O)
             if compat_hold and nsteps > 0:
                 _pst_final_efd(S, P[1], xb, k0 + nsteps, b, O[0])
