@@ -4,7 +4,7 @@ Each PST matrix (``bus``, ``line``, ``mac_con``, ...) is declared once here: its
 in PST order with a short name, unit, meaning, default (used when a file gives fewer
 columns) and the checks that apply (``positive``, ``nonnegative``, ``integer``).  The
 reader pads short rows from these defaults, :mod:`synergrid.case.validate` derives its
-range checks from them, and ``docs/models.md`` tables are generated from them.
+range checks from them, and the PST writer generates its comment headers from them.
 
 Bases: network quantities (``bus``, ``line``, ``load_con``, ``sw_con``) are per unit on
 the system base ``basmva`` (100 MVA unless the file says otherwise); machine, exciter,
