@@ -18,6 +18,18 @@ def test_digest_changes_with_any_source_file_and_only_then(tmp_path):
     assert _jitcache.source_digest(pkg) != before
 
 
+def test_digest_ignores_top_layers_without_kernels(tmp_path):
+    pkg = tmp_path / "pkg"
+    shutil.copytree(_jitcache.PACKAGE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    before = _jitcache.source_digest(pkg)
+    study = pkg / "studies" / "demo.py"
+    study.write_text(study.read_text() + "\n# edited\n")
+    assert _jitcache.source_digest(pkg) == before
+    jitted = pkg / "studies" / "fast.py"
+    jitted.write_text("from numba import njit\n")
+    assert _jitcache.source_digest(pkg) != before
+
+
 def _cache_dir_seen(tmp_path, code, **env):
     run_env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     run_env.update(XDG_CACHE_HOME=str(tmp_path), **env)
