@@ -84,6 +84,9 @@ class Case:
         For each table, the 1-based source line of each row (0 where unknown).
     extra : dict[str, ndarray]
         Matrices that synergrid reads but does not model, kept verbatim.
+    psse : PsseNetwork or None
+        For a case read from PSS/E RAW/DYR files, the map from PSS/E identifiers (circuit
+        IDs, generator IDs, DYR records) to the tables (:mod:`synergrid.case.psse`).
     """
 
     name: str
@@ -93,6 +96,7 @@ class Case:
     source: str | None = None
     origin: dict[str, list[int]] = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    psse: object | None = None
 
     @property
     def basrad(self) -> float:
