@@ -1,4 +1,4 @@
-"""One entry point for every way of naming a case: a PST or MATPOWER file, or a built-in name."""
+"""One entry point for every way of naming a case: a PST, MATPOWER or PSS/E file, or a built-in name."""
 
 from __future__ import annotations
 
@@ -21,13 +21,22 @@ def is_matpower(text: str) -> bool:
     return _MATPOWER.search(text) is not None
 
 
-def load_case(source: str | os.PathLike) -> Case:
-    """A validated Case from a PST/MATPOWER ``.m`` path (format told by content) or built-in name."""
+def load_case(source: str | os.PathLike, *, dyr: str | os.PathLike | None = None,
+              unsupported: str = "error") -> Case:
+    """A validated Case from a PST/MATPOWER ``.m`` path (format told by content), a PSS/E
+    ``.raw`` path (with an optional ``dyr`` file of dynamic models, see
+    :func:`synergrid.case.psse.read_psse` for ``unsupported``) or a built-in name."""
     path = Path(source)
-    looks_like_path = path.suffix in (".m", ".gz") or os.sep in str(source) or path.exists()
+    looks_like_path = path.suffix in (".m", ".gz", ".raw") or os.sep in str(source) or path.exists()
+    if dyr is not None and path.suffix.lower() != ".raw":
+        raise SynergridError(f"a DYR file goes with a PSS/E .raw case, not {source}")
     if looks_like_path:
         if not path.is_file():
             raise SynergridError(f"case file not found: {source}{_builtin_hint()}")
+        if path.suffix.lower() == ".raw":
+            from synergrid.case.psse import read_psse
+
+            return validate(read_psse(path, dyr, unsupported=unsupported))
         text = read_text(path)
         parse = parse_matpower if is_matpower(text) else parse_pst
         return validate(parse(text, name=case_stem(path), source=str(path)))

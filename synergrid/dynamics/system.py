@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from synergrid.case.psse.dyr import check_supported as check_psse_models
 from synergrid.dynamics import controllers as ctlhost
 from synergrid.dynamics import exciters, governors, induction, loads, machines, pss, svc
 from synergrid.errors import SimulationError
@@ -226,6 +227,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     """
     case = _drop_ignored(case, ignore)
     _check_supported(case, ignore)
+    check_psse_models(case)
     if not case.has("mac_con"):
         raise SimulationError(f"case {case.name} has no machines (mac_con)")
     if op is None:

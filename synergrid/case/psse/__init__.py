@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 
 from synergrid.case.model import Case
+from synergrid.case.psse.dyr import DyrData, DyrRecord, attach_dyr, check_supported, parse_dyr
+from synergrid.case.psse.models import MODELS, DyrModel, Param
 from synergrid.case.psse.network import Generator, PsseNetwork, case_from_raw
 from synergrid.case.psse.raw import RawFile, parse_raw
 from synergrid.case.pst import read_text
@@ -33,5 +35,19 @@ def read_raw(path: str | os.PathLike) -> Case:
     return parse_raw_text(read_text(path), name=raw_stem(path), source=str(path))
 
 
-__all__ = ["read_raw", "parse_raw_text", "parse_raw", "case_from_raw", "raw_stem", "RawFile",
+def read_psse(raw: str | os.PathLike, dyr: str | os.PathLike | None = None, *,
+              unsupported: str = "error") -> Case:
+    """A Case from a RAW file and, optionally, the DYR file of its dynamic models.
+
+    ``unsupported`` is ``"error"``, ``"drop"`` or ``"classical"``
+    (:mod:`synergrid.case.psse.dyr` says what each does).
+    """
+    case = read_raw(raw)
+    if dyr is not None:
+        attach_dyr(case, read_text(dyr), str(dyr), unsupported)
+    return case
+
+
+__all__ = ["read_psse", "parse_dyr", "attach_dyr", "check_supported", "DyrData", "DyrRecord",
+           "MODELS", "DyrModel", "Param", "read_raw", "parse_raw_text", "parse_raw", "case_from_raw", "raw_stem", "RawFile",
            "PsseNetwork", "Generator"]

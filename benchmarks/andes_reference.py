@@ -1,0 +1,119 @@
+"""Regenerate the ANDES power-flow references in tests/data/andes/ and the PSS/E files in
+tests/data/psse/ (``python benchmarks/andes_reference.py``; needs the ``bench`` extra).
+
+For each PSS/E case that ANDES ships (``andes.get_case``), the RAW and DYR files are copied
+to tests/data/psse/ unchanged, ANDES's Newton-Raphson power flow is run on the RAW file
+(ANDES's defaults: no reactive limits, tolerance tightened to 1e-12) and its bus voltage
+magnitudes and angles and its generator outputs are written to
+tests/data/andes/<case>_pf.csv, with a provenance line (ANDES version, command, date)
+in tests/data/andes/README.md.  ``wscc9_variants.raw`` is derived here from wscc9.raw by
+the edits listed in :data:`VARIANTS` (a transformer ratio in kV, an impedance on its own
+MVA base, an off-nominal ratio with a phase shift) and solved the same way, so the
+reader's transformer codes are checked against ANDES too.
+
+ANDES adds 1e-8 pu to every branch's r and x (``Line.yhk``); the tests add the same to
+the synergrid case before comparing (tests/test_psse_powerflow.py).
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime
+import os
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PSSE = ROOT / "tests" / "data" / "psse"
+REF = ROOT / "tests" / "data" / "andes"
+
+#: (RAW file in ANDES's cases, DYR files to copy with it, solve its power flow?)
+CASES = (
+    ("kundur/kundur.raw", ("kundur/kundur_full.dyr", "kundur/kundur_gencls.dyr"), True),
+    ("ieee14/ieee14.raw", ("ieee14/ieee14.dyr",), True),
+    ("npcc/npcc.raw", ("npcc/npcc_full.dyr",), True),
+    ("wecc/wecc.raw", ("wecc/wecc_full.dyr", "wecc/wecc_gencls.dyr"), True),
+    ("wscc9/wscc9.raw", (), True),
+    ("ieee39/ieee39.raw", (), True),
+    # parsed only: a degenerate three-winding test network, and a case ANDES does not solve
+    ("wscc9/wscc9_3wxfr.raw", (), False),
+    ("nordic44/N44_BC.raw", ("nordic44/N44_BC.dyr",), False),
+)
+
+#: Edits of wscc9.raw making wscc9_variants.raw: (old text, new text, what it exercises).
+VARIANTS = (
+    ("    4,    1,    0,'1 ',1,1,1,", "    4,    1,    0,'1 ',2,2,1,",
+     "transformer 4-1: CW = 2 (ratio in kV), CZ = 2 (impedance on SBASE1-2)"),
+    (" 0.00000, 0.05760, 100.00", " 0.00000, 0.14400, 250.00", "its X on a 250 MVA base"),
+    ("1.00000,  0.000,   0.000,   0.00,   0.00,   0.00,0,     0, 1.50000",
+     "232.300,  0.000,   0.000,   0.00,   0.00,   0.00,0,     0, 1.50000",
+     "its WINDV1 = 232.3 kV on a 230 kV bus (ratio 1.01)"),
+    ("1.00000,  0.000\n    2,    7,", "16.5000,  0.000\n    2,    7,", "its WINDV2 = 16.5 kV"),
+    ("1.00000,  0.000,   0.000,   0.00,   0.00,   0.00,0,     2,",
+     "1.02000,  0.000,   5.000,   0.00,   0.00,   0.00,0,     2,",
+     "transformer 2-7: ratio 1.02 and ANG1 = 5 deg"),
+)
+
+
+def _solve(andes, path: Path, out: Path) -> None:
+    ss = andes.load(str(path), default_config=True, no_output=True)
+    ss.PFlow.config.tol = 1e-12
+    ss.PFlow.run()
+    if not ss.PFlow.converged:
+        raise SystemExit(f"ANDES did not solve {path.name}")
+    with open(out, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["kind", "bus", "id", "V_pu", "angle_deg", "P_pu", "Q_pu"])
+        for k, bus in enumerate(ss.Bus.idx.v):
+            w.writerow(["bus", bus, "", f"{ss.Bus.v.v[k]:.15g}",
+                        f"{ss.Bus.a.v[k] * 180 / 3.141592653589793:.15g}", "", ""])
+        for model in (ss.Slack, ss.PV):
+            for k in range(model.n):
+                if model.u.v[k] == 0:
+                    continue
+                w.writerow(["generator", model.bus.v[k], model.subidx.v[k], "", "",
+                            f"{model.p.v[k]:.15g}", f"{model.q.v[k]:.15g}"])
+
+
+def main() -> int:
+    try:
+        import andes
+    except ImportError:
+        print("andes is not installed: pip install -e '.[bench]'", file=sys.stderr)
+        return 1
+    andes.config_logger(40)
+    cases = Path(os.path.dirname(andes.__file__)) / "cases"
+    PSSE.mkdir(parents=True, exist_ok=True)
+    REF.mkdir(parents=True, exist_ok=True)
+    solved = []
+    for raw, dyrs, solve in CASES:
+        for name in (raw, *dyrs):
+            shutil.copyfile(cases / name, PSSE / Path(name).name)
+        if solve:
+            _solve(andes, PSSE / Path(raw).name, REF / f"{Path(raw).stem}_pf.csv")
+            solved.append(Path(raw).stem)
+    text = (PSSE / "wscc9.raw").read_text()
+    for old, new, _ in VARIANTS:
+        if text.count(old) != 1:
+            raise SystemExit(f"wscc9.raw changed: {old!r} is not there exactly once")
+        text = text.replace(old, new)
+    (PSSE / "wscc9_variants.raw").write_text(text)
+    _solve(andes, PSSE / "wscc9_variants.raw", REF / "wscc9_variants_pf.csv")
+    solved.append("wscc9_variants")
+    stamp = datetime.date.today().isoformat()
+    (REF / "README.md").write_text(
+        "# ANDES power-flow references\n\n"
+        f"Written by `python benchmarks/andes_reference.py` with ANDES {andes.__version__} "
+        f"on {stamp}: `andes.load(raw)`, `PFlow.config.tol = 1e-12`, `PFlow.run()` (Newton-"
+        "Raphson, ANDES's default configuration: no reactive limits).\n\n"
+        "Each `<case>_pf.csv` has one row per bus (V in pu, angle in degrees) and one per "
+        "in-service generator (P, Q in pu on the 100 MVA system base), for the RAW files in "
+        f"../psse/: {', '.join(solved)}.\n\n"
+        "ANDES adds 1e-8 pu to every branch's r and x; compare with the same added.\n")
+    print(f"wrote {len(solved)} references to {REF} and the PSS/E files to {PSSE}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

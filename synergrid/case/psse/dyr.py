@@ -1,0 +1,268 @@
+"""PSS/E DYR dynamic-data files: records, checks, and conversion to the engine's tables.
+
+A DYR record is ``IBUS 'MODEL' ID p1 p2 ... /``: it may run over several lines and ends
+at a slash (the rest of that line is a comment).  Each record is checked against its
+declaration in :mod:`synergrid.case.psse.models` (parameter count, integer ICONs, signs,
+ordered limits) and must name an in-service RAW generator ``(IBUS, ID)``.
+
+What the engine runs (docs/models.md, "PSS/E models"):
+
+- GENCLS becomes a classical machine (``mac_con``: H, D, X'd = ZX and r_a = ZR of the
+  generator's ZSORCE, on MBASE);
+- every other declared model (GENROU, GENSAL, SEXS, IEEEX1, EXDC2, ESDC2A, EXST1, ESST3A,
+  IEEEST, ST2CUT, STAB1, TGOV1, IEEEG1, HYGOV) is kept on ``case.psse.dyr.pending`` and
+  :func:`check_supported` (called by ``dynamics.build``) refuses the case, naming each
+  record: the engine has no model with the same equations yet, or (SEXS, STAB1: the same
+  equations as PST's ``smpexc`` and speed-input PSS, docs/models.md) only on machines with
+  a field winding, which a PSS/E file describes with GENROU/GENSAL.
+
+``unsupported`` chooses what happens otherwise: ``"error"`` (default: a model the reader
+does not know is a CaseFormatError listing every such record with its line; pending
+records make ``build`` refuse), ``"drop"`` (unknown and pending records are left out,
+a warning names each), ``"classical"`` (as ``"drop"``, but a GENROU or GENSAL machine
+becomes GENCLS with its own H, D and X'd, with a warning).  Controllers attached to a
+classical machine are left out with a warning (a classical machine has no field winding
+or governor input in the engine).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synergrid.case.model import Case, pad_table
+from synergrid.case.psse.models import MODELS, DyrModel
+from synergrid.case.psse.network import PsseNetwork
+from synergrid.case.psse.tokens import Field, integer, number, split_fields
+from synergrid.errors import CaseDataError, CaseFormatError, SimulationError
+
+UNSUPPORTED = ("error", "drop", "classical")
+
+
+@dataclass(frozen=True)
+class DyrRecord:
+    """One DYR record: the model, the generator it belongs to, its named parameters."""
+
+    model: str
+    bus: int
+    id: str
+    values: dict[str, float]
+    line: int
+    file: str
+
+    def where(self) -> str:
+        return f"{self.model} at line {self.line} of {os.path.basename(self.file)}"
+
+    def __getitem__(self, name: str) -> float:
+        return self.values[name]
+
+
+@dataclass
+class DyrData:
+    """The records of a DYR file: all of them, and those the engine cannot run yet."""
+
+    file: str
+    records: list[DyrRecord] = field(default_factory=list)
+    pending: list[DyrRecord] = field(default_factory=list)
+    dropped: list[DyrRecord] = field(default_factory=list)
+    unknown: list[tuple[str, int]] = field(default_factory=list)
+
+    def counts(self) -> dict[str, int]:
+        """How many records of each model the file has (known models only)."""
+        out: dict[str, int] = {}
+        for r in self.records:
+            out[r.model] = out.get(r.model, 0) + 1
+        return out
+
+
+def _records(text: str, file: str) -> list[tuple[list[Field], int]]:
+    """The raw records: their fields and the line of the first one."""
+    out, current = [], []
+    for k, line in enumerate(text.splitlines(), start=1):
+        fields, ended = split_fields(line, k, file)
+        current.extend(fields)
+        if ended:
+            if current:
+                out.append((current, current[0].line))
+            current = []
+    if current:
+        raise CaseFormatError("the last record is not ended by '/'", file, current[0].line)
+    return out
+
+
+def parse_dyr(text: str, file: str, unsupported: str = "error") -> DyrData:
+    """The checked records of DYR text (see the module docstring for ``unsupported``)."""
+    if unsupported not in UNSUPPORTED:
+        raise CaseFormatError(f"unsupported={unsupported!r}: choose one of "
+                              f"{', '.join(UNSUPPORTED)}", file)
+    data = DyrData(file)
+    for fields, line in _records(text, file):
+        if len(fields) < 3:
+            raise CaseFormatError("a DYR record needs at least IBUS 'MODEL' ID", file, line)
+        name = (fields[1].text or "").strip().upper()
+        try:
+            bus = integer(fields[0], file, "IBUS")
+        except CaseFormatError:
+            if not fields[1].quoted:
+                raise
+            data.unknown.append((f"{name} (a record without a bus number)", line))
+            continue
+        model = MODELS.get(name)
+        if model is None:
+            data.unknown.append((name, line))
+            continue
+        data.records.append(_record(model, bus, fields, line, file))
+    if data.unknown and unsupported == "error":
+        listed = ", ".join(f"{n} (line {ln})" for n, ln in data.unknown)
+        raise CaseFormatError(f"models the reader does not know: {listed}; pass "
+                              "unsupported='drop' (CLI: --unsupported drop) to leave them out",
+                              file, data.unknown[0][1])
+    for name, line in data.unknown:
+        warnings.warn(f"{file}:{line}: {name} is not a model synergrid reads; left out",
+                      stacklevel=3)
+    return data
+
+
+def _record(model: DyrModel, bus: int, fields: list[Field], line: int, file: str) -> DyrRecord:
+    gid = (fields[2].text or "1").strip()
+    values = fields[3:]
+    what = f"{model.name} at bus {bus}"
+    if len(values) != model.count:
+        raise CaseFormatError(f"{what} has {len(values)} parameters; {model.name} has "
+                              f"{model.count} ({', '.join(p.name for p in model.params)})",
+                              file, line)
+    named: dict[str, float] = {}
+    for p, f in zip(model.params, values):
+        v = number(f, file, f"{what}: {p.name}")
+        bad = {"positive": not v > 0, "nonnegative": not v >= 0,
+               "integer": v != int(v)}.get(p.check, False)
+        if bad or not np.isfinite(v):
+            need = {"positive": "> 0", "nonnegative": ">= 0", "integer": "a whole number"}
+            raise CaseDataError(f"{what}: {p.name} = {f.text} must be "
+                                f"{need.get(p.check, 'finite')} ({p.meaning})",
+                                table=model.name, file=file, line=f.line)
+        named[p.name] = v
+    for names in model.ordered:
+        vals = [named[n] for n in names]
+        for a, b, va, vb in zip(names, names[1:], vals, vals[1:]):
+            if va < vb:
+                raise CaseDataError(f"{what}: {a} = {va:g} is below {b} = {vb:g}",
+                                    table=model.name, file=file, line=line)
+    return DyrRecord(model.name, bus, gid, named, line, file)
+
+
+def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> Case:
+    """``case`` (read from RAW) with the machines and controllers of DYR text added."""
+    info = case.psse
+    if not isinstance(info, PsseNetwork):
+        raise CaseFormatError("a DYR file needs the case read from its RAW file", file)
+    data = parse_dyr(text, file, unsupported)
+    info.dyr = data
+    machines: dict[tuple[int, str], DyrRecord] = {}
+    controllers: list[DyrRecord] = []
+    for rec in data.records:
+        if (rec.bus, rec.id) not in info.generators:
+            raise CaseDataError(f"{rec.model} names generator {rec.id!r} at bus {rec.bus}, "
+                                f"which is not an in-service generator of {info.raw_file}",
+                                table=rec.model, file=file, line=rec.line)
+        if MODELS[rec.model].kind == "machine":
+            if (rec.bus, rec.id) in machines:
+                raise CaseDataError(f"generator {rec.id!r} at bus {rec.bus} has two machine "
+                                    f"models (lines {machines[(rec.bus, rec.id)].line} and "
+                                    f"{rec.line})", table=rec.model, file=file, line=rec.line)
+            machines[(rec.bus, rec.id)] = _machine_choice(rec, unsupported, data)
+        else:
+            controllers.append(rec)
+    rows, lines = _mac_con(info, machines)
+    if rows.size:
+        case.tables["mac_con"], case.origin["mac_con"] = pad_table("mac_con", rows), lines
+    for rec in controllers:
+        machine = machines.get((rec.bus, rec.id))
+        if machine is not None and machine.model == "GENCLS":
+            warnings.warn(f"{file}:{rec.line}: {rec.model} on the classical machine at bus "
+                          f"{rec.bus} left out", stacklevel=2)
+            data.dropped.append(rec)
+        else:
+            _pending(rec, unsupported, data)
+    missing = sorted(set(info.generators) - set(machines))
+    if missing:
+        warnings.warn(f"{file}: no machine model for generator(s) "
+                      f"{', '.join(f'{b} {i!r}' for b, i in missing)}; their output enters the "
+                      "simulation as a negative load", stacklevel=2)
+    return case
+
+
+def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecord:
+    """The machine record the engine will run (GENCLS, or a replacement)."""
+    if rec.model == "GENCLS":
+        return rec
+    if unsupported == "classical":
+        warnings.warn(f"{rec.file}:{rec.line}: {rec.model} at bus {rec.bus} replaced by a "
+                      "classical machine (GENCLS with its H, D and X'd)", stacklevel=4)
+        data.dropped.append(rec)
+        return DyrRecord("GENCLS", rec.bus, rec.id, {"H": rec["H"], "D": rec["D"],
+                                                     "X'd": rec["X'd"]}, rec.line, rec.file)
+    _pending(rec, unsupported, data)
+    return rec
+
+
+def _pending(rec: DyrRecord, unsupported: str, data: DyrData) -> None:
+    if unsupported == "error":
+        if rec not in data.pending:
+            data.pending.append(rec)
+        return
+    warnings.warn(f"{rec.file}:{rec.line}: {rec.model} at bus {rec.bus} is not supported by "
+                  "the engine yet; left out", stacklevel=4)
+    data.dropped.append(rec)
+
+
+def _mac_con(info: PsseNetwork,
+             machines: dict[tuple[int, str], DyrRecord]) -> tuple[np.ndarray, list[int]]:
+    """mac_con rows of the classical machines, in DYR order, numbered from 1."""
+    rows, lines = [], []
+    per_bus: dict[int, list[tuple[int, str]]] = {}
+    for key in info.generators:
+        per_bus.setdefault(key[0], []).append(key)
+    for key, rec in machines.items():
+        if rec.model != "GENCLS":
+            continue
+        gen = info.generators[key]
+        row = np.zeros(23)
+        row[0], row[1], row[2] = len(rows) + 1, gen.bus, gen.mbase
+        row[4], row[6] = gen.zr, rec.values.get("X'd", gen.zx)
+        row[15], row[16], row[18] = rec["H"], rec["D"], gen.bus
+        row[21:23] = _shares(info, per_bus[gen.bus], key)
+        rows.append(row)
+        lines.append(rec.line)
+    return np.array(rows).reshape(-1, 23), lines
+
+
+def _shares(info: PsseNetwork, keys: list[tuple[int, str]], key: tuple[int, str]) -> tuple:
+    """This generator's share of its bus's P and Q (1, 1 when it is alone)."""
+    if len(keys) == 1:
+        return 1.0, 1.0
+    out = []
+    for attr in ("pg", "qg"):
+        total = sum(getattr(info.generators[k], attr) for k in keys)
+        own = getattr(info.generators[key], attr)
+        out.append(own / total if total else 1.0 / len(keys))
+    return tuple(out)
+
+
+def check_supported(case: Case) -> None:
+    """Refuse a case whose DYR records the engine cannot run (called by ``build``)."""
+    info = getattr(case, "psse", None)
+    dyr = getattr(info, "dyr", None)
+    if dyr is None or not dyr.pending:
+        return
+    first = dyr.pending[0]
+    more = "; also " + ", ".join(r.where() for r in dyr.pending[1:6]) if len(dyr.pending) > 1 \
+        else ""
+    extra = f" (and {len(dyr.pending) - 6} more)" if len(dyr.pending) > 6 else ""
+    raise SimulationError(f"{first.where()}: not yet supported by the engine{more}{extra}; "
+                          "read the case with unsupported='drop' or 'classical' "
+                          "(CLI: --unsupported drop|classical) to simulate without them",
+                          device=f"case {case.name}")
