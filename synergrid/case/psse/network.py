@@ -322,7 +322,15 @@ class _Converter:
 
     # -------------------------------------------------------------- transformers
     def _ratio(self, xf: Transformer, w: Record, number: int) -> float:
-        """Winding ratio in pu of the bus base voltage (code CW)."""
+        """Winding ratio in pu of the bus base voltage (code CW), which must be > 0."""
+        t = self._ratio_value(xf, w, number)
+        if not t > 0:
+            raise CaseDataError(f"transformer winding at bus {number}: ratio {t:g} must be > 0 "
+                                "(WINDV, NOMV)", table="transformer", file=self.file,
+                                line=w.line)
+        return t
+
+    def _ratio_value(self, xf: Transformer, w: Record, number: int) -> float:
         cw = xf.head.int("CW", 1)
         kv = self.kv[number]
         if cw == 2:

@@ -9,6 +9,7 @@ is a comment.  Numbers may use a Fortran ``D`` exponent.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -62,9 +63,12 @@ def number(f: Field, file: str, what: str) -> float:
     if f.text is None:
         raise CaseFormatError(f"{what} is empty", file, f.line)
     try:
-        return float(f.text.replace("D", "E").replace("d", "e"))
+        value = float(f.text.replace("D", "E").replace("d", "e"))
     except ValueError:
         raise CaseFormatError(f"{what} = {f.text!r} is not a number", file, f.line) from None
+    if not math.isfinite(value):
+        raise CaseFormatError(f"{what} = {f.text!r} is not a finite number", file, f.line)
+    return value
 
 
 def integer(f: Field, file: str, what: str) -> int:
