@@ -1,18 +1,30 @@
-"""``synergrid powerflow CASE_OR_FILE [--csv OUT]``: solve and print the bus table."""
+"""``synergrid powerflow CASE_OR_FILE [--csv OUT]``: solve and print the bus table.
+
+For a PSS/E case, ``--circuits`` also lists how scenarios name its branches.
+"""
 
 from __future__ import annotations
 
 import argparse
 
+from synergrid.cli.simulate import add_psse_arguments
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("powerflow", help="solve the power flow of a case and print the bus table")
-    p.add_argument("case", help="built-in case name or path to a PST/MATPOWER .m file")
+    p.add_argument("case", help="built-in case name or path to a PST/MATPOWER .m or PSS/E "
+                                ".raw file")
+    add_psse_arguments(p)
+    p.add_argument("--circuits", action="store_true", help="PSS/E case: list each branch "
+                   "(I, J, CKT) with the line = [I, J, n] a scenario names it by")
     p.add_argument("--csv", metavar="OUT", help="also write the bus table as CSV "
                    "(the columns of PST reference load flows)")
     p.add_argument("--tol", type=float, default=1e-8, help="mismatch tolerance in pu (default 1e-8)")
     p.add_argument("--max-iter", type=int, default=30, help="iteration limit (default 30)")
     p.add_argument("--no-q-limits", action="store_true", help="do not switch PV buses at Q limits")
+    p.add_argument("--taps", action="store_true",
+                   help="step the taps of lines with a tap range by PST's lftap rule and "
+                        "list every change")
     p.set_defaults(func=run)
 
 
@@ -20,10 +32,14 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.case import load_case
     from synergrid.network import powerflow
 
-    case = load_case(args.case)
+    case = load_case(args.case, dyr=args.dyr, unsupported=args.unsupported)
     op = powerflow(case, tol=args.tol, max_iter=args.max_iter,
-                   enforce_q_limits=not args.no_q_limits)
+                   enforce_q_limits=not args.no_q_limits, taps=args.taps)
     print(format_bus_table(op))
+    for change in op.tap_changes:
+        print(change.describe())
+    if args.circuits:
+        print(format_circuits(case))
     print(f"\n{case.name}: converged in {op.iterations} iterations, "
           f"largest mismatch {op.max_mismatch:.2e} pu, losses {op.losses.real:.4f} pu "
           f"(base {case.basmva:g} MVA)")
@@ -31,6 +47,20 @@ def run(args: argparse.Namespace) -> int:
         op.to_csv(args.csv)
         print(f"bus table written to {args.csv}")
     return 0
+
+
+def format_circuits(case) -> str:
+    """The PSS/E branches of ``case`` and their scenario names (docs/scenarios.md)."""
+    from synergrid.errors import SynergridError
+
+    if case.psse is None:
+        raise SynergridError("--circuits: the case was not read from a PSS/E file")
+    lines = [f"{'I':>6} {'J':>6} {'CKT':>4}  scenario line"]
+    for key in case.psse.circuits:
+        if len(key) == 3:
+            i, j, n = case.psse.circuit_number(case, *key)
+            lines.append(f"{i:>6} {j:>6} {key[2]:>4}  [{i}, {j}, {n}]")
+    return "\n".join(lines)
 
 
 def format_bus_table(op) -> str:

@@ -23,7 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Simulate a case under a scenario (a TOML file, the PST file's own sw_con, "
                     "or a flat run) and print a summary.")
     p.add_argument("case", metavar="CASE_OR_FILE",
-                   help="built-in case name or path to a PST/MATPOWER .m file")
+                   help="built-in case name or path to a PST/MATPOWER .m or PSS/E .raw file")
+    add_psse_arguments(p)
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario TOML file (docs/scenarios.md); default: the file's sw_con, "
                         "else a flat run")
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None and not value > 0:
             raise SynergridError(f"--{name.replace('_', '-')} must be > 0, got {value:g}")
-    case = load_case(args.case)
+    case = load_case(args.case, dyr=args.dyr, unsupported=args.unsupported)
     scenario = choose_scenario(case, args)
 
     from synergrid.simulate import simulate
@@ -76,6 +77,14 @@ def run(args: argparse.Namespace) -> int:
             raise SynergridError(f"cannot write {args.plot}: {exc.strerror or exc}") from None
         print(f"figure written to {args.plot}")
     return 0
+
+
+def add_psse_arguments(p: argparse.ArgumentParser) -> None:
+    """``--dyr`` and ``--unsupported`` (shared with ``synergrid powerflow``)."""
+    p.add_argument("--dyr", metavar="FILE.dyr", help="PSS/E dynamic data for a .raw case")
+    p.add_argument("--unsupported", choices=("error", "drop", "classical"), default="error",
+                   help="DYR models the engine does not run: refuse (default), leave out with "
+                        "a warning, or also replace unsupported machines by GENCLS")
 
 
 def choose_scenario(case, args: argparse.Namespace):

@@ -23,9 +23,12 @@ Where this departs from PST, on purpose: after a switch the mismatch is recomput
 with the new bus type before convergence is tested (PST can stop with a bus switched
 but not re-solved); once converged, a switched bus whose voltage has moved to the side
 where the regulator would back off the limit (above the set point at Qmax, below it at
-Qmin) returns to PV, at most once per bus; taps stay as given (PST's ``lftap`` only acts
-when a voltage ends at its Vmin/Vmax, and PST clamps iterates to those bounds, which we
-do not: they are not constraints of the power-flow equations).
+Qmin) returns to PV, at most once per bus; iterates are not clamped to Vmin/Vmax (they
+are not constraints of the power-flow equations).  With ``taps=True``, lines with a tap
+range step their taps between complete solves by PST's ``lftap`` rule
+(:mod:`synergrid.network.taps`) and the OperatingPoint lists every change; the default
+holds the taps (``dynamics.build`` reduces the network of the case it is given, so a
+solution with moved taps needs that case, ``op.case``, to be simulated consistently).
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from synergrid.case.model import Case
 from synergrid.case.validate import validate
 from synergrid.errors import PowerFlowError
 from synergrid.network.sparselu import StaticLU
+from synergrid.network.taps import solve_with_taps
 from synergrid.network.ybus import BusIndex, branch_admittances, ybus
 
 SWING, PV, PQ = 1, 2, 3
@@ -72,7 +76,9 @@ class OperatingPoint:
     branch at its from end, ``P_to + j Q_to`` at its to end; ``losses`` is their total
     over all branches (complex: active + j reactive).  ``bus_type`` is the final type
     after limit switching.  ``max_mismatch`` is the largest remaining bus power
-    mismatch (pu) over all equations solved.
+    mismatch (pu) over all equations solved.  ``tap_changes`` lists the taps the power flow
+    moved (:class:`synergrid.network.taps.TapChange`, in order); ``case`` then holds the
+    new taps.
     """
 
     case: Case
@@ -96,6 +102,7 @@ class OperatingPoint:
     P_mach: np.ndarray
     Q_mach: np.ndarray
     index: BusIndex = field(repr=False, compare=False)
+    tap_changes: tuple = ()
 
     @property
     def Vc(self) -> np.ndarray:
@@ -313,14 +320,25 @@ class _State:
 
 
 def powerflow(case: Case, *, tol: float = 1e-8, max_iter: int = 30,
-              enforce_q_limits: bool = True, flat_start: bool = False) -> OperatingPoint:
+              enforce_q_limits: bool = True, flat_start: bool = False,
+              taps: bool = False) -> OperatingPoint:
     """Solve the power flow of ``case`` by Newton-Raphson (see the module docstring).
 
     The case is checked with :func:`synergrid.case.validate.validate` first (bus types,
     a swing bus, every bus connected to one ...).  Raises :class:`PowerFlowError` when
     the iteration does not converge in ``max_iter`` Newton steps (naming the largest
-    mismatch and its bus) or when the Jacobian is singular.
+    mismatch and its bus) or when the Jacobian is singular.  ``taps=True`` applies PST's
+    tap changing (module docstring); the result's ``case`` then holds the new taps.
     """
+    def solve(c: Case) -> OperatingPoint:
+        return _solve(c, tol, max_iter, enforce_q_limits, flat_start)
+
+    return solve_with_taps(solve, case) if taps else solve(case)
+
+
+def _solve(case: Case, tol: float, max_iter: int, enforce_q_limits: bool,
+           flat_start: bool) -> OperatingPoint:
+    """One Newton-Raphson solve with the taps of ``case``."""
     validate(case)
     index = BusIndex.of(case)
     Y = ybus(case)

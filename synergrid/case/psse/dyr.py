@@ -162,6 +162,7 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
     data = parse_dyr(text, file, unsupported)
     info.dyr = data
     machines: dict[tuple[int, str], DyrRecord] = {}
+    seen: dict[tuple[int, str], int] = {}
     controllers: list[DyrRecord] = []
     for rec in data.records:
         if (rec.bus, rec.id) not in info.generators:
@@ -169,11 +170,14 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
                                 f"which is not an in-service generator of {info.raw_file}",
                                 table=rec.model, file=file, line=rec.line)
         if MODELS[rec.model].kind == "machine":
-            if (rec.bus, rec.id) in machines:
+            if (rec.bus, rec.id) in seen:
                 raise CaseDataError(f"generator {rec.id!r} at bus {rec.bus} has two machine "
-                                    f"models (lines {machines[(rec.bus, rec.id)].line} and "
+                                    f"models (lines {seen[(rec.bus, rec.id)]} and "
                                     f"{rec.line})", table=rec.model, file=file, line=rec.line)
-            machines[(rec.bus, rec.id)] = _machine_choice(rec, unsupported, data)
+            seen[(rec.bus, rec.id)] = rec.line
+            choice = _machine_choice(rec, unsupported, data)
+            if choice is not None:
+                machines[(rec.bus, rec.id)] = choice
         else:
             controllers.append(rec)
     rows, lines = _mac_con(info, machines)
@@ -195,8 +199,9 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
     return case
 
 
-def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecord:
-    """The machine record the engine will run (GENCLS, or a replacement)."""
+def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecord | None:
+    """The machine record the engine will run (GENCLS or its replacement), the pending
+    record itself (``"error"``), or None when it is dropped."""
     if rec.model == "GENCLS":
         return rec
     if unsupported == "classical":
@@ -206,7 +211,7 @@ def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecor
         return DyrRecord("GENCLS", rec.bus, rec.id, {"H": rec["H"], "D": rec["D"],
                                                      "X'd": rec["X'd"]}, rec.line, rec.file)
     _pending(rec, unsupported, data)
-    return rec
+    return rec if unsupported == "error" else None
 
 
 def _pending(rec: DyrRecord, unsupported: str, data: DyrData) -> None:

@@ -1,0 +1,161 @@
+"""PSS/E DYR reader: every file ANDES ships parses, records are checked, GENCLS runs,
+and the models the engine does not have are refused by name and line."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from synergrid.case import load_case
+from synergrid.case.psse import MODELS, parse_dyr, read_psse
+from synergrid.cli import main
+from synergrid.dynamics import build
+from synergrid.errors import CaseDataError, CaseFormatError, SimulationError
+
+#: Model counts of the DYR files ANDES ships (counted from the files' 'MODEL' fields).
+COUNTS = {
+    "kundur_full.dyr": ({"GENROU": 4, "EXDC2": 4, "TGOV1": 4}, 1),
+    "kundur_gencls.dyr": ({"GENCLS": 4}, 1),
+    "ieee14.dyr": ({"GENROU": 5, "ESST3A": 4, "EXST1": 1, "ST2CUT": 2, "IEEEST": 1, "TGOV1": 3,
+                    "IEEEG1": 2}, 2),
+    "npcc_full.dyr": ({"GENCLS": 21, "GENROU": 27, "IEEEX1": 24, "TGOV1": 29}, 0),
+    "wecc_full.dyr": ({"GENROU": 29, "ESDC2A": 8, "ESST3A": 4, "EXST1": 17, "IEEEST": 4,
+                       "ST2CUT": 25, "IEEEG1": 29}, 0),
+    "wecc_gencls.dyr": ({"GENCLS": 29}, 0),
+    "N44_BC.dyr": ({"GENROU": 30, "GENSAL": 50, "HYGOV": 50, "SEXS": 14}, 149),
+}
+
+
+def quiet(fn, *args, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*args, **kw)
+
+
+@pytest.mark.parametrize("name", sorted(COUNTS))
+def test_every_andes_dyr_file_parses_with_its_models_counted(data_dir, name):
+    path = data_dir / "psse" / name
+    data = quiet(parse_dyr, path.read_text(), str(path), unsupported="drop")
+    counts, unknown = COUNTS[name]
+    assert data.counts() == counts
+    assert len(data.unknown) == unknown      # ANDES's own 'Toggle' records; N44's IEEET2, SCRX...
+
+
+def test_parameters_are_named_as_psse_defines_them(data_dir):
+    path = data_dir / "psse" / "kundur_full.dyr"
+    rec = quiet(parse_dyr, path.read_text(), str(path), unsupported="drop").records[0]
+    assert (rec.model, rec.bus, rec.id, rec.line) == ("GENROU", 1, "1", 1)
+    assert (rec["T'do"], rec["T''do"], rec["T'qo"], rec["T''qo"], rec["H"]) == (8.0, 0.03, 0.4,
+                                                                               0.05, 6.5)
+    assert (rec["Xd"], rec["X'd"], rec["X''d"], rec["Xl"], rec["S(1.2)"]) == (1.8, 0.3, 0.25,
+                                                                            0.06, 0.0)
+    assert [p.name for p in MODELS["STAB1"].params] == ["K/T", "T", "T1/T3", "T3", "T2/T4",
+                                                         "T4", "HLIM"]
+
+
+GOOD = """\
+1 'GENCLS' 1  6.5 2.0 /
+2 'GENCLS' 1  6.5 2.0 /  a comment
+3 'GENCLS' 1  6.175
+   1.0 /
+4 'GENCLS' 1  6.175 0.0 /
+"""
+
+
+@pytest.mark.parametrize("old, new, kind, line, words", [
+    ("4 'GENCLS' 1  6.175 0.0 /", "4 'GENCLS' 1  6.175 /", CaseFormatError, 5,
+     ["GENCLS at bus 4 has 1 parameters; GENCLS has 2 (H, D)"]),
+    ("1 'GENCLS' 1  6.5 2.0", "1 'GENCLS' 1  -6.5 2.0", CaseDataError, 1, ["H = -6.5 must be > 0"]),
+    ("1 'GENCLS' 1  6.5 2.0", "1 'GENCLS' 1  6.5 x", CaseFormatError, 1, ["D = 'x' is not a number"]),
+    ("2 'GENCLS' 1", "2 'GENXYZ' 1", CaseFormatError, 2, ["does not know: GENXYZ (line 2)"]),
+    ("4 'GENCLS' 1  6.175 0.0 /", "4 'GENCLS' 1  6.175 0.0", CaseFormatError, 5,
+     ["not ended by '/'"]),
+    ("4 'GENCLS' 1", "9 'GENCLS' 1", CaseDataError, 5, ["generator '1' at bus 9, which is not"]),
+    ("4 'GENCLS' 1", "3 'GENCLS' 1", CaseDataError, 5, ["two machine models (lines 3 and 5)"]),
+])
+def test_malformed_dyr_records_name_file_and_line(data_dir, tmp_path, old, new, kind, line, words):
+    bad = tmp_path / "bad.dyr"
+    assert GOOD.count(old) == 1
+    bad.write_text(GOOD.replace(old, new))
+    with pytest.raises(kind) as info:
+        quiet(read_psse, data_dir / "psse" / "kundur.raw", bad)
+    assert (info.value.file, info.value.line) == (str(bad), line), str(info.value)
+    for w in words:
+        assert w in str(info.value)
+
+
+def test_ordered_limits_are_checked(tmp_path, data_dir):
+    bad = tmp_path / "bad.dyr"
+    bad.write_text("1 'SEXS' 1  0.1 10 200 0.05 4.0 -4.0 /\n")     # EMIN > EMAX
+    with pytest.raises(CaseDataError, match="EMAX = -4 is below EMIN = 4"):
+        read_psse(data_dir / "psse" / "kundur.raw", bad)
+
+
+def test_gencls_becomes_the_classical_machine_and_runs_flat(data_dir, tmp_path):
+    dyr = tmp_path / "k.dyr"
+    dyr.write_text(GOOD)
+    case = load_case(data_dir / "psse" / "kundur.raw", dyr=dyr)
+    mac = case.mac_con
+    assert mac.number.tolist() == [1, 2, 3, 4] and mac.bus.tolist() == [1, 2, 3, 4]
+    assert mac.mva.tolist() == [900.0] * 4 and mac.xdp.tolist() == [0.25] * 4   # MBASE, ZX
+    assert mac.xd.tolist() == [0.0] * 4 and mac.H.tolist() == [6.5, 6.5, 6.175, 6.175]
+    assert mac.D.tolist() == [2.0, 2.0, 1.0, 0.0]
+    assert case.line_of("mac_con", 2) == 3
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Scenario
+
+    result = simulate(case, Scenario(t_end=2.0, dt=0.01))
+    for name in ("delta", "omega"):
+        x = np.asarray(getattr(result, name))
+        assert np.abs(x - x[:1]).max() < 1e-9, name
+
+
+def test_models_the_engine_lacks_are_refused_by_name_and_line(data_dir):
+    case = load_case(data_dir / "psse" / "npcc.raw", dyr=data_dir / "psse" / "npcc_full.dyr")
+    dyr = case.psse.dyr
+    assert len(case.mac_con) == 21 and len(dyr.pending) + len(dyr.dropped) == 27 + 24 + 29
+    classical = {(b, i) for b, i in zip(case.mac_con.bus, ["1"] * 21)}
+    assert all((r.bus, r.id) in classical for r in dyr.dropped)  # governors of GENCLS machines
+    with pytest.raises(SimulationError) as info:
+        build(case)
+    first = case.psse.dyr.pending[0]
+    assert f"{first.model} at line {first.line} of npcc_full.dyr: not yet supported" \
+        in str(info.value)
+    assert "unsupported='drop' or 'classical'" in str(info.value)
+
+
+def test_classical_replaces_unsupported_machines_with_their_own_h_d_and_xd(data_dir):
+    with pytest.warns(UserWarning, match="replaced by a classical machine"):
+        case = read_psse(data_dir / "psse" / "npcc.raw", data_dir / "psse" / "npcc_full.dyr",
+                         unsupported="classical")
+    assert len(case.mac_con) == 48 and not case.psse.dyr.pending
+    genrou = next(r for r in case.psse.dyr.records if r.model == "GENROU")
+    k = next(i for i in range(48) if case.mac_con.bus[i] == genrou.bus)
+    assert (case.mac_con.H[k], case.mac_con.D[k], case.mac_con.xdp[k]) == (
+        genrou["H"], genrou["D"], genrou["X'd"])
+    build(case)                                    # nothing left to refuse
+
+
+def test_drop_leaves_unknown_models_out_with_a_warning_naming_each(data_dir):
+    with pytest.warns(UserWarning) as caught:
+        case = read_psse(data_dir / "psse" / "ieee14.raw", data_dir / "psse" / "ieee14.dyr",
+                         unsupported="drop")
+    text = "\n".join(str(w.message) for w in caught)
+    assert "TOGGLE (a record without a bus number) is not a model" in text
+    assert "ESST3A at bus" in text and "no machine model for generator(s)" in text
+    assert not case.has("mac_con") and len(case.psse.dyr.dropped) == 18
+
+
+def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
+    raw = str(data_dir / "psse" / "kundur.raw")
+    assert main(["simulate", raw, "--dyr", str(data_dir / "psse" / "kundur_gencls.dyr"),
+                 "--unsupported", "drop", "--t-end", "0.5"]) == 0
+    assert "4 machines" in capsys.readouterr().out
+    assert main(["simulate", str(data_dir / "psse" / "npcc.raw"), "--dyr",
+                 str(data_dir / "psse" / "npcc_full.dyr"), "--t-end", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "GENROU at line" in err and "not yet supported" in err and "Traceback" not in err
+    assert main(["simulate", raw, "--dyr", str(data_dir / "psse" / "kundur_full.dyr")]) == 2
+    assert "TOGGLE" in capsys.readouterr().err
