@@ -12,7 +12,13 @@ MVA base, an off-nominal ratio with a phase shift) and solved the same way, so t
 reader's transformer codes are checked against ANDES too.
 
 ANDES adds 1e-8 pu to every branch's r and x (``Line.yhk``); the tests add the same to
-the synergrid case before comparing (tests/test_psse_powerflow.py).
+the synergrid case before comparing (tests/test_psse_raw.py).
+
+One time-domain reference: kundur.raw with kundur_gencls.dyr (four GENCLS machines; the
+file's own ANDES ``Toggle`` record trips line 8-9 circuit 1 at 2 s), 10 s at a fixed step
+of 0.01 s with ANDES's implicit trapezoidal rule and its default loads (constant
+impedance in the time domain), written to tests/data/andes/kundur_gencls_tds.csv
+(rotor angles in degrees, speeds in pu).
 """
 
 from __future__ import annotations
@@ -76,6 +82,24 @@ def _solve(andes, path: Path, out: Path) -> None:
                             f"{model.p.v[k]:.15g}", f"{model.q.v[k]:.15g}"])
 
 
+def _tds(andes, raw: Path, dyr: Path, out: Path, t_end: float = 10.0, dt: float = 0.01) -> None:
+    ss = andes.load(str(raw), addfile=str(dyr), default_config=True, no_output=True)
+    ss.PFlow.config.tol = 1e-12
+    ss.PFlow.run()
+    cfg = ss.TDS.config
+    cfg.tf, cfg.tstep, cfg.fixt, cfg.shrinkt, cfg.no_tqdm = t_end, dt, 1, 0, 1
+    ss.TDS.run()
+    x = ss.dae.ts.x
+    delta, omega = x[:, ss.GENCLS.delta.a], x[:, ss.GENCLS.omega.a]
+    buses = list(ss.GENCLS.bus.v)
+    with open(out, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t"] + [f"delta_deg_{b}" for b in buses] + [f"omega_pu_{b}" for b in buses])
+        for k, t in enumerate(ss.dae.ts.t):
+            w.writerow([f"{t:.10g}"] + [f"{v * 180 / 3.141592653589793:.12g}" for v in delta[k]]
+                       + [f"{v:.12g}" for v in omega[k]])
+
+
 def main() -> int:
     try:
         import andes
@@ -101,6 +125,7 @@ def main() -> int:
     (PSSE / "wscc9_variants.raw").write_text(text)
     _solve(andes, PSSE / "wscc9_variants.raw", REF / "wscc9_variants_pf.csv")
     solved.append("wscc9_variants")
+    _tds(andes, PSSE / "kundur.raw", PSSE / "kundur_gencls.dyr", REF / "kundur_gencls_tds.csv")
     stamp = datetime.date.today().isoformat()
     (REF / "README.md").write_text(
         "# ANDES power-flow references\n\n"
@@ -110,7 +135,12 @@ def main() -> int:
         "Each `<case>_pf.csv` has one row per bus (V in pu, angle in degrees) and one per "
         "in-service generator (P, Q in pu on the 100 MVA system base), for the RAW files in "
         f"../psse/: {', '.join(solved)}.\n\n"
-        "ANDES adds 1e-8 pu to every branch's r and x; compare with the same added.\n")
+        "ANDES adds 1e-8 pu to every branch's r and x; compare with the same added.\n\n"
+        "`kundur_gencls_tds.csv`: `andes.load(kundur.raw, addfile=kundur_gencls.dyr)`, "
+        "TDS with `tf = 10`, `tstep = 0.01`, `fixt = 1`, `shrinkt = 0` (implicit trapezoidal, "
+        "fixed step; loads constant impedance, ANDES's default); the DYR file's Toggle "
+        "record trips line 8-9 circuit 1 at 2 s.  Columns: t (s), rotor angle (deg) and "
+        "speed (pu) of the GENCLS machine at each generator bus.\n")
     print(f"wrote {len(solved)} references to {REF} and the PSS/E files to {PSSE}")
     return 0
 

@@ -159,3 +159,35 @@ def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
     assert "GENROU at line" in err and "not yet supported" in err and "Traceback" not in err
     assert main(["simulate", raw, "--dyr", str(data_dir / "psse" / "kundur_full.dyr")]) == 2
     assert "TOGGLE" in capsys.readouterr().err
+
+
+def test_gencls_trajectories_equal_andes_on_its_kundur_case(data_dir):
+    """kundur.raw + kundur_gencls.dyr in both programs: line 8-9 (circuit 1) trips at 2 s
+    (the DYR file's own ANDES Toggle record; here a scenario event), loads are constant
+    impedance (ANDES's default in the time domain; build's ignore=("load_con",)), fixed
+    step 0.01 s, 10 s.  ANDES integrates by the implicit trapezoidal rule, we by RK4:
+    relative rotor angles agree within 0.05 deg and speeds within 1e-5 pu (measured
+    0.032 deg and 3.5e-6 pu; PST's predictor-corrector at the same step gives 0.32 deg)."""
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Event, Scenario
+
+    ref = np.genfromtxt(data_dir / "andes" / "kundur_gencls_tds.csv", delimiter=",",
+                        names=True)
+    case = quiet(load_case, data_dir / "psse" / "kundur.raw",
+                 dyr=data_dir / "psse" / "kundur_gencls.dyr", unsupported="drop")
+    case.tables["line"][:, 2:4] += 1e-8            # ANDES's branch regularisation
+    scenario = Scenario(t_end=10.0, dt=0.01, events=(Event(t=2.0, kind="trip_line",
+                                                           line=(8, 9, 1)),))
+    result = simulate(case, scenario, method="rk4", ignore=("load_con",))
+    t = np.asarray(result.t)
+    keep = np.r_[np.diff(ref["t"]) > 0, True]       # ANDES stores the event time twice
+    tr = ref["t"][keep]                              # and steps 0.01 s from 2.0001 s on:
+    buses = [1, 2, 3, 4]                             # interpolate at our times
+    angles = np.column_stack([np.interp(t, tr, ref[f"delta_deg_{b}"][keep]) for b in buses])
+    speeds = np.column_stack([np.interp(t, tr, ref[f"omega_pu_{b}"][keep]) for b in buses])
+    assert result.machine_numbers.tolist() == [1, 2, 3, 4] and case.mac_con.bus.tolist() == buses
+    ours = np.degrees(np.asarray(result.delta)[:, 0, :])
+    rel_ours, rel_ref = ours - ours[:, :1], angles - angles[:, :1]
+    assert np.abs(rel_ours - rel_ref).max() < 0.05
+    assert np.abs(np.asarray(result.omega)[:, 0, :] - speeds).max() < 1e-5
+    assert np.abs(rel_ref[-1] - rel_ref[0]).max() > 5.0      # the trip moves the angles
