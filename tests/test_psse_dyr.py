@@ -191,3 +191,21 @@ def test_gencls_trajectories_equal_andes_on_its_kundur_case(data_dir):
     assert np.abs(rel_ours - rel_ref).max() < 0.05
     assert np.abs(np.asarray(result.omega)[:, 0, :] - speeds).max() < 1e-5
     assert np.abs(rel_ref[-1] - rel_ref[0]).max() > 5.0      # the trip moves the angles
+
+
+def test_a_toml_scenario_names_psse_buses_and_circuits(data_dir, tmp_path, capsys):
+    """PSS/E bus numbers are the case's; circuit '2' of 7-8 is the scenario's [7, 8, n] with
+    n from ``circuit_number`` (listed by ``synergrid powerflow FILE.raw --circuits``)."""
+    raw = data_dir / "psse" / "kundur.raw"
+    case = quiet(load_case, raw)
+    assert case.psse.circuit_number(case, 7, 8, "2") == (7, 8, 2)
+    assert main(["powerflow", str(raw), "--circuits", "--no-q-limits"]) == 0
+    assert "     7      8    2  [7, 8, 2]" in capsys.readouterr().out
+    toml = tmp_path / "s.toml"
+    toml.write_text('t_end = 1.0\ndt = 0.01\n\n[[event]]\nt = 0.1\nkind = "fault"\nbus = 8\n\n'
+                    '[[event]]\nt = 0.15\nkind = "clear_fault"\nbus = 8\n\n'
+                    '[[event]]\nt = 0.15\nkind = "trip_line"\nline = [7, 8, 2]\n')
+    assert main(["simulate", str(raw), "--dyr", str(data_dir / "psse" / "kundur_gencls.dyr"),
+                 "--unsupported", "drop", "--scenario", str(toml), "--loads", "impedance"]) == 0
+    out = capsys.readouterr().out
+    assert "line 7-8 (circuit 2) tripped" in out and "[0] completed" in out

@@ -25,6 +25,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("case", metavar="CASE_OR_FILE",
                    help="built-in case name or path to a PST/MATPOWER .m or PSS/E .raw file")
     add_psse_arguments(p)
+    p.add_argument("--loads", choices=("case", "impedance"), default="case",
+                   help="time-domain loads: as the case gives them (load_con: a PSS/E file's "
+                        "constant-power and -current parts), or every load constant impedance "
+                        "(ANDES's default)")
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario TOML file (docs/scenarios.md); default: the file's sw_con, "
                         "else a flat run")
@@ -62,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
 
     print(scenario.describe())
     result = simulate(case, scenario, method=args.method,
-                      pst_compat=True if args.pst_compat else None)
+                      pst_compat=True if args.pst_compat else None,
+                      ignore=("load_con",) if args.loads == "impedance" else ())
     print(f"{case.name}, method {args.method}{', PST-compatible models' if args.pst_compat else ''}")
     print(result.summary())
     if args.csv:
