@@ -36,3 +36,19 @@ PST_REFERENCE_FILES = {
     "twoarea_pss4": "pstess_data/d2asbegp.m.gz",
     "3m9b_v3_classical_indmotor": "pst3_archive/data3m9b.m.gz",
 }
+
+
+def damage(text: str, rng, pieces: list[str]) -> str:
+    """``text`` with one to three characters replaced, dropped or inserted (from ``pieces``):
+    the damaged files of the readers' fuzz tests."""
+    chars = list(text)
+    for _ in range(rng.randint(1, 3)):
+        i = rng.randrange(len(chars))
+        kind = rng.random()
+        if kind < 0.4:
+            chars[i] = rng.choice(pieces)
+        elif kind < 0.7:
+            del chars[i]
+        else:
+            chars.insert(i, rng.choice(pieces))
+    return "".join(chars)

@@ -259,6 +259,8 @@ def test_random_edits_of_a_real_file_raise_only_synergrid_errors(data_dir):
     """Damaged files (characters replaced, dropped, inserted) never leak a raw exception."""
     import random
 
+    from conftest import damage
+
     from synergrid.case import dumps_pst
 
     text = dumps_pst(read_pst(data_dir / "pst" / "pst3_archive" / "datasmib_svc.m.gz"))
@@ -267,18 +269,8 @@ def test_random_edits_of_a_real_file_raise_only_synergrid_errors(data_dir):
     rng = random.Random(7)
     outcomes = {"parsed": 0, "refused": 0}
     for _ in range(250):
-        chars = list(text)
-        for _ in range(rng.randint(1, 3)):
-            i = rng.randrange(len(chars))
-            kind = rng.random()
-            if kind < 0.4:
-                chars[i] = rng.choice(pieces)
-            elif kind < 0.7:
-                del chars[i]
-            else:
-                chars.insert(i, rng.choice(pieces))
         try:
-            validate(parse_pst("".join(chars), source="damaged.m"))
+            validate(parse_pst(damage(text, rng, pieces), source="damaged.m"))
             outcomes["parsed"] += 1
         except SynergridError as err:
             assert str(err).startswith("damaged.m"), err

@@ -12,6 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import damage
 
 from synergrid.case import load_case, validate
 from synergrid.case.psse import parse_raw_text, read_raw
@@ -225,17 +226,7 @@ def test_random_edits_of_a_raw_file_raise_only_synergrid_errors(data_dir):
     rng = random.Random(11)
     outcomes = {"parsed": 0, "refused": 0}
     for _ in range(300):
-        chars = list(text)
-        for _ in range(rng.randint(1, 3)):
-            i = rng.randrange(len(chars))
-            kind = rng.random()
-            if kind < 0.4:
-                chars[i] = rng.choice(pieces)
-            elif kind < 0.7:
-                del chars[i]
-            else:
-                chars.insert(i, rng.choice(pieces))
-        damaged = "".join(chars)
+        damaged = damage(text, rng, pieces)
         if rng.random() < 0.2:
             lines = damaged.splitlines()
             del lines[rng.randrange(len(lines))]
