@@ -252,3 +252,24 @@ def test_load_case_and_cli_read_raw_files(data_dir, capsys, tmp_path):
     assert main(["powerflow", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad.raw:1" in err and "RAW version 31" in err and "Traceback" not in err
+
+
+def test_transformer_load_loss_and_exciting_current_codes():
+    """CZ 3: R from the load loss (W) on SBASE1-2, X from |Z|; CM 2: G from the no-load loss
+    (W) on the system base, |Y| from the exciting current on SBASE1-2, B = -sqrt(|Y|^2 - G^2)."""
+    xf = ("1, 3, 0,'1', 1, 3, 2, 250000.0, 0.01, 2,' ', 1\n"
+          "500000.0, 0.12, 200.0\n"
+          "1.0, 0.0, 0.0\n"
+          "1.0, 0.0\n")
+    text = RAW33.replace("0 / END OF TRANSFORMER DATA", xf + "0 / END OF TRANSFORMER DATA")
+    case = parse_raw_text(text, source="xf.raw")
+    k = len(case.line) - 1
+    r_w = 500000.0 / 1e6 / 200.0                     # 0.0025 pu on 200 MVA
+    x_w = np.sqrt(0.12 ** 2 - r_w ** 2)
+    assert (case.line.r[k], case.line.x[k]) == (pytest.approx(r_w * 100 / 200),
+                                                pytest.approx(x_w * 100 / 200))
+    g = 250000.0 / 1e6 / 100.0
+    y = 0.01 * 200 / 100
+    assert case.bus.G[0] == pytest.approx(g)
+    assert case.bus.B[0] == pytest.approx(0.05 - np.sqrt(y * y - g * g))   # + BI of 1-2 '2'
+    assert case.psse.circuits[(1, 3, "1")] == (k,)
