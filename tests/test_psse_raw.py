@@ -32,7 +32,8 @@ def andes_reference(data_dir, name):
             if row["kind"] == "bus":
                 buses[int(row["bus"])] = (float(row["V_pu"]), float(row["angle_deg"]))
             else:
-                gens[(int(row["bus"]), row["id"].strip())] = (float(row["P_pu"]), float(row["Q_pu"]))
+                key = (int(row["bus"]), row["id"].strip())
+                gens[key] = (float(row["P_pu"]), float(row["Q_pu"]))
     return buses, gens
 
 

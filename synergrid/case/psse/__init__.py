@@ -48,6 +48,6 @@ def read_psse(raw: str | os.PathLike, dyr: str | os.PathLike | None = None, *,
     return case
 
 
-__all__ = ["read_psse", "parse_dyr", "attach_dyr", "check_supported", "DyrData", "DyrRecord",
-           "MODELS", "DyrModel", "Param", "read_raw", "parse_raw_text", "parse_raw", "case_from_raw", "raw_stem", "RawFile",
-           "PsseNetwork", "Generator"]
+__all__ = ["read_psse", "read_raw", "parse_raw_text", "parse_raw", "case_from_raw", "raw_stem",
+           "parse_dyr", "attach_dyr", "check_supported", "RawFile", "PsseNetwork", "Generator",
+           "DyrData", "DyrRecord", "MODELS", "DyrModel", "Param"]
