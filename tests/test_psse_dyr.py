@@ -14,6 +14,9 @@ from synergrid.cli import main
 from synergrid.dynamics import build
 from synergrid.errors import CaseDataError, CaseFormatError, SimulationError
 
+#: The reader warns for every record it leaves out; tests that check a warning catch it.
+pytestmark = pytest.mark.filterwarnings("ignore:.*left out:UserWarning")
+
 #: Model counts of the DYR files ANDES ships (counted from the files' 'MODEL' fields).
 COUNTS = {
     "kundur_full.dyr": ({"GENROU": 4, "EXDC2": 4, "TGOV1": 4}, 1),
