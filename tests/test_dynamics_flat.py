@@ -81,3 +81,13 @@ def test_every_machine_model_starts_in_equilibrium(model):
 def test_the_infinite_bus_is_held():
     r = simulate(cases.load("smib"), FLAT)
     assert np.all(r.omega[:, 0, 1] == 1.0) and np.all(r.delta[:, 0, 1] == r.delta[0, 0, 1])
+
+
+def test_a_power_flow_with_moved_taps_starts_in_equilibrium():
+    """build takes the taps the power flow moved (kundur's 13-14 tap, network.taps)."""
+    from synergrid.network import powerflow
+
+    case = cases.load("kundur")
+    op = powerflow(case, taps=True)
+    assert op.tap_changes
+    assert_flat(simulate(build(case, op), FLAT, method="pst"))

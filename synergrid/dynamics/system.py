@@ -232,6 +232,11 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         raise SimulationError(f"case {case.name} has no machines (mac_con)")
     if op is None:
         op = svc.svc_operating_point(case)
+    if getattr(op, "tap_changes", ()):
+        # a power flow that stepped taps (network.taps) was solved on its own copy of the
+        # line table: the dynamic network must carry the same taps
+        case = case.copy()
+        case.tables["line"] = op.case.line.array
     nmac = len(case.mac_con)
     numbers = np.rint(case.mac_con.number).astype(int)
     mac_rows = {int(n): i for i, n in enumerate(numbers)}

@@ -27,8 +27,8 @@ Qmin) returns to PV, at most once per bus; iterates are not clamped to Vmin/Vmax
 are not constraints of the power-flow equations).  With ``taps=True``, lines with a tap
 range step their taps between complete solves by PST's ``lftap`` rule
 (:mod:`synergrid.network.taps`) and the OperatingPoint lists every change; the default
-holds the taps (``dynamics.build`` reduces the network of the case it is given, so a
-solution with moved taps needs that case, ``op.case``, to be simulated consistently).
+holds the taps; ``dynamics.build`` takes moved taps from ``op.case``, so a simulation
+starts on the network the power flow solved).
 """
 
 from __future__ import annotations

@@ -27,8 +27,8 @@ is returned as solved, where PST's clamped iteration does not converge.
 
 The power flow applies the rule only when asked (``powerflow(case, taps=True)``): it moves
 the tap of the built-in kundur case's line 13-14 (bus 14 solves at 0.9487 pu, below its
-Vmin of 0.95), which changes the dissertation case's operating point, and a simulation
-must then be built from ``op.case`` (docs/cases.md).
+Vmin of 0.95), which changes the dissertation case's operating point; ``dynamics.build(case, op)``
+then takes the moved taps from ``op.case`` (docs/cases.md).
 """
 
 from __future__ import annotations
