@@ -1,0 +1,89 @@
+"""The state derivative of a System, f(x, u) of dx/dt = f(x, u), with the network solved.
+
+This is the time-domain stage itself (:func:`synergrid.dynamics.system.evaluate`: sources,
+network solution, machines, exciters, PSS, governors, SVCs, induction machines and every
+controller of :mod:`synergrid.control`), wrapped so that it can be called at any state and
+input for one batch element and one network topology.  The small-signal analysis
+(:mod:`synergrid.analysis.modal`) differentiates it, so the algebraic network is eliminated
+exactly as every integrator stage eliminates it.
+
+Inputs (the supplementary signals of docs/models.md, "Extension points"): ``u_exc`` is
+added at each exciter's summing junction, i.e. it is a step of that exciter's V_ref;
+``u_svc`` is added to each SVC's voltage reference; ``p_m`` is added to each machine's
+mechanical power (machine base).  Each evaluation starts the network's Newton iteration
+(retained buses only) from the operating point's voltages, so a result does not depend on
+the evaluations before it.  Under ``pst_compat`` that iteration is run to the engine's own
+tight tolerance instead of PST's 1e-5 pu: a derivative taken by finite differences needs
+the exact solution, not PST's truncated one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synergrid.dynamics.controllers import line_status
+from synergrid.dynamics.system import NSIG, evaluate
+from synergrid.errors import SimulationError
+from synergrid.network.topology import Topology
+
+#: Position of the non-conforming-load tolerance in :meth:`System.static`.
+_PST_TOL = 9
+
+
+class Derivative:
+    """``f(x, u)`` of batch element ``b`` of ``system`` on the network of ``topology``."""
+
+    def __init__(self, system, b: int = 0, topology: Topology = Topology()):
+        if not 0 <= b < system.batch_size:
+            raise SimulationError(f"batch element {b} does not exist (the system has "
+                                  f"{system.batch_size})")
+        self.system = system
+        self.b = b
+        static = system.static()
+        self._S = static[:_PST_TOL] + (0.0,) + static[_PST_TOL + 1:]
+        self._P = system.element(b)
+        self.network = system.network(topology)
+        self._net = self.network.arrays()
+        self._W = system.work_arrays()
+        self._W[13][5][:] = line_status(system, topology)
+        self._early = not system.pst_compat
+        self.n_machines = system.models.size
+        self.n_exc = system.exc_mac.size
+        self.n_svc = system.svc_bus.size
+        self.signals = np.zeros((self.n_machines, NSIG))
+
+    @property
+    def x0(self) -> np.ndarray:
+        """The operating point (initial state) of this batch element."""
+        return self.system.x0[self.b].copy()
+
+    def __call__(self, x: np.ndarray, u_exc: np.ndarray | None = None,
+                 u_svc: np.ndarray | None = None, p_m: np.ndarray | None = None) -> np.ndarray:
+        """dx/dt at state ``x`` and inputs (None: the system's own, zero ``p_m`` step).
+
+        The machine signals of this evaluation (columns of :data:`~synergrid.dynamics.
+        system.NSIG`) are left in :attr:`signals`, the bus voltages in :meth:`bus_voltages`.
+        """
+        P = self._P
+        if u_exc is not None or u_svc is not None:
+            P = P[:9] + (P[9] if u_exc is None else np.asarray(u_exc, dtype=float),
+                         P[10] if u_svc is None else np.asarray(u_svc, dtype=float)) + P[11:]
+        dpm = np.zeros(self.n_machines) if p_m is None else np.asarray(p_m, dtype=float)
+        self._W[5][:] = self.system.v_retained0
+        dx = np.zeros(self.system.n_states)
+        npss = self.system.pss_mac.size
+        it = evaluate(self._S, P, self._net, dpm, np.array(x, dtype=float), dx, self.signals,
+                      np.zeros(npss), np.zeros(npss), False, self._early, self._W)
+        if it < 0:
+            raise SimulationError("the network solution with non-conforming loads did not "
+                                  "converge at this state", device=f"case {self.system.case.name}")
+        return dx
+
+    def bus_voltages(self) -> np.ndarray:
+        """Complex voltage of every bus (system base) at the last evaluation."""
+        return self.network.R @ self._W[0] + self.network.R2 @ self._W[5]
+
+    def inputs_zero(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The system's own (u_exc, u_svc) and a zero p_m step, as copies."""
+        return (np.array(self._P[9], dtype=float), np.array(self._P[10], dtype=float),
+                np.zeros(self.n_machines))
