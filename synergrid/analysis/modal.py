@@ -40,9 +40,13 @@ EM_BAND = (0.05, 4.0)
 #: Share of a mode's participation in rotor angles and speeds above which it is
 #: electromechanical.
 EM_SHARE = 0.3
-#: Speed mode-shape magnitude (relative to the largest) for a machine to be counted in a
-#: swinging group.
+#: Angle + speed participation of a machine, relative to the largest machine's, for it
+#: to take part in an electromechanical mode.
 SHAPE_SHARE = 0.3
+#: Frequency (Hz) below which a mode with machines swinging on both sides is inter-area:
+#: the boundary between the inter-area (0.1-0.8 Hz) and local (0.8-2 Hz) ranges of
+#: Kundur, "Power System Stability and Control", section 12.1.
+INTER_AREA_HZ = 0.8
 
 _DEVICE_LABELS = {"mac": "gen", "exc": "exc", "pss": "pss", "tg": "tg", "svc": "svc",
                   "ind": "ind"}
@@ -386,9 +390,10 @@ def _classify(lam: complex, w: np.ndarray, mech: list, machine: np.ndarray,
     states hold at least :data:`EM_SHARE` of its participation is electromechanical.
     The machines that take part in it (angle + speed participation at least
     :data:`SHAPE_SHARE` of the largest machine's) are split into two groups by the sign
-    of their speed component along the largest one; two or more machines in each group
-    make it inter-area, one in either group local (an infinite bus is a group of its
-    own); all of them in phase and no infinite bus make it the common "frequency" mode.
+    of their speed component along that of the largest participant.  One machine
+    alone is a local mode; all of them in phase is the common "frequency" mode (local
+    when there is an infinite bus to swing against); machines on both sides below
+    :data:`INTER_AREA_HZ` make an inter-area mode, above it a local one.
     """
     if abs(lam) < ZERO_TOL:
         return "zero"
@@ -396,10 +401,12 @@ def _classify(lam: complex, w: np.ndarray, mech: list, machine: np.ndarray,
     per_machine = np.array([w[rows].sum() for rows in mech])
     f = abs(lam.imag) / (2 * np.pi)
     if EM_BAND[0] <= f <= EM_BAND[1] and per_machine.sum() / total >= EM_SHARE:
-        taking = per_machine >= SHAPE_SHARE * per_machine.max()
-        ahead = int(np.sum(taking & (shape.real > 0)))
-        behind = int(np.sum(taking & (shape.real < 0)))
-        if behind == 0 and not infinite_bus:
-            return "frequency"
-        return "inter-area" if min(ahead, behind) >= 2 else "local"
+        taking = np.flatnonzero(per_machine >= SHAPE_SHARE * per_machine.max())
+        if taking.size == 1:
+            return "local"
+        top = taking[np.argmax(per_machine[taking])]
+        along = (shape[taking] * np.conj(shape[top])).real
+        if np.all(along >= 0):
+            return "local" if infinite_bus else "frequency"
+        return "inter-area" if f < INTER_AREA_HZ else "local"
     return "machine" if w[machine].sum() / total >= 0.5 else "control"

@@ -1,0 +1,139 @@
+"""A batch in which every element has its own scenario: event times differ over the batch.
+
+:func:`~synergrid.simulate.simulate` shares one Scenario, hence one sequence of Segments
+(network topologies), across the batch.  A critical-clearing-time search needs the
+opposite: identical systems whose faults are cleared at different times.
+:func:`simulate_each` runs such a batch with the same compiled integrator
+(:func:`~synergrid.simulate.integrator.run_segment`) and no change to it: the union of
+all elements' event times cuts the run into intervals; within one interval the elements
+are grouped by the network (and mechanical-power offset) each is on, and every group is
+advanced by one compiled call with the other elements masked out (``run_segment``
+integrates only the elements marked alive).  Each element is therefore integrated
+exactly as a run of its own scenario would be, except that its steps also stop at the
+other elements' event times (:func:`~synergrid.simulate.scenario.uniform_steps` on every
+interval; a shorter step, never a longer one).
+
+Only the stability outcome is kept (status and the time it was decided, the criterion of
+``run_segment``: non-finite state or |omega - 1| > 0.5, or a rotor angle further than
+``angle_limit`` from the centre of inertia or the infinite bus); the trajectories are
+written into small scratch buffers and dropped.  The explicit one-step methods ``heun``
+and ``rk4`` are supported; PST's predictor-corrector ties a segment's last step to the
+next segment's network, which differs per element.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from synergrid.dynamics import machines
+from synergrid.dynamics.controllers import line_status
+from synergrid.errors import SimulationError
+from synergrid.simulate.integrator import IND_OUT, METHODS, N_OUT, RUNNING, run_segment
+from synergrid.simulate.scenario import uniform_steps
+
+#: Steps per compiled call (the scratch output buffers hold this many rows).
+CHUNK = 400
+
+
+@dataclass
+class Outcome:
+    """Per batch element: the engine's status code (``integrator.RUNNING`` = survived the
+    whole run, ``LOST_SYNCHRONISM``, ``DIVERGED``, ``NETWORK_FAILED``) and the time (s)
+    at which it was declared (NaN for survivors)."""
+
+    status: np.ndarray
+    t_stop: np.ndarray
+
+    @property
+    def stable(self) -> np.ndarray:
+        return self.status == RUNNING
+
+
+def simulate_each(system, scenarios, *, method: str = "rk4", angle_limit: float = np.pi,
+                  progress=None) -> Outcome:
+    """Run element ``b`` of ``system`` under ``scenarios[b]``, all in one batched run.
+
+    Every scenario must have the same end time.  ``progress``: a tqdm-like object whose
+    ``update(seconds)`` is called as simulated time advances (optional).
+    """
+    if method not in ("heun", "rk4"):
+        raise SimulationError(f"simulate_each supports the methods heun and rk4, not "
+                              f"{method!r}")
+    if system.pst_compat:
+        raise SimulationError("simulate_each runs the physical formulation; build the system "
+                              "without pst_compat")
+    B = system.batch_size
+    if len(scenarios) != B:
+        raise SimulationError(f"{len(scenarios)} scenarios for a batch of {B}")
+    t_end = scenarios[0].t_end
+    if any(abs(sc.t_end - t_end) > 0 for sc in scenarios):
+        raise SimulationError("simulate_each: every scenario must end at the same time")
+    case = system.case
+    nmac = system.models.size
+    plans = [_plan(sc, case, nmac) for sc in scenarios]
+    bounds = sorted({t for plan in plans for seg, _ in plan for t in (seg.t0, seg.t1)})
+
+    x = system.x0.copy()
+    vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
+    W = system.work_arrays()
+    A = system.batch_arrays()
+    S = system.static()
+    alive = np.ones(B, dtype=bool)
+    status = np.zeros(B, dtype=np.int64)
+    t_stop = np.full(B, np.nan)
+    hold = np.zeros((B, system.pss_mac.size))
+    infinite = system.mac_p[0, :, machines.INF] != 0
+    ref = int(np.flatnonzero(infinite)[0]) if infinite.any() else -1
+    weights = np.where(infinite, 0.0,
+                       system.mac_p[0, :, machines.H] / system.mac_p[0, :, machines.MPOT])
+    O = _scratch(system, B)
+    code = METHODS[method]
+    for t0, t1 in zip(bounds[:-1], bounds[1:]):
+        groups: dict = {}
+        for b, plan in enumerate(plans):
+            seg, dpm = next((s, d) for s, d in plan if s.t0 <= t0 < s.t1)
+            key = (seg.topology, seg.dt_requested, dpm.tobytes(), seg.t0 == t0)
+            groups.setdefault(key, (seg, dpm, []))[2].append(b)
+        for (_, dt, _, fresh), (seg, dpm, members) in groups.items():
+            mask = np.zeros(B, dtype=bool)
+            mask[members] = True
+            live = alive & mask
+            if not live.any():
+                continue
+            h, n = uniform_steps(t0, t1, dt)
+            net = system.network(seg.topology).arrays()
+            W[13][5][:] = line_status(system, seg.topology)
+            done = 0
+            while done < n and live.any():
+                m = min(CHUNK, n - done)
+                run_segment(code, S, A, net, net, dpm, dpm, x, vr, W, h, m, t0 + done * h, 0,
+                            fresh and done == 0, False, False, False, live, status, t_stop,
+                            hold, ref, weights, angle_limit, O)
+                done += m
+            alive[mask] = live[mask]
+        if progress is not None:
+            progress.update(t1 - t0)
+        if not alive.any():
+            break
+    return Outcome(status=status, t_stop=t_stop)
+
+
+def _plan(scenario, case, nmac: int) -> list:
+    """(Segment, mechanical-power offsets in force) for every segment of ``scenario``."""
+    from synergrid.simulate import _pm_offsets
+
+    segments = scenario.segments(case)
+    return list(zip(segments, _pm_offsets(scenario, case, segments, nmac)))
+
+
+def _scratch(system, B: int) -> tuple:
+    """Output buffers of CHUNK rows that ``run_segment`` writes and this module ignores."""
+    rows = CHUNK + 1
+    nmac = system.models.size
+    return (np.zeros((rows, B, nmac, N_OUT)), np.zeros((rows, B, len(system.case.bus)), complex),
+            np.zeros((rows, B, system.pss_mac.size)), np.zeros((rows, B, nmac)),
+            np.zeros((rows, B, system.svc_bus.size)),
+            np.zeros((rows, B, system.ind_bus.size, len(IND_OUT))),
+            np.zeros((rows, B, len(system.controllers), 2)))
