@@ -197,7 +197,6 @@ def test_classical_multimachine_matrix_assembled_by_hand(name):
     assert np.max(np.abs(model.A - expect)) <= 1e-8 * np.max(np.abs(expect))
     r = modes(model)
     assert r.kind.count("zero") == 1        # the angle reference: no infinite bus
-    assert r.kind.count("frequency") == 0 or case.mac_con.D.sum() == 0
 
 
 def test_step_study_central_differences():

@@ -409,4 +409,6 @@ def _classify(lam: complex, w: np.ndarray, mech: list, machine: np.ndarray,
         if np.all(along >= 0):
             return "local" if infinite_bus else "frequency"
         return "inter-area" if f < INTER_AREA_HZ else "local"
-    return "machine" if w[machine].sum() / total >= 0.5 else "control"
+    if w[machine].sum() / total < 0.5:
+        return "control"
+    return "frequency" if per_machine.sum() >= w[machine].sum() - per_machine.sum() else "machine"
