@@ -353,10 +353,16 @@ def modes(model_or_system, **linearise_args) -> ModalResult:
     (or of a System / case, linearised first with ``linearise_args``)."""
     import scipy.linalg
 
+    from threadpoolctl import threadpool_limits
+
     model = model_or_system if isinstance(model_or_system, LinearModel) else \
         linearise(model_or_system, **linearise_args)
-    lam, right = scipy.linalg.eig(model.A)
-    left = np.linalg.solve(right, np.eye(right.shape[0]))
+    # One BLAS thread: for matrices of a few hundred states the threaded LAPACK spends
+    # its time synchronising (ieee50's 118 states: 2.5 s threaded on a loaded two-core
+    # machine, 0.07 s on one thread).
+    with threadpool_limits(limits=1, user_api="blas"):
+        lam, right = scipy.linalg.eig(model.A)
+        left = np.linalg.solve(right, np.eye(right.shape[0]))
     participation = right * left.T
     freq = np.abs(lam.imag) / (2 * np.pi)
     mag = np.abs(lam)
