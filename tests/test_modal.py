@@ -176,7 +176,7 @@ def hand_state_matrix(case, op) -> np.ndarray:
         for j in range(m):
             if i != j:
                 dij = d[i] - d[j]
-                K[i, j] = abs(E[i]) * abs(E[j]) * (G[i, j] * math.sin(dij) - B[i, j] * math.cos(dij))
+                K[i, j] = abs(E[i] * E[j]) * (G[i, j] * math.sin(dij) - B[i, j] * math.cos(dij))
         K[i, i] = -K[i].sum()
     wb = 2 * math.pi * case.sys_freq
     A = np.zeros((2 * m, 2 * m))

@@ -4,12 +4,12 @@
 derivative.Derivative`: every device and every :mod:`synergrid.control` controller, the
 algebraic network solved at each evaluation exactly as an integrator stage solves it) at
 the operating point, giving ``dx = A dx + B du``, ``dy = C dx + D du``
-(docs/theory.md §7.1).  The stage is compiled real arithmetic, so complex-step and
-automatic differentiation do not apply; the columns are central differences with a step
-scaled to each state's magnitude, ``h_j = eps max(|x_j|, 1)``, optionally refined by one
-Richardson extrapolation.  On the closed forms of tests/test_modal.py the measured error of
-the central difference with the default ``eps = 1e-5`` is below 1e-8 of the largest entry
-(docs/analysis.md, "Step study").
+(docs/analysis.md, "Linearisation").  The stage is compiled real arithmetic, so
+complex-step and automatic differentiation do not apply; the columns are central
+differences with a step scaled to each state's magnitude, ``h_j = eps max(|x_j|, 1)``,
+optionally refined by one Richardson extrapolation.  Against the hand-assembled classical
+state matrices of tests/test_modal.py the central difference with the default
+``eps = 1e-5`` is off by 1e-12 of the largest entry (docs/analysis.md, "Step study").
 
 States whose rate is identically zero (the padding of the six-state machine block that a
 classical or transient model does not use, the lead-lag state of an exciter without T_B,
@@ -281,7 +281,7 @@ class ModalResult:
 
     ``right[:, k]`` and ``left[k, :]`` are the right and left eigenvectors of mode k
     (``left @ right = I``); ``participation[i, k] = left[k, i] right[i, k]`` (complex, the
-    sum over states is 1; docs/theory.md §7.2); ``frequency`` (Hz) = |Im lambda|/2 pi;
+    sum over states is 1; docs/analysis.md, "Modes"); ``frequency`` (Hz) = |Im lambda|/2 pi;
     ``damping`` = -Re lambda/|lambda| (1 for a zero mode); ``kind`` is "zero",
     "inter-area", "local", "control" or "machine" (flux and stator dynamics); ``shape``
     (n_machines, n_modes) the speed components of the right eigenvectors, each column

@@ -63,6 +63,7 @@ class Configuration:
     modal: object = None
     cct: object = None
     dt: float = float("nan")
+    saturation: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -150,6 +151,30 @@ def analyse(name: str, cfg: Configuration, settings: dict) -> None:
     cfg.dt = min(MAX_DT, STEP_FACTOR / fastest)
     cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], dt=cfg.dt, progress=False,
                                      **settings)
+    cfg.saturation = field_saturation(system, cfg.cct, cfg.dt)
+
+
+def field_saturation(system, cct, dt: float) -> dict[int, float]:
+    """Per machine with an exciter: the share of the first second after clearing at the
+    first unstable candidate (else at t_stable) that its field voltage sits at the
+    exciter's lower limit V_R,min -- the mechanism that shortens a CCT when a controller
+    drives the field negative after the fault."""
+    from synergrid.dynamics import exciters
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Scenario
+
+    f = cct.faults[0]
+    t_clear = f.t_unstable if math.isfinite(f.t_unstable) else f.t_stable
+    sc = Scenario(t_end=min(cct.horizon, t_clear + 1.0), dt=dt, events=f.fault.events(t_clear))
+    r = simulate(system, sc, method=cct.method, progress=False)
+    after = r.t >= t_clear
+    out = {}
+    for k, i in enumerate(system.exc_mac):
+        efd = r.Efd[after, 0, i]
+        low = system.exc_p[0, k, exciters.VRMIN]
+        out[int(system.machine_numbers[i])] = float(np.mean(efd <= low + 1e-6)) \
+            if np.isfinite(efd).any() else float("nan")
+    return out
 
 
 def _least_damped(modal):
@@ -178,6 +203,12 @@ def _claims(name: str, runs: list[Configuration], settings: dict) -> list[dict]:
                          "kind": em.kind[0], "dominant": em.dominant_states(0)}})
         f = cfg.cct.faults[0]
         survives = f.t_stable >= SCENARIO_DURATION[name]
+        low = {m: v for m, v in cfg.saturation.items() if v >= 0.5}
+        why = "" if not low else (
+            "; at the first unstable clearing time the field voltage of machine(s) "
+            + ", ".join(f"{m} ({100 * v:.0f} %)" for m, v in low.items())
+            + " sits at the exciter's lower limit for that share of the first second after "
+            "clearing: the control drives that field to its negative ceiling")
         claims.append({
             "id": f"{key}-cct", "claim": f"{name}, {cfg.label}: critical clearing time of the "
             f"fault {MAIN_FAULT[name]} (line tripped)",
@@ -188,9 +219,10 @@ def _claims(name: str, runs: list[Configuration], settings: dict) -> list[dict]:
             "reason": (f"bracket [{1e3 * f.t_stable:.1f}, {1e3 * f.t_unstable:.1f}] ms, "
                        f"{cfg.cct.criterion}; the dissertation's scenario clears after "
                        f"{1e3 * SCENARIO_DURATION[name]:.0f} ms, which "
-                       + ("is within" if survives else "exceeds") + " this CCT"),
+                       + ("is within" if survives else "exceeds") + " this CCT" + why),
             "readings": {"t_stable_s": f.t_stable, "t_unstable_s": f.t_unstable,
                          "tol_s": settings["tol"], "horizon_s": settings["horizon"],
+                         "share_at_lower_field_limit": cfg.saturation,
                          "dt_s": cfg.dt, "method": cfg.cct.method,
                          "monotone": f.monotone}})
     return claims
