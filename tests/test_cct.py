@@ -126,3 +126,16 @@ def test_fault_forms_and_errors():
         critical_clearing_time("kundur", ["3-13@3"])
     with pytest.raises(SimulationError, match="horizon"):
         critical_clearing_time("kundur", ["3-101@3"], horizon=1.5)
+
+
+def test_automatic_step_follows_the_fastest_mode():
+    from synergrid.analysis.cct import MAX_DT, automatic_step
+    from synergrid.analysis.modal import modes
+    from synergrid.studies.demo import smib_case
+
+    assert automatic_step(build(cases.load("kundur"))) == MAX_DT
+    system = build(smib_case())             # appendix A's SVC: a fast voltage loop
+    h = automatic_step(system)
+    fastest = np.max(np.abs(modes(system).eigenvalues))
+    assert h < MAX_DT and h * fastest == pytest.approx(2.0)
+    assert automatic_step(system, "heun") == pytest.approx(0.7 * h)

@@ -2,6 +2,8 @@
 
 :mod:`synergrid.analysis.objectives` holds the dissertation's objective functions J
 (math.md section 7), each scoring every batch element of a Result at once.
+:mod:`synergrid.analysis.modal` (state matrix, modes) and :mod:`synergrid.analysis.cct`
+(critical clearing times) are imported from their modules (docs/analysis.md).
 """
 
 from synergrid.analysis.objectives import (ISE_WEIGHTS, ITAE_WEIGHTS, PENALTY, SVC_WEIGHT, T_FINAL,

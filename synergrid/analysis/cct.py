@@ -33,6 +33,11 @@ import numpy as np
 
 from synergrid.errors import SimulationError
 
+#: Largest step of a search (s), and h |lambda|_max of the automatic step: inside the
+#: stability limits of the methods on the negative real axis (RK4 2.785, Heun 2).
+MAX_DT = 0.01
+STEP_FACTOR = {"rk4": 2.0, "heun": 1.4}
+
 
 @dataclass(frozen=True)
 class Fault:
@@ -150,7 +155,7 @@ class CCTResult:
 
 
 def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
-                           t_max: float = 1.0, horizon: float = 5.0, dt: float = 0.01,
+                           t_max: float = 1.0, horizon: float = 5.0, dt: float | None = None,
                            method: str = "rk4", candidates: int = 16,
                            angle_limit: float = math.pi, controllers=(),
                            models: dict | None = None, progress: bool | None = None) -> CCTResult:
@@ -163,7 +168,8 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
     tol : width (s) the bracket [t_stable, t_unstable] is narrowed to.
     t_max : longest clearing time tried (s).
     horizon : simulated time from the fault inception (s), at least t_max + 1 s.
-    dt, method : requested step (s) and integrator (``heun`` or ``rk4``).
+    dt, method : requested step (s; None: :func:`automatic_step`) and integrator (``heun``
+        or ``rk4``).
     candidates : clearing times per fault per batched run (1 = serial bisection).
     angle_limit : rotor-angle distance from the centre of inertia (rad) that counts as
         loss of synchronism.
@@ -199,6 +205,10 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
         base = build(case, models=models, controllers=controllers)
     if base.batch_size != 1:
         raise SimulationError(f"cct: the system has {base.batch_size} parameter sets; give one")
+    if method not in STEP_FACTOR:
+        raise SimulationError(f"cct: method {method!r}; one of {', '.join(STEP_FACTOR)}")
+    if dt is None:
+        dt = automatic_step(base, method)
     for f in faults:  # every fault checked against the case before any run
         Scenario(t_end=horizon, dt=dt, events=f.events(0.5 * t_max)).validate(base.case)
     model_names = {int(n): mac.MODEL_NAMES[int(m)]
@@ -274,6 +284,18 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
                      tol=tol, candidates=candidates, runs=runs,
                      seconds=time.perf_counter() - started, case=base.case.name,
                      controllers=[c.key for c in base.controllers])
+
+
+def automatic_step(system, method: str = "rk4") -> float:
+    """The step (s) at which ``method`` follows the fastest mode of the linearisation at
+    the operating point: min(:data:`MAX_DT`, STEP_FACTOR / |lambda|_max).  Fast loops (a
+    synergetic controller's x3 loop through K_A, a firing-angle SVC) set it; a slower
+    system gets :data:`MAX_DT`."""
+    from synergrid.analysis.modal import linearise
+
+    A = linearise(system).A
+    fastest = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    return MAX_DT if fastest == 0.0 else min(MAX_DT, STEP_FACTOR[method] / fastest)
 
 
 def _closed(lo: float, hi: float, hi_tested: bool, tol: float) -> bool:

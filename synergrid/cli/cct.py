@@ -30,7 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="simulated time after the fault in s (default 5)")
     p.add_argument("--t-max", type=float, default=1.0,
                    help="longest clearing time tried in s (default 1)")
-    p.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
+    p.add_argument("--dt", type=float, help="time step in s (default: 0.01, or less where "
+                   "the linearisation has faster modes: 2/|lambda|max for rk4)")
     p.add_argument("--method", choices=("rk4", "heun"), default="rk4")
     p.add_argument("--candidates", type=int, default=16,
                    help="clearing times per fault per batched run (1 = serial bisection)")
@@ -46,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.cli.modes import build_system
 
     for name in ("tol", "horizon", "t_max", "dt", "angle_limit"):
-        if not getattr(args, name) > 0:
+        value = getattr(args, name)
+        if value is not None and not value > 0:
             raise SynergridError(f"--{name.replace('_', '-')} must be > 0")
     system = build_system(args)
     r = critical_clearing_time(system, args.fault, tol=args.tol, t_max=args.t_max,

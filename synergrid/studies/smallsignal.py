@@ -11,8 +11,9 @@ synergetic controllers at the seed's gains (docs/theory.md §9.2), this study co
 
 The dissertation reports neither, so every claim is a "new result".  Machines are the
 one-axis model, as in the demo (synergrid.studies.demo).  The integration step of each
-CCT search is set from the linearisation, not tuned: RK4 is stable on the negative real
-axis up to h |lambda| = 2.78, and the step is the smaller of 0.01 s and 2/|lambda|_max.
+CCT search is set from the linearisation, not tuned (:func:`synergrid.analysis.cct.
+automatic_step`: RK4 is stable on the negative real axis up to h |lambda| = 2.785, and
+the step is the smaller of 0.01 s and 2/|lambda|_max).
 
 :func:`run` writes per case a modes table, a CCT table, an s-plane figure and a compass
 figure of the inter-area (else least-damped) mode's speed shape per configuration.
@@ -43,8 +44,6 @@ MAIN_FAULT = {"smib": "2-3@2", "wscc9": "6-9@6", "kundur": "3-101@3"}
 #: The fault duration the dissertation's own scenario applies (s), for context.
 SCENARIO_DURATION = {"smib": 0.07, "wscc9": 0.02, "kundur": 0.09}
 CASES = tuple(MAIN_FAULT)
-#: Largest step of a CCT search (s), and h |lambda|_max for the RK4 step (see above).
-MAX_DT, STEP_FACTOR = 0.01, 2.0
 #: CCT search settings: full and quick (report drafts, tests).
 FULL = {"tol": 1e-3, "horizon": 5.0, "t_max": 1.0}
 QUICK = {"tol": 1e-2, "horizon": 5.0, "t_max": 0.6}
@@ -147,10 +146,8 @@ def analyse(name: str, cfg: Configuration, settings: dict) -> None:
     models = {int(n): "one_axis" for n, fixed in zip(case.mac_con.number, ib) if not fixed}
     system = build(case, models=models, controllers=cfg.controllers)
     cfg.modal = modes(system)
-    fastest = float(np.max(np.abs(cfg.modal.eigenvalues)))
-    cfg.dt = min(MAX_DT, STEP_FACTOR / fastest)
-    cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], dt=cfg.dt, progress=False,
-                                     **settings)
+    cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], progress=False, **settings)
+    cfg.dt = cfg.cct.dt
     cfg.saturation = field_saturation(system, cfg.cct, cfg.dt)
 
 
