@@ -139,3 +139,12 @@ def test_automatic_step_follows_the_fastest_mode():
     fastest = np.max(np.abs(modes(system).eigenvalues))
     assert h < MAX_DT and h * fastest == pytest.approx(2.0)
     assert automatic_step(system, "heun") == pytest.approx(0.7 * h)
+
+
+def test_a_system_with_parameter_overrides_keeps_them():
+    """A System built with params= (one set) is searched with those parameters: a lower
+    inertia gives a shorter CCT."""
+    case = cases.load("kundur")
+    base = critical_clearing_time(build(case), ["3-101@3"], tol=5e-3).faults[0].cct
+    light = build(case, params={"mac_con.H": np.array([4.0])})
+    assert critical_clearing_time(light, ["3-101@3"], tol=5e-3).faults[0].cct < base - 0.01

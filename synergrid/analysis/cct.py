@@ -217,8 +217,11 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
 
     def batch_system(n: int):
         if n not in systems:
+            params = None if not base.params else \
+                {k: np.repeat(np.asarray(v, dtype=float)[:1], n, axis=0)
+                 for k, v in base.params.items()}
             s = build(base.case, base.op, models=model_names, controllers=base.controllers,
-                      batch=n)
+                      params=params, batch=None if params else n)
             s._networks = base._networks  # the reduced networks do not depend on the batch
             systems[n] = s
         return systems[n]
