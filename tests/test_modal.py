@@ -298,3 +298,42 @@ def test_bad_names_raise_clear_errors():
         linearise("kundur", outputs=["tie 101-13:3"])
     with pytest.raises(SimulationError, match="unknown differentiation"):
         linearise("kundur", method="complex")
+
+
+def linear_step_response(lm, k_input: int, size: float, t: np.ndarray) -> np.ndarray:
+    """x(t) - x0 of the linear model after a step of input k at t = 0 (exact, by the
+    exponential of the augmented matrix [[A, b], [0, 0]])."""
+    from scipy.linalg import expm
+
+    n = lm.A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = lm.A
+    M[:n, n] = lm.B[:, k_input] * size
+    return np.array([expm(M * tk)[:n, n] for tk in t])
+
+
+@pytest.mark.parametrize("name, step", [("wscc9", "P_m 2"), ("kundur_svc", "u_svc 101")])
+def test_small_step_response_matches_the_nonlinear_simulation(name, step):
+    """Induction motors and a non-conforming load (wscc9), an SVC and its voltage reference
+    (kundur_svc): a small step simulated by the nonlinear engine follows the linear model."""
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Event, Scenario
+
+    system = build(cases.load(name))
+    lm = linearise(system, inputs=[step])
+    size = 1e-3
+    kind, where = step.split()
+    if kind == "P_m":
+        event = Event(0.0, "pm_step", machine=int(where), value=size)
+        sim = simulate(system, Scenario(t_end=3.0, dt=1e-3, events=(event,)), method="rk4")
+    else:
+        system.u_svc[:] = size                 # the SVC's supplementary input, a step at 0
+        sim = simulate(system, Scenario(t_end=3.0, dt=1e-3), method="rk4")
+    times = np.array([0.5, 1.0, 2.0, 3.0])
+    lin = linear_step_response(lm, 0, size, times)
+    rows = [lm.states.index(f"gen {m}: omega") for m in system.machine_numbers]
+    k = np.searchsorted(sim.t, times - 1e-12)
+    nonlin = sim.omega[k, 0, :] - 1.0
+    scale = np.abs(lin[:, rows]).max()
+    assert scale > 0
+    assert np.abs(lin[:, rows] - nonlin).max() <= 0.01 * scale
