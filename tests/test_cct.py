@@ -148,3 +148,30 @@ def test_a_system_with_parameter_overrides_keeps_them():
     base = critical_clearing_time(build(case), ["3-101@3"], tol=5e-3).faults[0].cct
     light = build(case, params={"mac_con.H": np.array([4.0])})
     assert critical_clearing_time(light, ["3-101@3"], tol=5e-3).faults[0].cct < base - 0.01
+
+
+def test_an_interrupted_search_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    import synergrid.simulate.elementwise as ew
+
+    system = build(cases.load("kundur"))
+    whole = critical_clearing_time(system, ["3-101@3"], tol=TOL)
+    path = tmp_path / "cct.json"
+    real = ew.simulate_each
+    calls = []
+
+    def stop_after_one(*args, **kwargs):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ew, "simulate_each", stop_after_one)
+    with pytest.raises(KeyboardInterrupt):
+        critical_clearing_time(system, ["3-101@3"], tol=TOL, checkpoint=path)
+    monkeypatch.setattr(ew, "simulate_each", real)
+    resumed = critical_clearing_time(system, ["3-101@3"], tol=TOL, checkpoint=path)
+    assert resumed.runs == whole.runs
+    assert resumed.faults[0].t_stable == whole.faults[0].t_stable
+    assert resumed.faults[0].t_unstable == whole.faults[0].t_unstable
+    with pytest.raises(SimulationError, match="another search"):
+        critical_clearing_time(system, ["3-101@3"], tol=2 * TOL, checkpoint=path)

@@ -158,7 +158,8 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
                            t_max: float = 1.0, horizon: float = 5.0, dt: float | None = None,
                            method: str = "rk4", candidates: int = 16,
                            angle_limit: float = math.pi, controllers=(),
-                           models: dict | None = None, progress: bool | None = None) -> CCTResult:
+                           models: dict | None = None, progress: bool | None = None,
+                           checkpoint=None) -> CCTResult:
     """The critical clearing time of every fault in ``faults`` (Fault objects or CLI strings).
 
     Parameters
@@ -174,6 +175,9 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
     angle_limit : rotor-angle distance from the centre of inertia (rad) that counts as
         loss of synchronism.
     progress : tqdm bar over simulated seconds (None: on a terminal).
+    checkpoint : a JSON file: the brackets are written there (atomically) after every
+        batched run, and a search started with an existing file continues from it (its
+        settings must be the same).
     """
     import sys
     import time
@@ -226,15 +230,15 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
             systems[n] = s
         return systems[n]
 
-    lo = np.zeros(len(faults))
-    hi = np.full(len(faults), float(t_max))
-    hi_tested = np.zeros(len(faults), dtype=bool)
-    found = np.zeros(len(faults), dtype=bool)
-    unstable_at = np.full(len(faults), np.nan)
-    monotone = np.ones(len(faults), dtype=bool)
-    sims = np.zeros(len(faults), dtype=int)
-    runs_per = np.zeros(len(faults), dtype=int)
-    runs = 0
+    settings = {"case": base.case.name, "faults": [f.describe() for f in faults], "tol": tol,
+                "t_max": t_max, "horizon": horizon, "dt": dt, "method": method,
+                "candidates": candidates, "angle_limit": angle_limit,
+                "controllers": [c.key for c in base.controllers]}
+    state = _resume(checkpoint, settings, len(faults), t_max)
+    lo, hi, hi_tested, found = state["lo"], state["hi"], state["hi_tested"], state["found"]
+    unstable_at, monotone = state["unstable_at"], state["monotone"]
+    sims, runs_per = state["sims"], state["runs_per"]
+    runs = int(state["runs"][0])
     bar = None
     if progress or (progress is None and sys.stderr.isatty()):
         from tqdm import tqdm
@@ -273,6 +277,9 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
                 found[k] = True
                 lo[k] = t[first - 1] if first > 0 else lo[k]
             hi_tested[k] = True
+        state["runs"][0] = runs
+        if checkpoint is not None:
+            _save(checkpoint, settings, state)
     if bar is not None:
         bar.close()
     rows = [FaultCCT(fault=f, t_stable=float(lo[k]),
@@ -287,6 +294,50 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
                      tol=tol, candidates=candidates, runs=runs,
                      seconds=time.perf_counter() - started, case=base.case.name,
                      controllers=[c.key for c in base.controllers])
+
+
+_STATE = {"lo": float, "hi": float, "hi_tested": bool, "found": bool, "unstable_at": float,
+          "monotone": bool, "sims": int, "runs_per": int, "runs": int}
+
+
+def _resume(path, settings: dict, n: int, t_max: float) -> dict:
+    """The search state: fresh, or read back from the checkpoint ``path``."""
+    import json
+    from pathlib import Path
+
+    fresh = {"lo": np.zeros(n), "hi": np.full(n, float(t_max)),
+             "hi_tested": np.zeros(n, dtype=bool), "found": np.zeros(n, dtype=bool),
+             "unstable_at": np.full(n, np.nan), "monotone": np.ones(n, dtype=bool),
+             "sims": np.zeros(n, dtype=int), "runs_per": np.zeros(n, dtype=int),
+             "runs": np.zeros(1, dtype=int)}
+    if path is None or not Path(path).is_file():
+        return fresh
+    try:
+        saved = json.loads(Path(path).read_text())
+        if saved["settings"] != json.loads(json.dumps(settings)):
+            raise SimulationError(f"the checkpoint {path} is of another search (case, faults "
+                                  "or settings differ); remove it or give another file")
+        return {k: np.array([np.nan if v is None else v for v in saved["state"][k]],
+                            dtype=kind) for k, kind in _STATE.items()}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise SimulationError(f"the checkpoint {path} cannot be read: {exc}") from None
+
+
+def _save(path, settings: dict, state: dict) -> None:
+    """Write the search state through a temporary file renamed over ``path``."""
+    import json
+    import os
+    import tempfile
+    from pathlib import Path
+
+    path = Path(path)
+    data = {"settings": settings,
+            "state": {k: [None if isinstance(v, float) and math.isnan(v) else v
+                          for v in state[k].tolist()] for k in _STATE}}
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh)
+    os.replace(tmp, path)
 
 
 def automatic_step(system, method: str = "rk4") -> float:

@@ -39,6 +39,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="rotor-angle distance from the centre of inertia (or the infinite "
                         "bus) that counts as loss of synchronism, degrees (default 180)")
     p.add_argument("--csv", metavar="OUT", help="write the table as CSV")
+    p.add_argument("--checkpoint", metavar="FILE", help="save the brackets after every "
+                   "batched run; rerun the same command to continue an interrupted search")
     p.set_defaults(func=run)
 
 
@@ -54,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     r = critical_clearing_time(system, args.fault, tol=args.tol, t_max=args.t_max,
                                horizon=args.horizon, dt=args.dt, method=args.method,
                                candidates=args.candidates,
-                               angle_limit=math.radians(args.angle_limit))
+                               angle_limit=math.radians(args.angle_limit),
+                               checkpoint=args.checkpoint)
     print(f"{r.case}: critical clearing times ({args.controllers}); criterion: {r.criterion}")
     print(f"{r.runs} batched runs of up to {r.candidates} clearing times per fault, "
           f"{r.method} dt = {r.dt:g} s, {r.seconds:.2f} s")
