@@ -5,8 +5,8 @@ Three measurements (issue 11, "Benchmarks"):
 1. ``synergrid modes ieee50``: build, linearise every state and compute every mode, warm
    (best of N in this process), and the whole command in a fresh interpreter; target 2 s.
 2. The classical two-area export of ``bench_engine.py``: synergrid's linearisation and
-   eigen-analysis beside ANDES's ``EIG`` on the same system (ANDES's power flow and
-   initialisation excluded), the ratio printed.
+   eigen-analysis (its build excluded) beside ANDES's ``EIG`` on the same system (its
+   power flow and initialisation excluded), the ratio printed.
 3. The CCT of the kundur fault on 3-101 at bus 3 (line tripped) to 1 ms: batched
    bracketing (16 clearing times per run) warm, target 3 s, with the serial bisection
    (one clearing time per run) of the same search beside it.
@@ -65,7 +65,8 @@ def bench_vs_andes(repeat: int) -> None:
     require("andes")
     case = classical(cases.load("kundur"))
     op = powerflow(case)
-    ours, r = best_of(lambda: modes(build(case, op)), repeat)
+    system = build(case, op)
+    ours, r = best_of(lambda: modes(system), repeat)
 
     def andes_eig():
         ss = to_andes(case, op, dt=0.01, t_end=1.0)
@@ -80,7 +81,7 @@ def bench_vs_andes(repeat: int) -> None:
     mu = runs[0][1]
     diff = max(np.min(np.abs(mu - lam)) for lam in r.eigenvalues)
     print_table("classical two-area: synergrid modes vs ANDES EIG", [
-        ("synergrid build + linearise + eig", seconds(ours)),
+        ("synergrid linearise + eig (after build)", seconds(ours)),
         ("ANDES EIG.run (after its PF and TDS init)", seconds(theirs)),
         ("ratio ANDES / synergrid", f"{theirs / ours:.2f}"),
         ("largest eigenvalue difference", f"{diff:.1e} 1/s"),

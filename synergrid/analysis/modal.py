@@ -23,6 +23,7 @@ speed mode shapes and a classification of every mode into a :class:`ModalResult`
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass, field, replace
 
@@ -353,14 +354,12 @@ def modes(model_or_system, **linearise_args) -> ModalResult:
     (or of a System / case, linearised first with ``linearise_args``)."""
     import scipy.linalg
 
-    from threadpoolctl import threadpool_limits
-
     model = model_or_system if isinstance(model_or_system, LinearModel) else \
         linearise(model_or_system, **linearise_args)
     # One BLAS thread: for matrices of a few hundred states the threaded LAPACK spends
     # its time synchronising (ieee50's 118 states: 2.5 s threaded on a loaded two-core
     # machine, 0.07 s on one thread).
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas().limit(limits=1, user_api="blas"):
         lam, right = scipy.linalg.eig(model.A)
         left = np.linalg.solve(right, np.eye(right.shape[0]))
     participation = right * left.T
@@ -384,6 +383,14 @@ def modes(model_or_system, **linearise_args) -> ModalResult:
     return ModalResult(eigenvalues=lam, right=right, left=left, participation=participation,
                        frequency=freq, damping=damping, kind=kinds, shape=shape,
                        states=model.states, machine_numbers=model.machine_numbers, model=model)
+
+
+@functools.lru_cache(maxsize=1)
+def _blas():
+    """The process's threadpoolctl controller (inspecting the loaded libraries costs ~4 ms,
+    so it is done once)."""
+    from threadpoolctl import ThreadpoolController
+    return ThreadpoolController()
 
 
 def _classify(lam: complex, w: np.ndarray, mech: list, machine: np.ndarray,
