@@ -54,7 +54,8 @@ def build_system(args: argparse.Namespace):
     if args.model:
         ib = case.ibus_con.astype(bool)
         models = {int(n): args.model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
-    return build(case, models=models, controllers=controllers)
+    return build(case, models=models, controllers=controllers,
+                 pst_compat=getattr(args, "pst_compat", False))
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -68,6 +69,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    "compass plot goes beside it as OUT_compass.png")
     p.add_argument("--all", action="store_true", help="print every mode, not only the "
                    "electromechanical ones")
+    p.add_argument("--pst-compat", action="store_true", help="PST's model formulation (as "
+                   "PST's svm_mgen linearises it; docs/models.md)")
     p.set_defaults(func=run)
 
 
