@@ -312,15 +312,29 @@ def linear_step_response(lm, k_input: int, size: float, t: np.ndarray) -> np.nda
     return np.array([expm(M * tk)[:n, n] for tk in t])
 
 
-@pytest.mark.parametrize("name, step", [("wscc9", "P_m 2"), ("kundur_svc", "u_svc 101")])
-def test_small_step_response_matches_the_nonlinear_simulation(name, step):
-    """Induction motors and a non-conforming load (wscc9), an SVC and its voltage reference
-    (kundur_svc): a small step simulated by the nonlinear engine follows the linear model."""
+def svc_damping():
+    """The two-area SVC damping controller on the 101-13 tie line (the seed's gains)."""
+    from synergrid.control import SVCDampingController, TieLinePower
+
+    return [SVCDampingController(svc_bus=101, KS=3.5949, Tws=10.0, T1=0.7655, T2=7.655,
+                                 signal=TieLinePower(101, 13))]
+
+
+@pytest.mark.parametrize("name, step, control", [("wscc9", "P_m 2", False),
+                                                 ("kundur_svc", "u_svc 101", False),
+                                                 ("kundur_svc", "P_m 1", True)])
+def test_small_step_response_matches_the_nonlinear_simulation(name, step, control):
+    """Induction motors and a non-conforming load (wscc9), an SVC and its voltage reference,
+    and the SVC damping controller on a tie line (kundur_svc): a small step simulated by
+    the nonlinear engine follows the linear model."""
     from synergrid.simulate import simulate
     from synergrid.simulate.scenario import Event, Scenario
 
-    system = build(cases.load(name))
+    system = build(cases.load(name), controllers=svc_damping() if control else ())
     lm = linearise(system, inputs=[step])
+    if control:
+        key = system.controllers[0].key
+        assert sum(s.startswith(f"{key}: ") for s in lm.states) == 3
     size = 1e-3
     kind, where = step.split()
     if kind == "P_m":
