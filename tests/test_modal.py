@@ -17,7 +17,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from synergrid import cases
-from synergrid.analysis.modal import linearise, modes
+from synergrid.analysis.modal import DEFAULT_EPS, linearise, modes
 from synergrid.case.pst import read_pst
 from synergrid.dynamics import build
 
@@ -351,3 +351,32 @@ def test_small_step_response_matches_the_nonlinear_simulation(name, step, contro
     scale = np.abs(lin[:, rows]).max()
     assert scale > 0
     assert np.abs(lin[:, rows] - nonlin).max() <= 0.01 * scale
+
+
+def test_synergetic_closed_loop_follows_the_nonlinear_engine():
+    """The adaptive synergetic controllers on generators 2 and 3 (output mode B, the seed's
+    chapter-3 gains): a P_m step simulated by the engine follows the linear model.  Their
+    x3 loop through K_A = 200 is so stiff (a pole near -1.5e4 1/s) that the default
+    perturbation of a rotor angle drives the exciter into its field limit; the shrinking
+    step of linearise() finds the linear column (with the first step alone the response
+    was off by 77 %)."""
+    from synergrid.control import SynergeticExciterController
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Event, Scenario
+    from synergrid.studies.demo import CHAPTER3_GAINS
+
+    case = cases.load("kundur").copy()
+    case.tables.pop("pss_con")
+    syn = [SynergeticExciterController(machine=m, variant="A", output="B", **g)
+           for m, g in CHAPTER3_GAINS.items()]
+    system = build(case, controllers=syn, models={n: "one_axis" for n in (1, 2, 3, 4)})
+    lm = linearise(system, inputs=["P_m 2"])
+    assert np.any(lm.steps < 0.5 * DEFAULT_EPS * np.maximum(np.abs(lm.x0[lm.index]), 1))
+    size = 1e-4
+    sim = simulate(system, Scenario(t_end=2.0, dt=1e-4, events=(
+        Event(0.0, "pm_step", machine=2, value=size),)), method="rk4")
+    times = np.array([0.05, 0.2, 0.5, 1.0, 2.0])
+    lin = linear_step_response(lm, 0, size, times)
+    rows = [lm.states.index(f"gen {m}: omega") for m in system.machine_numbers]
+    nonlin = sim.omega[np.searchsorted(sim.t, times - 1e-12), 0, :] - 1.0
+    assert np.abs(lin[:, rows] - nonlin).max() <= 0.01 * np.abs(lin[:, rows]).max()

@@ -7,9 +7,13 @@ the operating point, giving ``dx = A dx + B du``, ``dy = C dx + D du``
 (docs/analysis.md, "Linearisation").  The stage is compiled real arithmetic, so
 complex-step and automatic differentiation do not apply; the columns are central
 differences with a step scaled to each state's magnitude, ``h_j = eps max(|x_j|, 1)``,
-optionally refined by one Richardson extrapolation.  Against the hand-assembled classical
-state matrices of tests/test_modal.py the central difference with the default
-``eps = 1e-5`` is off by 1e-12 of the largest entry (docs/analysis.md, "Step study").
+optionally refined by one Richardson extrapolation.  Each column is accepted only when
+the differences at h and h/4 agree (to 1e-6 of its largest entry); otherwise the step
+shrinks.  A perturbation that drives a limiter into its limit (PST's ``svm_mgen`` does
+not guard against this) or a guard into its kink gives a wrong column, and the shrinking
+step finds the linear one.  Against the hand-assembled classical state matrices of
+tests/test_modal.py the central difference with the default ``eps = 1e-5`` is off by
+1e-12 of the largest entry (docs/analysis.md, "Step study").
 
 States whose rate is identically zero (the padding of the six-state machine block that a
 classical or transient model does not use, the lead-lag state of an exciter without T_B,
@@ -33,6 +37,9 @@ from synergrid.errors import SimulationError
 
 #: Default relative step of the finite differences (see the module docstring).
 DEFAULT_EPS = 1e-5
+#: A column is accepted when the central differences at h and h/SHRINK agree to AGREE
+#: (relative to the column's largest entry); otherwise h shrinks, at most MAX_SHRINK times.
+SHRINK, AGREE, MAX_SHRINK = 4.0, 1e-6, 12
 #: |lambda| (1/s) below which a mode is "zero" (angle reference, or the common frequency
 #: mode of a system without governors or damping).
 ZERO_TOL = 1e-3
@@ -62,7 +69,9 @@ class LinearModel:
     ``dropped`` the constant states left out.  ``inputs``/``outputs`` name the columns of
     B and rows of C.  Units: angles rad, speeds pu, time s (A in 1/s), powers pu on the
     system base (``P_e``, tie lines) or machine base (``P_m`` input).  ``residual`` is
-    max |f(x0)|, the distance of the operating point from an equilibrium.
+    max |f(x0)|, the distance of the operating point from an equilibrium.  ``steps`` are
+    the perturbations actually used per state (smaller than ``eps max(|x0|, 1)`` where
+    the first one reached a kink, see :func:`linearise`).
     """
 
     A: np.ndarray
@@ -78,6 +87,7 @@ class LinearModel:
     residual: float
     method: str
     eps: float
+    steps: np.ndarray
     machine_numbers: np.ndarray
     speed_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
@@ -147,15 +157,29 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
         return f(x, ue, us, pm), _read_outputs(f, x, out_specs)
 
     def column(perturb, step):
+        """Column of (A; C) by central differences, and the step used: the step shrinks
+        until two differences agree (a perturbation that drives a limiter or a guard
+        into a kink gives a wrong column, not a noisy one)."""
         def central(s):
             fp, yp = perturb(s)
             fm, ym = perturb(-s)
             return (fp - fm) / (2 * s), (yp - ym) / (2 * s)
         a, c = central(step)
+        for _ in range(MAX_SHRINK):
+            a2, c2 = central(step / SHRINK)
+            scale = max(np.max(np.abs(a2), initial=0.0), np.max(np.abs(c2), initial=0.0))
+            if max(np.max(np.abs(a2 - a), initial=0.0),
+                   np.max(np.abs(c2 - c), initial=0.0)) <= AGREE * scale:
+                break
+            a, c, step = a2, c2, step / SHRINK
+        else:
+            raise SimulationError("linearise: the finite differences do not settle as the "
+                                  "step shrinks: the model is not differentiable at the "
+                                  "operating point (a limit or guard exactly at it)")
         if method == "richardson":
             a2, c2 = central(0.5 * step)
             a, c = (4 * a2 - a) / 3, (4 * c2 - c) / 3
-        return a, c
+        return a, c, step
 
     A = np.zeros((n, n))
     C = np.zeros((len(out_specs), n))
@@ -165,11 +189,12 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
         def perturb(s, j=j, e=e):
             e[j] = s
             return evaluate(dx=e)
-        A[:, j], C[:, j] = column(perturb, h[j])
+        A[:, j], C[:, j], h[j] = column(perturb, h[j])
     B = np.zeros((n, len(in_specs)))
     D = np.zeros((len(out_specs), len(in_specs)))
     for k, (kind, idx) in enumerate(in_specs):
-        B[:, k], D[:, k] = column(lambda s, kind=kind, idx=idx: evaluate(du=(kind, idx, s)), eps)
+        B[:, k], D[:, k], _ = column(lambda s, kind=kind, idx=idx:
+                                     evaluate(du=(kind, idx, s)), eps)
     labels = state_labels(system)
     keep = np.flatnonzero(np.any(A != 0.0, axis=1))
     dropped = [labels[j] for j in range(n) if j not in set(keep)]
@@ -179,7 +204,7 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
                            for m in system.machine_numbers], dtype=int)
     return LinearModel(A=A, B=B[keep], C=C[:, keep], D=D, states=names, index=keep,
                        inputs=list(inputs), outputs=list(outputs), x0=x0, dropped=dropped,
-                       residual=residual, method=method, eps=eps,
+                       residual=residual, method=method, eps=eps, steps=h[keep],
                        machine_numbers=system.machine_numbers, speed_rows=speed_rows)
 
 
