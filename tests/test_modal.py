@@ -380,3 +380,13 @@ def test_synergetic_closed_loop_follows_the_nonlinear_engine():
     rows = [lm.states.index(f"gen {m}: omega") for m in system.machine_numbers]
     nonlin = sim.omega[np.searchsorted(sim.t, times - 1e-12), 0, :] - 1.0
     assert np.abs(lin[:, rows] - nonlin).max() <= 0.01 * np.abs(lin[:, rows]).max()
+
+
+
+def test_columns_that_never_settle_are_warned_about(monkeypatch):
+    import synergrid.analysis.modal as modal
+
+    monkeypatch.setattr(modal, "AGREE", -1.0)       # no two differences ever agree
+    with pytest.warns(RuntimeWarning, match="gen 1: delta.*did not settle"):
+        lm = linearise(classical_case("smib"), models={1: "classical"})
+    assert np.all(lm.steps < DEFAULT_EPS * np.maximum(np.abs(lm.x0[lm.index]), 1) / 4 ** 11)

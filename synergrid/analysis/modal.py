@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import functools
 import re
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -71,7 +72,9 @@ class LinearModel:
     system base (``P_e``, tie lines) or machine base (``P_m`` input).  ``residual`` is
     max |f(x0)|, the distance of the operating point from an equilibrium.  ``steps`` are
     the perturbations actually used per state (smaller than ``eps max(|x0|, 1)`` where
-    the first one reached a kink, see :func:`linearise`).
+    the first one reached a kink, see :func:`linearise`; a column that never settled is
+    warned about).  A kink exactly at ``x0`` (a limit reached at the operating point)
+    gives the mean of its one-sided slopes, as any central difference does.
     """
 
     A: np.ndarray
@@ -173,10 +176,8 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
                 break
             a, c, step = a2, c2, step / SHRINK
         else:
-            raise SimulationError("linearise: the finite differences do not settle as the "
-                                  "step shrinks: the model is not differentiable at the "
-                                  "operating point (a limit or guard exactly at it)")
-        if method == "richardson":
+            step = -step  # marks a column that did not settle
+        if method == "richardson" and step > 0:
             a2, c2 = central(0.5 * step)
             a, c = (4 * a2 - a) / 3, (4 * c2 - c) / 3
         return a, c, step
@@ -190,12 +191,18 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
             e[j] = s
             return evaluate(dx=e)
         A[:, j], C[:, j], h[j] = column(perturb, h[j])
+    kinks = [j for j in range(n) if h[j] < 0]
+    h = np.abs(h)
     B = np.zeros((n, len(in_specs)))
     D = np.zeros((len(out_specs), len(in_specs)))
     for k, (kind, idx) in enumerate(in_specs):
         B[:, k], D[:, k], _ = column(lambda s, kind=kind, idx=idx:
                                      evaluate(du=(kind, idx, s)), eps)
     labels = state_labels(system)
+    if kinks:
+        warnings.warn("linearise: the differences in " + ", ".join(labels[j] for j in kinks)
+                      + f" did not settle as the step shrank {MAX_SHRINK} times; their "
+                      "columns are those of the smallest step", RuntimeWarning, stacklevel=2)
     keep = np.flatnonzero(np.any(A != 0.0, axis=1))
     dropped = [labels[j] for j in range(n) if j not in set(keep)]
     A = A[np.ix_(keep, keep)]
