@@ -127,8 +127,9 @@ def linearise(system_or_case, *, inputs=(), outputs=(), method: str = "central",
     outputs : names of the rows of C: ``"speed 2"``, ``"angle 2"`` (rad), ``"P_e 2"``
         (pu system base), ``"V_t 2"`` (pu), ``"tie 101-13"`` or ``"tie 101-13:2"``
         (active power entering circuit 2 of that line at bus 101, pu system base).
-    method : ``"central"`` (2 evaluations per column) or ``"richardson"`` (4; the
-        central difference at h and h/2 extrapolated, error O(h^4)).
+    method : ``"central"`` or ``"richardson"`` (the central difference at h and h/2
+        extrapolated, error O(h^4)).  Either takes two more evaluations per column for
+        the agreement check at h/4 (and more where a column shrinks its step).
     eps : relative step; the step of state j is ``eps max(|x0_j|, 1)``.
     topology : the network (a :class:`~synergrid.network.topology.Topology`; default
         the pre-disturbance one).
