@@ -8,6 +8,14 @@ such as ``system('...')`` or ``eval``, a shell escape, a loop) is rejected as "n
 data" with a :class:`~synergrid.errors.CaseFormatError` naming the file and line.
 Nothing in a file is ever executed.
 
+Two limits bound the work a file can demand, each reported with the file, the line and
+the limit: :data:`MAX_LINE_CHARS` on the length of one line, checked before anything is
+tokenised, and :data:`MAX_NESTING` / :data:`MAX_DEPTH` on how deeply brackets, signs,
+``if`` blocks and chains of operators may nest.  The parser and the evaluator are
+recursive descents that follow the grammar level by level; a depth limit keeps them that
+readable and turns a hostile file into a clear error instead of a ``RecursionError``
+(real case data nest two or three levels, so nothing legitimate is refused).
+
 Values follow MATLAB: every value is a 2-D float array (a scalar is 1 x 1, ``true``
 is 1.0), ``*`` is the matrix product unless one side is a scalar, indices are 1-based
 and column-major.  Inside ``[ ]`` whitespace separates elements, so ``[1 -2]`` has two
@@ -50,6 +58,27 @@ _OPERATORS = ("==", "~=", "<=", ">=", "&&", "||", ".*", "./", ".^", ".'",
 _PUNCT = "()[],;=:."  # a lone "." is no operator; the parser reports where it stands
 _VALUE_END = ("num", "id", ")", "]", "'")
 
+#: Longest line a case file may have (characters).  Rows of PST and MATPOWER tables are
+#: under 200 characters; the bound keeps a hostile one-line file from costing minutes of
+#: tokenising before it is refused.
+MAX_LINE_CHARS = 100_000
+#: Deepest nesting of parentheses, brackets, call arguments, unary signs and ``if`` blocks
+#: the parser follows (each level costs a dozen Python frames of the descent).
+MAX_NESTING = 32
+#: Deepest syntax tree the evaluator walks: nesting plus chains such as ``1+1+...+1`` or
+#: repeated transposes (each level costs two Python frames).
+MAX_DEPTH = 256
+
+
+def _check_line_lengths(text: str, file: str | None) -> None:
+    """Refuse a line longer than :data:`MAX_LINE_CHARS`, naming it, before tokenising."""
+    if len(text) <= MAX_LINE_CHARS:
+        return
+    for number, line in enumerate(text.split("\n"), start=1):
+        if len(line) > MAX_LINE_CHARS:
+            raise CaseFormatError(f"a line of {len(line)} characters is longer than any case "
+                                  f"data (limit {MAX_LINE_CHARS} characters)", file, number)
+
 
 def tokenize(text: str, file: str | None, fields: bool = False) -> list[Token]:
     """Split ``text`` into tokens, dropping comments and joining ``...`` continuations.
@@ -57,6 +86,7 @@ def tokenize(text: str, file: str | None, fields: bool = False) -> list[Token]:
     ``fields=True`` (MATPOWER files) reads ``mpc.bus`` as one identifier.  Brackets
     are matched here so that an unbalanced one is reported at the line it opened.
     """
+    _check_line_lengths(text, file)
     toks: list[Token] = []
     stack: list[tuple[str, int]] = []  # open brackets with their lines
     i, n, line = 0, len(text), 1
@@ -280,8 +310,16 @@ class Parser:
         self.allow_header = allow_function_header
         self.function_name: str | None = None
         self.function_output: str | None = None
+        self.nesting = 0  #: open levels of the descent (bounded by MAX_NESTING)
 
     # -- helpers
+    def enter(self) -> None:
+        """One level deeper into the descent; refuses to go past :data:`MAX_NESTING`."""
+        self.nesting += 1
+        if self.nesting > MAX_NESTING:
+            raise self.error(f"brackets, signs or if blocks nested more than {MAX_NESTING} "
+                             f"levels deep (limit {MAX_NESTING}); case data do not nest so deep")
+
     @property
     def tok(self) -> Token:
         return self.toks[self.pos]
@@ -364,6 +402,12 @@ class Parser:
         raise self.error(f"command '{name}': {NOT_DATA}", t)
 
     def parse_if(self) -> If:
+        self.enter()
+        node = self._parse_if_body()
+        self.nesting -= 1
+        return node
+
+    def _parse_if_body(self) -> If:
         line = self.advance().line
         branches = []
         cond = self.parse_expr(False)
@@ -385,7 +429,10 @@ class Parser:
 
     # -- expressions; ``mat`` is True directly inside [ ] where whitespace separates
     def parse_expr(self, mat: bool) -> Node:
-        return self.parse_binary(0, mat)
+        self.enter()
+        node = self.parse_binary(0, mat)
+        self.nesting -= 1
+        return node
 
     def parse_binary(self, level: int, mat: bool) -> Node:
         if level == len(_BINARY_LEVELS):
@@ -432,7 +479,10 @@ class Parser:
         t = self.tok
         if t.kind == "op" and t.text in ("-", "+", "~"):
             self.advance()
-            return Unary(t.line, t.text, self.parse_unary(mat))
+            self.enter()
+            node = Unary(t.line, t.text, self.parse_unary(mat))
+            self.nesting -= 1
+            return node
         return self.parse_power(mat)
 
     def parse_power(self, mat: bool) -> Node:
@@ -627,6 +677,7 @@ class Evaluator:
         self.allow_strings = allow_strings
         self.script = Script()
         self.end_stack: list[int] = []
+        self.depth = 0  #: levels of the syntax tree being walked (bounded by MAX_DEPTH)
 
     def error(self, msg: str, node: Node) -> CaseFormatError:
         return CaseFormatError(msg, self.file, node.line)
@@ -734,7 +785,22 @@ class Evaluator:
         with np.errstate(all="ignore"):
             return self.eval(node), None
 
+    def deeper(self, node: Node) -> None:
+        """One level deeper into the tree; refuses to go past :data:`MAX_DEPTH`."""
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.error(f"expression nested more than {MAX_DEPTH} levels deep (limit "
+                             f"{MAX_DEPTH}: brackets plus chained operators); case data do not "
+                             "nest so deep", node)
+
     def eval(self, node: Node) -> Array:
+        self.deeper(node)
+        try:
+            return self._eval(node)
+        finally:
+            self.depth -= 1
+
+    def _eval(self, node: Node) -> Array:
         if isinstance(node, Num):
             return np.array([[node.value]])
         if isinstance(node, Matrix):
@@ -779,6 +845,13 @@ class Evaluator:
         raise self.error(f"undefined variable '{node.name}'", node)
 
     def matrix(self, node: Matrix) -> tuple[Array, list[int]]:
+        self.deeper(node)
+        try:
+            return self._matrix(node)
+        finally:
+            self.depth -= 1
+
+    def _matrix(self, node: Matrix) -> tuple[Array, list[int]]:
         blocks: list[Array] = []
         lines: list[int] = []
         total = 0
