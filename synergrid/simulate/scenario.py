@@ -17,11 +17,11 @@ per unit on the system base, mechanical power per unit on the machine base.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from synergrid import _toml
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
 
@@ -335,19 +335,7 @@ class Scenario:
 
     def to_toml(self) -> str:
         """The scenario as TOML text that :func:`load_scenario` reads back to an equal scenario."""
-        d = self.to_dict()
-        lines = []
-        if "name" in d:
-            lines.append(f"name = {_toml_value(d['name'])}")
-        lines.append(f"t_end = {_toml_value(d['t_end'])}")
-        lines.append(f"dt = {_toml_value(d['dt'])}")
-        if "dt_schedule" in d:
-            lines.append(f"dt_schedule = {_toml_value(d['dt_schedule'])}")
-        for row in d["event"]:
-            lines.append("")
-            lines.append("[[event]]")
-            lines.extend(f"{k} = {_toml_value(v)}" for k, v in row.items())
-        return "\n".join(lines) + "\n"
+        return _toml.dumps(self.to_dict())
 
 
 # ---------------------------------------------------------------------- public functions
@@ -478,8 +466,8 @@ def load_scenario(path: str | Path) -> Scenario:
     except UnicodeDecodeError:
         raise SimulationError("not a text (UTF-8) file; a scenario is TOML text", device=str(p)) from None
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+        data = _toml.loads(text)
+    except _toml.TOMLDecodeError as exc:
         raise SimulationError(f"not valid TOML: {exc}", device=str(p)) from None
     return Scenario.from_dict(data, source=str(p))
 
@@ -753,29 +741,3 @@ def _context(source: str | None, index: int, kind: str) -> str:
 
 def _cstr(z: complex) -> str:
     return f"{z.real:g}{z.imag:+g}j"
-
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, str):
-        out = []
-        for ch in v:
-            if ch in '"\\':
-                out.append("\\" + ch)
-            elif ch == "\n":
-                out.append("\\n")
-            elif ch == "\t":
-                out.append("\\t")
-            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-                out.append(f"\\u{ord(ch):04x}")
-            else:
-                out.append(ch)
-        return '"' + "".join(out) + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} as TOML")

@@ -28,6 +28,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from synergrid import _toml
 from synergrid.tuning.errors import TuningError
 
 #: Search ranges proposed in math.md section 6 [A], per controller kind (the ``params``
@@ -285,7 +286,7 @@ def save_gains(path: str | Path, gains: Mapping[str, float], meta: Mapping | Non
     if path.suffix == ".json":
         text = json.dumps(data, indent=2) + "\n"
     elif path.suffix == ".toml":
-        text = _toml(data)
+        text = _toml.dumps(_toml_ready(data))
     else:
         raise TuningError(f"{path}: gains are written as .toml or .json")
     try:
@@ -362,11 +363,7 @@ def _read_mapping(path: str | Path) -> dict:
         if path.suffix == ".json":
             data = json.loads(text)
         else:
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python < 3.11
-                import tomli as tomllib
-            data = tomllib.loads(text)
+            data = _toml.loads(text)
     except ValueError as exc:
         raise TuningError(f"{path}: {exc}") from None
     if not isinstance(data, dict):
@@ -374,21 +371,17 @@ def _read_mapping(path: str | Path) -> dict:
     return data
 
 
-def _toml(data: Mapping[str, Mapping]) -> str:
-    lines = []
-    for table, entries in data.items():
-        lines.append(f"[{table}]")
-        for key, value in entries.items():
-            lines.append(f"{json.dumps(str(key))} = {_toml_value(value)}")
-        lines.append("")
-    return "\n".join(lines)
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float, np.floating, np.integer)):
-        return repr(float(value)) if isinstance(value, (float, np.floating)) else str(int(value))
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return json.dumps(str(value))
+def _toml_ready(value):
+    """``value`` with numpy scalars as Python numbers, tuples as lists and anything TOML
+    cannot hold (None, objects) as its text, ready for :func:`synergrid._toml.dumps`."""
+    if isinstance(value, Mapping):
+        return {str(k): _toml_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_toml_ready(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return str(value)

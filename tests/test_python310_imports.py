@@ -1,0 +1,44 @@
+"""Python 3.10 support: every module of the package imports when ``tomllib`` does not exist.
+
+``requires-python >= 3.10`` but ``tomllib`` arrived in 3.11; the package must fall back to
+``tomli`` (the same parser, a dependency on 3.10 and part of the ``test`` extra).  The
+check runs in a fresh interpreter whose import system refuses ``tomllib``, as 3.10's would.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+SCRIPT = textwrap.dedent("""
+    import importlib, importlib.abc, pkgutil, sys
+
+    class NoTomllib(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name == "tomllib" or name.startswith("tomllib."):
+                raise ModuleNotFoundError("No module named 'tomllib'", name="tomllib")
+            return None
+
+    sys.meta_path.insert(0, NoTomllib())
+    sys.modules.pop("tomllib", None)
+    import synergrid
+    names = [m.name for m in pkgutil.walk_packages(synergrid.__path__, "synergrid.")
+             if not m.name.endswith("__main__")]
+    for name in names:
+        importlib.import_module(name)
+    assert "tomllib" not in sys.modules
+    from synergrid import _toml
+    assert _toml.loads("a = 1")["a"] == 1 and _toml.dumps({"a": 1}).strip() == "a = 1"
+    print(len(names))
+""")
+
+
+def test_every_module_imports_without_tomllib():
+    pytest.importorskip("tomli")
+    proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert int(proc.stdout.split()[-1]) > 40  # every module was imported, not a few
