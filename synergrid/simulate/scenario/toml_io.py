@@ -1,0 +1,48 @@
+"""Scenario files: TOML read with ``tomllib``/``tomli`` and written with ``tomli-w``.
+
+The layout is :meth:`Scenario.to_dict` / :meth:`Scenario.from_dict` (``docs/scenarios.md``);
+this module adds the file: reading with clear errors naming the path, and writing
+atomically (a temporary file renamed over the target), so that an interrupted write never
+leaves half a scenario behind.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from synergrid import _toml
+from synergrid.errors import SimulationError
+from synergrid.simulate.scenario.timeline import Scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario TOML file (``docs/scenarios.md``)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SimulationError(f"cannot read scenario file: {exc.strerror}", device=str(p)) from None
+    except UnicodeDecodeError:
+        raise SimulationError("not a text (UTF-8) file; a scenario is TOML text",
+                              device=str(p)) from None
+    try:
+        data = _toml.loads(text)
+    except _toml.TOMLDecodeError as exc:
+        raise SimulationError(f"not valid TOML: {exc}", device=str(p)) from None
+    return Scenario.from_dict(data, source=str(p))
+
+
+def dump_scenario(scenario: Scenario, path: str | Path) -> None:
+    """Write ``scenario`` as TOML to ``path`` (atomically: temporary file, then rename)."""
+    p = Path(path)
+    text = scenario.to_toml()
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, p)
+    except OSError as exc:
+        raise SimulationError(f"cannot write scenario file: {exc.strerror or exc}",
+                              device=str(p)) from None
