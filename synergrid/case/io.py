@@ -6,6 +6,7 @@ import os
 import re
 from pathlib import Path
 
+from synergrid.case import builtin
 from synergrid.case.matpower import parse_matpower
 from synergrid.case.model import Case
 from synergrid.case.pst import case_stem, parse_pst, read_text
@@ -31,18 +32,11 @@ def load_case(source: str | os.PathLike) -> Case:
         text = read_text(path)
         parse = parse_matpower if is_matpower(text) else parse_pst
         return validate(parse(text, name=case_stem(path), source=str(path)))
-    from synergrid import cases
-
-    if str(source) not in cases.names():
+    if str(source) not in builtin.names():
         raise SynergridError(f"{source!r} is neither a case file nor a built-in case"
                              f"{_builtin_hint()}")
-    return validate(cases.load(str(source)))
+    return validate(builtin.load(str(source)))
 
 
 def _builtin_hint() -> str:
-    try:
-        from synergrid import cases
-
-        return f"; built-in cases: {', '.join(cases.names())}"
-    except ImportError:
-        return ""
+    return f"; built-in cases: {', '.join(builtin.names())}"

@@ -18,12 +18,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from synergrid.control import laws as L
+from synergrid.dynamics import control_laws as L
 from synergrid.dynamics import pss as _pss
+from synergrid.dynamics.controllers import TO_EXCITER, TO_FIELD, TO_SVC
 from synergrid.errors import SimulationError
-
-#: Where a controller's output goes.
-TO_EXCITER, TO_FIELD, TO_SVC = "exciter", "field", "svc"
 
 
 @dataclass(frozen=True)
@@ -83,6 +81,8 @@ class Controller:
     tunable: ClassVar[dict[str, tuple[int, ...]]]
     #: Names of the controller's NZ states (``System.state_names``).
     state_names: ClassVar[tuple[str, ...]]
+    #: The view of its site the host hands the controller (built by the host).
+    Local: ClassVar[type] = LocalMachine
     name: str | None
 
     @property
@@ -385,6 +385,8 @@ class TieLinePower:
     to_bus: int
     circuit: int = 1
 
+    measures: ClassVar[str] = "tie_line_power"  #: what the host gathers for it
+
 
 @dataclass(frozen=True)
 class BusVoltage:
@@ -392,12 +394,16 @@ class BusVoltage:
 
     bus: int
 
+    measures: ClassVar[str] = "bus_voltage"  #: what the host gathers for it
+
 
 @dataclass(frozen=True)
 class Speed:
     """Rotor speed of generator ``machine``."""
 
     machine: int
+
+    measures: ClassVar[str] = "speed"  #: what the host gathers for it
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -421,6 +427,7 @@ class SVCDampingController(_LeadLag):
     name: str | None = None
 
     prefix: ClassVar[str] = "svcd"
+    Local: ClassVar[type] = LocalSite
     tunable: ClassVar[dict[str, tuple[int, ...]]] = {
         "KS": (L.LL_K,), "Tws": (L.LL_TW,), "T1": (L.LL_T1, L.LL_T3),
         "T2": (L.LL_T2, L.LL_T4), "vmax": (L.LL_VMAX,), "vmin": (L.LL_VMIN,)}

@@ -3,16 +3,19 @@
 A controller is a block with its own states (appended after every device's states) and
 one output, routed to an exciter's summing junction (beside the PSS output), to a
 machine's field voltage (output mode A), or to an SVC's voltage reference.  Its law
-(:func:`synergrid.control.laws.evaluate`) receives only the local measurement vector
+(:func:`synergrid.dynamics.control_laws.evaluate`) receives only the local measurement vector
 that :func:`gather` fills for it: for a generator controller, that generator's own
 angle, speed, powers, currents, terminal voltage and E'_q, read from row ``i`` of the
 stage's signals and from machine ``i``'s states and nothing else (docs/control.md,
 "Decentralisation"); for an SVC damping controller, its one input signal.
 
-Python side: :func:`attach` checks where each controller goes, hands it a
-:class:`~synergrid.control.controllers.LocalMachine` of its own generator (never the
-System) to make its parameter rows and initial states, and returns the arrays the
-compiled stage reads.
+Python side: :func:`attach` checks where each controller goes, hands it a view of its
+own site built with the controller's own ``Local`` type (a
+:class:`~synergrid.control.controllers.LocalMachine` of its generator, never the System)
+to make its parameter rows and initial states, and returns the arrays the compiled stage
+reads.  The engine does not import :mod:`synergrid.control` (the layer above it): it
+reads what it needs from the controller objects it is given (``target``, ``Local``, a
+signal's ``measures``).
 """
 
 from __future__ import annotations
@@ -22,13 +25,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from synergrid.control import laws
+from synergrid.dynamics import control_laws as laws
 from synergrid.dynamics import exciters, machines, svc
 from synergrid.errors import SimulationError
 
 #: Input signals (column 0 of ``ControllerArrays.signal``): the controlled generator's
 #: speed or power; an SVC damping controller's tie-line power, bus voltage or speed.
 SIG_SPEED, SIG_POWER, SIG_TIE, SIG_VOLTAGE, SIG_OTHER_SPEED = range(5)
+#: Where a controller's output goes (its ``target``).
+TO_EXCITER, TO_FIELD, TO_SVC = "exciter", "field", "svc"
 #: Destinations (column 0 of ``ControllerArrays.route``).
 DEST_EXCITER, DEST_FIELD, DEST_SVC = range(3)
 #: Signal columns the gather reads (they mirror ``synergrid.dynamics.system``).
@@ -89,15 +94,13 @@ def split_params(params: dict | None, controllers) -> tuple[dict, dict[str, dict
     return rest, own
 
 
-def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
+def attach(system, controllers, overrides: dict[str, dict], stage: tuple) -> ControllerArrays:
     """Resolve every controller's site, signal and destination; make its rows and states.
 
-    The initial local measurements come from one stage evaluation at ``system.x0`` on the
-    pre-disturbance network, gathered exactly as the compiled stage gathers them.
+    The initial local measurements come from ``stage``, one stage evaluation at
+    ``system.x0`` on the pre-disturbance network (``system.initial_stage``), gathered
+    exactly as the compiled stage gathers them.
     """
-    from synergrid.control.controllers import TO_FIELD, TO_SVC, LocalSite
-    from synergrid.dynamics.system import initial_stage
-
     B = system.batch_size
     numbers = list(system.machine_numbers)
     nctl = len(controllers)
@@ -141,7 +144,7 @@ def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
     arrays = ControllerArrays(kind=kind, site=site, signal=signal, route=route, y=y,
                               line_row=line_row, p=np.zeros((B, nctl, laws.NP)),
                               z0=np.zeros((B, nctl * laws.NZ)))
-    x0, sig, W, net = initial_stage(system)
+    x0, sig, W, net = stage
     C = arrays.static(int(system.offsets[3]), int(system.offsets[5]))
     for k, c in enumerate(controllers):
         m0 = np.zeros((B, laws.NM))
@@ -149,7 +152,7 @@ def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
             gather(k, C, x0[b], sig[b], system.mac_p[b], system.svc_p[b], net, W[b][0],
                    W[b][5], np.ones(nctl), m0[b])
         local = _local(system, c, site[k], m0) if c.target != TO_SVC else \
-            LocalSite(name=f"SVC at bus {c.svc_bus}", m0=m0)
+            c.Local(name=f"SVC at bus {c.svc_bus}", m0=m0)
         arrays.p[:, k] = c.rows(local, overrides.get(c.key))
         arrays.z0[:, laws.NZ * k:laws.NZ * (k + 1)] = c.initial_states(arrays.p[:, k], m0)
     return arrays
@@ -157,7 +160,6 @@ def attach(system, controllers, overrides: dict[str, dict]) -> ControllerArrays:
 
 def _local(system, c, i: int, m0: np.ndarray):
     """Generator ``i``'s own constants, on its own base: all its controller may know."""
-    from synergrid.control.controllers import LocalMachine
     from synergrid.network.topology import Topology
 
     mp = system.mac_p[:, i]
@@ -165,7 +167,7 @@ def _local(system, c, i: int, m0: np.ndarray):
     limits = (-np.inf, np.inf) if e < 0 else \
         (system.exc_p[:, e, exciters.VRMIN], system.exc_p[:, e, exciters.VRMAX])
     bii = system.network(Topology()).Y[i, i].imag * mp[:, machines.MPOT]
-    return LocalMachine(name=f"machine {system.machine_numbers[i]}", m0=m0,
+    return c.Local(name=f"machine {system.machine_numbers[i]}", m0=m0,
                         H=mp[:, machines.H], D=mp[:, machines.D], Tdop=mp[:, machines.TDOP],
                         xd=mp[:, machines.XD], xdp=mp[:, machines.XDP],
                         w0=float(mp[0, machines.WB]), Efd0=system.vex0[:, i], Bii=bii,
@@ -186,7 +188,6 @@ def _station_svc(system, c) -> int:
 
 def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     """(SVC index, signal row, tie-line admittances, line row) of an SVC damping controller."""
-    from synergrid.control.controllers import BusVoltage, Speed, TieLinePower
     from synergrid.network.ybus import BusIndex, branch_admittances
 
     case = system.case
@@ -198,7 +199,7 @@ def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     row = -1
     s = c.signal
     index = BusIndex.of(case)
-    if isinstance(s, TieLinePower):
+    if s.measures == "tie_line_power":
         f, t = case.line.from_bus, case.line.to_bus
         fwd = np.flatnonzero((f == s.from_bus) & (t == s.to_bus))
         rev = np.flatnonzero((f == s.to_bus) & (t == s.from_bus))
@@ -211,11 +212,11 @@ def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
         br = branch_admittances(case)
         y[:] = (br.yff[row], br.yft[row]) if forward else (br.ytt[row], br.ytf[row])
         sig[:3] = (SIG_TIE, index.position(s.from_bus), index.position(s.to_bus))
-    elif isinstance(s, BusVoltage):
+    elif s.measures == "bus_voltage":
         if s.bus not in index:
             raise SimulationError(f"there is no bus {s.bus}", device=c.describe())
         sig[:2] = (SIG_VOLTAGE, index.position(s.bus))
-    elif isinstance(s, Speed):
+    elif s.measures == "speed":
         numbers = list(system.machine_numbers)
         if int(s.machine) not in numbers:
             raise SimulationError(f"there is no machine {s.machine}", device=c.describe())

@@ -338,7 +338,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params,
         ctl=ctlhost.empty(B))
     if controllers:
-        ctl = ctlhost.attach(system, controllers, ctl_params)
+        ctl = ctlhost.attach(system, controllers, ctl_params, initial_stage(system))
         nz = ctl.z0.shape[1]
         system.x0 = np.concatenate([system.x0, ctl.z0], axis=1)
         system.lo = np.concatenate([system.lo, np.full((B, nz), -np.inf)], axis=1)
