@@ -1,9 +1,9 @@
 """The synergetic law against its own mathematics, on the one-axis design model.
 
-References that no one here wrote: math.md 9.5 (the seed SMIB's delta0, u_f0 and phi(0),
-derived by the math.md author's own scripts), the closed-form solutions of K phi' + phi = 0
+References that no one here wrote: docs/theory.md §9.5 (the seed SMIB's delta0, u_f0 and phi(0),
+derived by the design notes' own checks, docs/theory.md §S), the closed-form solutions of K phi' + phi = 0
 (phi0 e^{-t/K}) and of phi' = -eta sgn(phi) (phi0 - eta t), and the Lyapunov identity
-V' = -phi^2/K of math.md 2.4.
+V' = -phi^2/K of docs/theory.md §2.4.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from synergrid.control import laws as L
 from synergrid.control.design_model import DesignModel, DesignNetwork
 from synergrid.errors import SimulationError
 
-ALPHA, K = 10.3131, 0.228          # the chapter-3 SMIB gains (math.md 9.2)
+ALPHA, K = 10.3131, 0.228          # the chapter-3 SMIB gains (docs/theory.md §9.2)
 
 
 def smib_controller(**kw) -> SynergeticExciterController:
@@ -25,7 +25,7 @@ def smib_controller(**kw) -> SynergeticExciterController:
 
 
 def perturbed(model: DesignModel) -> np.ndarray:
-    """math.md 9.5: (delta0 + 0.3, omega = 1.004, E'_q0 - 0.05)."""
+    """docs/theory.md §9.5: (delta0 + 0.3, omega = 1.004, E'_q0 - 0.05)."""
     return model.initial_state({1: 0.3}, {1: 1.004}, {1: -0.05})
 
 
@@ -51,7 +51,7 @@ def test_seed_smib_reference_numbers():
 
 @pytest.mark.parametrize("kc", [1.0, 2.5])
 def test_field_setpoint_is_efd0_over_kc(kc):
-    """u_f0 = E_fd0/k_c (math.md 2.3): mode A needs no bias on the design model."""
+    """u_f0 = E_fd0/k_c (docs/theory.md §2.3): mode A needs no bias on the design model."""
     net = DesignNetwork.smib()
     model = DesignModel(net, [smib_controller(kc=kc)])
     assert model.p[0, L.UF0] * kc == pytest.approx(net.Efd0[0], rel=1e-13)
@@ -67,14 +67,14 @@ def test_smib_oracle_phi_is_exponential(variant):
 
 
 def test_variant_b_needs_no_coupling_estimate_on_the_smib():
-    """d^B = 0 for a SMIB on a fixed network (math.md 1.4): exact with d^ = 0."""
+    """d^B = 0 for a SMIB on a fixed network (docs/theory.md §1.4): exact with d^ = 0."""
     model = DesignModel(DesignNetwork.smib(), [smib_controller(variant="B")])
     run = model.simulate(perturbed(model), 2.0, 1e-3)
     assert exponential_error(run, [K])[0] < 1e-8
 
 
 def test_variant_a_without_its_coupling_term_is_not_exponential():
-    """math.md 9.5: variant A with d := 0 converges but phi deviates by up to about 4.7."""
+    """docs/theory.md §9.5: variant A with d := 0 converges but phi deviates by up to about 4.7."""
     model = DesignModel(DesignNetwork.smib(), [smib_controller(variant="A")])
     run = model.simulate(perturbed(model), 2.0, 1e-3)
     dev = np.abs(run.phi[:, 0] - run.phi[0, 0] * np.exp(-run.t / K)).max()
@@ -111,7 +111,7 @@ def test_design_network_of_a_case_is_its_power_flow():
 
 def test_smib_svc_form_follows_the_svc_susceptance():
     """Chapter 4: x'_ds depends on B_svc; with d = (X1 X2/x'_ds) P_e dB/dt supplied, phi is
-    exponential only if the law's Q~_e uses the measured B_svc (math.md 3.1-3.2)."""
+    exponential only if the law's Q~_e uses the measured B_svc (docs/theory.md §3.1-3.2)."""
     def svc(t):
         return 0.3 * np.sin(6 * t) * (1 - np.exp(-t)), \
             0.3 * (6 * np.cos(6 * t) * (1 - np.exp(-t)) + np.sin(6 * t) * np.exp(-t))
@@ -143,7 +143,7 @@ def matched_run(sigma: int, adaptation: str):
 
 @pytest.mark.parametrize("sigma", [-1, 1])
 def test_adaptation_lyapunov_function_never_increases(sigma):
-    """Matched d = c1 x3 + c2 x3^2 (math.md 2.4): V' = -phi^2/K, so V is non-increasing and
+    """Matched d = c1 x3 + c2 x3^2 (docs/theory.md §2.4): V' = -phi^2/K, so V is non-increasing and
     V(t) - V(0) = -integral phi^2/K."""
     run, V = matched_run(sigma, "lyapunov")
     assert np.max(np.diff(V)) <= 1e-9 * V[0]

@@ -38,7 +38,7 @@ def design_plant():
 
 
 def test_engine_reproduces_the_design_model():
-    """On a plant that IS the design model (math.md 1.1-1.2), the hosted laws (machine-base
+    """On a plant that IS the design model (docs/theory.md §1.1-1.2), the hosted laws (machine-base
     conversion, measurement gather, field routing, adaptation states) give the design
     model's trajectories: four machines on 900 MVA bases, a lossy network.  (The design
     model has no field limits, so neither have these controllers.)"""
@@ -142,7 +142,7 @@ def every_controller(case) -> list:
                                                    variant="B", gamma1=1.0))
     signals = (lambda: BusVoltage(int(case.bus.number[0])), lambda: Speed(numbers[0]),
                lambda: TieLinePower(int(case.line.from_bus[0]), int(case.line.to_bus[0])))
-    for k, bus in enumerate(system.svc_bus_numbers):        # the two-area gains, math.md 9.2
+    for k, bus in enumerate(system.svc_bus_numbers):        # the two-area gains, docs/theory.md §9.2
         out.append(SVCDampingController(svc_bus=int(bus), KS=3.5949, Tws=10.0, T1=0.7655,
                                         T2=7.655, signal=signals[k % 3]()))
     return out

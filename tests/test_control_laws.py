@@ -103,7 +103,7 @@ def test_reaching_laws():
 
 
 def test_pseudo_reactive_power_of_the_smib():
-    """math.md 3.1: Q~_e = E'_q V_s cos(delta)/x'_ds on the SMIB (C3)."""
+    """docs/theory.md §3.1: Q~_e = E'_q V_s cos(delta)/x'_ds on the SMIB (C3)."""
     net = DesignNetwork.smib()
     delta = np.array([1.1, 0.0])
     Eq = np.array([1.05, 1.0])
@@ -152,7 +152,7 @@ def test_output_limits():
 
 
 def test_pss_from_case_and_its_high_frequency_gain():
-    """math.md 5.1: a step of the input moves the output at once by K (T1/T2)(T3/T4) step."""
+    """docs/theory.md §5.1: a step of the input moves the output at once by K (T1/T2)(T3/T4) step."""
     pss = LeadLagPSS.from_case(cases.load("kundur"), 2)
     assert (pss.K, pss.Tw, pss.T1, pss.T2, pss.vmax, pss.vmin) == \
         (47.16, 20.0, 0.7109, 0.155, 0.2, -0.05)

@@ -1,4 +1,4 @@
-"""The controller comparisons of the dissertation (math.md 9.3) and ``make demo``.
+"""The controller comparisons of the dissertation (docs/theory.md §9.3) and ``make demo``.
 
 References: the results the dissertation reports (SMIB, eq. 3.70: synergetic 0.116 <
 PSS 0.1865 < exciter only 2.276, all finite; two-area: the synergetic controllers and
@@ -139,7 +139,7 @@ def test_synergetic_runs_drive_generators_2_and_3_without_the_case_pss(kundur):
 
 @pytest.mark.parametrize("sigma, adaptation", [(-1, "literal"), (1, "lyapunov")])
 def test_lyapunov_readings_lose_synchronism_with_the_chapter3_gains(sigma, adaptation):
-    """math.md 2.4's pairings of d^ and its law (M3): the estimates wind up and the
+    """docs/theory.md §2.4's pairings of d^ and its law (M3): the estimates wind up and the
     two-area system loses synchronism within 4 s (the default literal reading keeps it,
     test above)."""
     case = cases.load("kundur")

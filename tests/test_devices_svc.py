@@ -1,4 +1,4 @@
-"""SVCs: the dissertation's firing-angle TCR (math.md §3.3) and PST's svc_con model.
+"""SVCs: the dissertation's firing-angle TCR (docs/theory.md §3.3) and PST's svc_con model.
 
 Checked against closed forms: B(alpha) of eq. (4.4) and its derivative; a reference step
 against the linearised loop (PI, firing delay and the network's dV/dB written out here);
@@ -50,7 +50,7 @@ def svc_case(model: str = "tcr", ki: float = 0.3, kp: float = 20.0, v_ref: float
 
 
 def test_susceptance_of_the_firing_angle_endpoints_and_slope():
-    """math.md (4.4): B(pi) = 1/X_C, B(pi/2) = 1/X_C - 1/X_L, dB/dalpha = 4 sin^2(alpha)/(pi X_L)."""
+    """docs/theory.md eq (4.4): B(pi) = 1/X_C, B(pi/2) = 1/X_C - 1/X_L, dB/dalpha = 4 sin^2(alpha)/(pi X_L)."""
     xc, xl = 1.0, 0.55
     assert svc.tcr_susceptance(math.pi, xc, xl) == pytest.approx(1.0, abs=1e-15)
     assert svc.tcr_susceptance(math.pi / 2, xc, xl) == pytest.approx(1 - 1 / 0.55, abs=1e-15)

@@ -125,7 +125,7 @@ def test_exact_saliency_equals_a_direct_network_solve(models):
     np.testing.assert_allclose(sig[:, PE], S.real, atol=1e-10)
     np.testing.assert_allclose(sig[:, QE], S.imag, atol=1e-10)
     if models:
-        # One-axis torque, math.md M6: T_e = E'_q I_q + (x_q - x'_d) I_d I_q.
+        # One-axis torque, docs/theory.md §10 M6: T_e = E'_q I_q + (x_q - x'_d) I_d I_q.
         mp = system.mac_p[0]
         for i in (0, 2):
             te = sig[i, PE] * mp[i, machines.MPOT] + mp[i, machines.RA] * (sig[i, ID] ** 2 + sig[i, IQ] ** 2)

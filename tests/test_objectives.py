@@ -1,4 +1,4 @@
-"""Objective functions of math.md section 7 against closed-form integrals and simple physics."""
+"""Objective functions of docs/theory.md §7 against closed-form integrals and simple physics."""
 
 from __future__ import annotations
 
@@ -110,7 +110,7 @@ def test_itae_matches_closed_form_eq_5_4():
 
 
 def test_windowed_itae_uses_absolute_time():
-    """math.md R1: a window [t0, t1] weights by the absolute time t, ends off the grid."""
+    """docs/theory.md §10 R1: a window [t0, t1] weights by the absolute time t, ends off the grid."""
     t = np.linspace(0, 2, 201)
     omega = np.full((t.size, 1, 1), 1.01)          # constant error 0.01
     r = synthetic(t, np.zeros_like(omega), omega, np.ones_like(omega))

@@ -1,4 +1,4 @@
-"""The appendix-E PSO (math.md section 6) on analytic functions, and its exact rules."""
+"""The appendix-E PSO (docs/theory.md §6) on analytic functions, and its exact rules."""
 
 from __future__ import annotations
 
@@ -76,7 +76,7 @@ def appendix_e_psomax(fitness, bounds, tmax, c1, c2, n, M, rng):
 
 
 def test_constriction_factor():
-    assert constriction(2.05, 2.05) == pytest.approx(0.729844, abs=1e-6)   # math.md 6
+    assert constriction(2.05, 2.05) == pytest.approx(0.729844, abs=1e-6)   # docs/theory.md §6
     with pytest.raises(TuningError, match="c1 \\+ c2 > 4"):
         constriction(2.0, 2.0)
 
@@ -197,7 +197,7 @@ def test_same_seed_same_run_different_seed_different_run():
 
 
 def test_negative_and_reciprocal_fitness_give_identical_swarms():
-    """math.md C8: psomax compares fitness only through '>', so -J and 1/J (J > 0) move the
+    """docs/theory.md §S C8: psomax compares fitness only through '>', so -J and 1/J (J > 0) move the
     swarm identically for the same random stream."""
     def J(X):
         return 1.0 + rosenbrock(X)

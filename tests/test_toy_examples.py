@@ -1,4 +1,4 @@
-"""The chapter-3 toy examples against math.md §4 (C7/C7b numbers, closed-form reaching times)."""
+"""The chapter-3 toy examples against docs/theory.md §4 (C7/C7b numbers, closed-form reaching times)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from synergrid.studies import toy
 
 @pytest.mark.parametrize("eta", [2.0, 5.0])
 def test_sliding_mode_chatters(eta):
-    """math.md 4.3: >= 100 sign changes of phi per second and TV(u) > 100 over [5, 6] s."""
+    """docs/theory.md §4.3: >= 100 sign changes of phi per second and TV(u) > 100 over [5, 6] s."""
     stats = toy.chattering(toy.example3(eta=eta))
     assert stats.per_second >= 100
     assert stats.total_variation > 100
@@ -25,7 +25,7 @@ def test_synergetic_does_not_chatter(K):
 
 
 def test_sliding_mode_without_reaching_term_stays_off_the_manifold():
-    """eta = 0: u = u_eq keeps phi at phi(0) = 9 (math.md 4.3 table)."""
+    """eta = 0: u = u_eq keeps phi at phi(0) = 9 (docs/theory.md §4.3 table)."""
     run = toy.example3(eta=0.0)
     assert run.phi[0] == pytest.approx(9.0)
     assert np.allclose(run.phi, 9.0, atol=1e-2)
@@ -53,7 +53,7 @@ def test_synergetic_phi_decays_as_exp(K):
 
 
 def test_example2_effect_of_K():
-    """math.md 4.2/C7b: lambda = 5: larger K settles slower with a smaller peak of |x2|;
+    """docs/theory.md §4.2/C7b: lambda = 5: larger K settles slower with a smaller peak of |x2|;
     K = 0.05: 1.40 s, K = 1: 4.60 s, peaks 8.67 and 3.06."""
     results = [toy.settling(toy.example2(5.0, K, t_end=8.0)) for K in (0.05, 0.1, 0.5, 1.0)]
     times, peaks = np.array(results).T

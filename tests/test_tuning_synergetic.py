@@ -2,10 +2,10 @@
 
 Chapter 3 of the dissertation tunes the SMIB synergetic controller with PSO and reports
 J (eq. 3.70) of 0.116 for it against 0.1865 for the PSS.  Here both are tuned with the
-same swarm budget on the same scenario (math.md 9.1 fault, 5 s horizon), with the plant
+same swarm budget on the same scenario (docs/theory.md §9.1 fault, 5 s horizon), with the plant
 on the one-axis flux-decay model (M6), the SMIB law in variant B (M1) and output mode B
 (M5).  Neither tuning run is told anything of good gains: each starts from a random swarm
-over the whole math.md section 6 box.  (Measured: chapter-3 gains 0.414, tuned synergetic
+over the whole docs/theory.md §6 box.  (Measured: chapter-3 gains 0.414, tuned synergetic
 0.337; the case's PSS 0.533, tuned PSS 0.342.  About 0.25 of every J is the
 terminal-voltage dip while the fault is on (0.2-0.27 s), which no excitation controller
 removes, so the two tuned controllers end close together.)

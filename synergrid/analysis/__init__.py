@@ -1,7 +1,7 @@
 """Performance indices and metrics computed from simulation Results.
 
 :mod:`synergrid.analysis.objectives` holds the dissertation's objective functions J
-(math.md section 7), each scoring every batch element of a Result at once.
+(docs/theory.md §7), each scoring every batch element of a Result at once.
 """
 
 from synergrid.analysis.objectives import (ISE_WEIGHTS, ITAE_WEIGHTS, PENALTY, SVC_WEIGHT, T_FINAL,

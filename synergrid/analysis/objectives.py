@@ -2,7 +2,7 @@
 
 Every function here takes a :class:`~synergrid.simulate.Result` of B parameter sets and
 returns an array of shape (B,) (or (B, n_machines) with ``per_machine=True``), so that a
-whole PSO swarm simulated as one batch is scored in one call (math.md section 7):
+whole PSO swarm simulated as one batch is scored in one call (docs/theory.md §7):
 
 * :func:`ise` — eq. 3.70 (SMIB) and 3.76 (sum over generators):
   J = sum_i integral_0^t_f [k1 dDelta_i^2 + k2 dOmega_i^2 + k3 dV_Ti^2] dt;
@@ -25,14 +25,14 @@ import numpy as np
 
 from synergrid.errors import SynergridError
 
-#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, math.md 7].
+#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, docs/theory.md §7].
 ISE_WEIGHTS = (1.0, 100.0, 10.0)
 #: k4 of eq. 4.26 (SVC-bus voltage deviation, pu); not given in the dissertation [A]: the
 #: weight of the terminal voltage.
 SVC_WEIGHT = 10.0
 #: kappa1 (P_e), kappa2 (speed), kappa3 (terminal voltage) of eq. 5.4, also the default of 5.34.
 ITAE_WEIGHTS = (200.0, 500.0, 10.0)
-#: Integration horizon t_f (s) [A, math.md 7].
+#: Integration horizon t_f (s) [A, docs/theory.md §7].
 T_FINAL = 10.0
 #: Score of a run that lost synchronism or diverged at t = 0; one that fails at t_f scores
 #: exactly this, earlier failures up to twice as much.
@@ -83,7 +83,7 @@ def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.
 
     J = sum_i integral_{t_start}^{t_final} t [kp |dP_ei| + kw |dOmega_i| + kv |dV_Ti|] dt
     with the absolute time t as weight, so a window [t_start, t_final] gives the windowed
-    ITAE of math.md R1.  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
+    ITAE of docs/theory.md §10 R1.  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
     when ``case`` is given (its ``mac_con`` bases and ``basmva``), else on the system
     base of the Result.  Other arguments as in :func:`ise`.
     """
@@ -152,7 +152,7 @@ def angle_deviation(result, reference: int | str | None = "auto") -> np.ndarray:
 
     ``reference``: a machine number (angles relative to that machine), None (each
     machine's own angle), or ``"auto"``: own angles when the run holds an infinite bus
-    (:func:`infinite_buses`), else relative to machine 1 (math.md 7 [A]),
+    (:func:`infinite_buses`), else relative to machine 1 (docs/theory.md §7 [A]),
     so that a common drift of the system frequency does not count as a swing.
     """
     if reference == "auto":

@@ -4,7 +4,7 @@ Tunes controller parameters with the dissertation's PSO (:func:`synergrid.tuning
 every swarm one batched simulation of the scenario, scored by eq. 3.70/3.76 (``ise``) or
 5.34 (``itae``).  ``--controllers`` names devices (``pss2``, ``syn3``, ...); their
 parameters and ranges come from ``--bounds`` (a TOML/JSON file, see docs/tuning.md) or
-from math.md's default ranges.  Synergetic and sliding-mode controllers (``synN``,
+from the default ranges of docs/theory.md §6.  Synergetic and sliding-mode controllers (``synN``,
 ``smcN``) are attached to generator N, with starting gains from ``--start``.  Without
 ``--controllers`` the bounds file names the parameters directly (``pss_con.K[1]``,
 ``exc1.KA``...).
@@ -42,7 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="devices to tune, e.g. pss2 pss3 (or pss2,pss3)")
     p.add_argument("--bounds", metavar="FILE",
                    help="TOML/JSON file with [bounds] name = [min, max] (optional [ties], "
-                        "[fixed]); default: math.md ranges for --controllers")
+                        "[fixed]); default: docs/theory.md §6 ranges for --controllers")
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario TOML file (docs/scenarios.md); default: the file's sw_con")
     p.add_argument("--t-end", type=float, metavar="T", help="cut the scenario at T s")
@@ -50,12 +50,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=("pst", "rk4", "heun"), default="pst", help="integrator")
     p.add_argument("--model", choices=("classical", "one_axis", "two_axis", "subtransient"),
                    help="model of every machine that is not classical in the case (default: "
-                        "the case file's; the synergetic design assumes one_axis, math.md M6)")
+                        "the case file's; the synergetic design assumes one_axis, docs/theory.md §10 M6)")
     p.add_argument("--start", metavar="FILE",
                    help="gains file (as written by tune) with starting values of synN/smcN "
                         "controllers: the untuned reference and the values not tuned")
     p.add_argument("--variant", choices=("A", "B"), default="A",
-                   help="synergetic law variant: A multimachine (default), B SMIB (math.md M1)")
+                   help="synergetic law variant: A multimachine (default), B SMIB (docs/theory.md §10 M1)")
     p.add_argument("--output", choices=("A", "B"), default="B",
                    help="synergetic output mode: B at the AVR junction (default), A E_fd (M5)")
     p.add_argument("--without-pss", action="store_true",

@@ -1,4 +1,4 @@
-"""Decentralized excitation and SVC controllers (math.md §1-§5; docs/control.md).
+"""Decentralized excitation and SVC controllers (docs/theory.md §1-§5; docs/control.md).
 
 Configurations (:mod:`synergrid.control.controllers`) say which controller sits on
 which generator (or SVC) with which gains; the laws (:mod:`synergrid.control.laws`) are

@@ -42,7 +42,7 @@ class LocalMachine(LocalSite):
 
     Arrays have shape (B,) (a machine constant may be tuned over the batch).  ``Bii`` is
     the driving-point susceptance of the machine's own internal node in the
-    pre-disturbance reduced network (machine base; variant B needs it, math.md 1.4);
+    pre-disturbance reduced network (machine base; variant B needs it, docs/theory.md §1.4);
     ``efd_limits`` are the exciter's output limits (the default limits of output mode A).
     """
 
@@ -59,7 +59,7 @@ class LocalMachine(LocalSite):
 
 @dataclass(frozen=True)
 class SMIBSVC:
-    """The chapter-4 SMIB+SVC network seen from the generator (math.md 3.1).
+    """The chapter-4 SMIB+SVC network seen from the generator (docs/theory.md §3.1).
 
     ``X1 = x'_d + x_T`` (generator internal node to the SVC bus) and ``X2`` (SVC bus to
     the infinite bus), per unit on the machine base, so that x'_ds = X1 + X2 - X1 X2 B_svc
@@ -145,7 +145,7 @@ _CHOICES = {"variant": {"A": L.VARIANT_A, "B": L.VARIANT_B},
 class SynergeticExciterController(Controller):
     """The decentralized adaptive synergetic excitation controller of one generator.
 
-    math.md §1-§2: macro-variable phi = (d/dt + alpha)^2 x1 (3.47), K phi' + phi = 0,
+    docs/theory.md §1-§2: macro-variable phi = (d/dt + alpha)^2 x1 (3.47), K phi' + phi = 0,
     adaptive coupling estimate d^ = c1^ x3 + c2^ x3^2 with gains ``gamma1``, ``gamma2``
     (0 = no adaptation, the chapter-3 SMIB), inversion to u_f with the I_q guard.
 
@@ -154,7 +154,7 @@ class SynergeticExciterController(Controller):
     AVR summing junction, the default for case studies); ``sigma`` the sign with which
     the coupling d enters dx3/dt (3.45), so that v_f cancels it with -sigma T'do d^;
     ``adaptation`` "literal" (the seed's c_k^' = Gamma_k phi x3^k) or "lyapunov" (the law
-    of math.md 2.4 for this sigma; the same as "literal" at sigma = -1).  The defaults,
+    of docs/theory.md §2.4 for this sigma; the same as "literal" at sigma = -1).  The defaults,
     sigma = +1 with the literal law, are the reading under which the seed's gains keep
     the two-area system stable (docs/control.md, M3); they are not covered by the
     Lyapunov argument of 2.4.  ``angle`` "delta" (x1 = delta - delta0) or
@@ -230,7 +230,7 @@ class SynergeticExciterController(Controller):
         p[:, L.XD] = local.xd
         p[:, L.XDP] = local.xdp
         p[:, L.W0] = local.w0
-        # x1 = x3 = 0 at the pre-disturbance point: P_m0 := P_e0 (math.md 1.5, "P_e0 = P_m0").
+        # x1 = x3 = 0 at the pre-disturbance point: P_m0 := P_e0 (docs/theory.md §1.5, "P_e0 = P_m0").
         p[:, L.PM0] = local.m0[:, L.M_PE]
         p[:, L.DELTA0] = local.m0[:, L.M_DELTA]
         if self.variant == "B":
@@ -247,7 +247,7 @@ class SynergeticExciterController(Controller):
                                       "Bii= or svc=", device=self.describe())
 
     def _check(self, p: np.ndarray) -> None:
-        self._require(p[:, L.ALPHA] > 0, "alpha must be > 0 (phi = 0 is then stable, math.md 2.1)")
+        self._require(p[:, L.ALPHA] > 0, "alpha must be > 0 (phi = 0 is then stable, docs/theory.md §2.1)")
         self._require(p[:, L.KC] != 0, "k_c must be non-zero")
         self._require((p[:, L.GAMMA1] >= 0) & (p[:, L.GAMMA2] >= 0),
                       "the adaptation gains gamma1, gamma2 must be >= 0")
@@ -258,7 +258,7 @@ class SynergeticExciterController(Controller):
         self._check_reach(p)
 
     def _check_reach(self, p: np.ndarray) -> None:
-        self._require(p[:, L.K] > 0, "K must be > 0 (K phi' + phi = 0, math.md 2.2)")
+        self._require(p[:, L.K] > 0, "K must be > 0 (K phi' + phi = 0, docs/theory.md §2.2)")
 
     def _complete(self, p: np.ndarray, local: LocalMachine) -> None:
         m0 = np.asarray(local.m0, dtype=float)
@@ -271,7 +271,7 @@ class SynergeticExciterController(Controller):
 
 @dataclass(frozen=True, kw_only=True)
 class SlidingModeExciterController(SynergeticExciterController):
-    """The same manifold phi = 0 reached by phi' = -eta sgn(phi) (math.md 4.3, eq 3.24).
+    """The same manifold phi = 0 reached by phi' = -eta sgn(phi) (docs/theory.md §4.3, eq 3.24).
 
     ``boundary`` > 0 replaces sgn(phi) by sat(phi/boundary) (a boundary layer against
     chattering).  ``K`` is not used.
@@ -321,7 +321,7 @@ class _LeadLag(Controller):
 
 @dataclass(frozen=True, kw_only=True)
 class LeadLagPSS(_LeadLag):
-    """The conventional PSS (math.md 5.1) as a controller of one generator.
+    """The conventional PSS (docs/theory.md §5.1) as a controller of one generator.
 
     V_s = clip(K (sT_w/(1+sT_w)) ((1+sT1)/(1+sT2)) ((1+sT3)/(1+sT4)) u, vmin, vmax) with
     ``input`` "speed" (u = omega) or "power" (u = P_e, machine base), into the exciter's
@@ -408,7 +408,7 @@ class Speed:
 
 @dataclass(frozen=True, kw_only=True)
 class SVCDampingController(_LeadLag):
-    """The SVC supplementary damping controller (math.md 3.4, Fig 4.2).
+    """The SVC supplementary damping controller (docs/theory.md §3.4, Fig 4.2).
 
     U_out = clip(K_S (sT_ws/(1+sT_ws)) ((1+sT1)/(1+sT2))^2 u_in, vmin, vmax), the two
     stages sharing T1, T2; ``signal`` is a :class:`TieLinePower` (the two-area choice),

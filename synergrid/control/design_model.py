@@ -1,4 +1,4 @@
-"""The one-axis design model the synergetic law was derived on (math.md §1.1-§1.3, §9.5).
+"""The one-axis design model the synergetic law was derived on (docs/theory.md §1.1-§1.3, §9.5).
 
 n machines, each a transient emf E'_q behind x'_d with x_q = x'_d and r_a = 0 (the
 flux-decay model 3.32-3.34), on a network reduced to their internal nodes
@@ -8,7 +8,7 @@ bias is zero here, the test of u_f0 = E_fd0/k_c); the others keep E_fd0.
 
 It exists to test the law against its own mathematics:
 
-- **oracle coupling**: the exact lumped term d_i of math.md 1.3 (variant A) or 1.4
+- **oracle coupling**: the exact lumped term d_i of docs/theory.md §1.3 (variant A) or 1.4
   (variant B), including a time-varying network (the SMIB+SVC term of 3.2), is handed to
   the law as its estimate; then phi_i(t) = phi_i(0) e^{-t/K_i} exactly (C5).  On a lossy
   network d_i contains G_ii dE'_qi/dt, which depends on u_fi itself; the stage solves
@@ -79,7 +79,7 @@ class DesignNetwork:
 
     @staticmethod
     def frame(delta: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        """T_ij = j e^{-j delta_i} Y_ij e^{j delta_j} = b_ij + j a_ij (math.md 1.2)."""
+        """T_ij = j e^{-j delta_i} Y_ij e^{j delta_j} = b_ij + j a_ij (docs/theory.md §1.2)."""
         return 1j * np.exp(-1j * delta)[:, None] * Y * np.exp(1j * delta)[None, :]
 
     def currents(self, delta: np.ndarray, Eq: np.ndarray,
@@ -119,11 +119,11 @@ class DesignNetwork:
              xd: float = 1.81, Tdop: float = 8.0, H: float = 3.5, D: float = 1.0,
              P: float = 0.9, Vt: float = 1.0, Vs: float = 1.0, f: float = 60.0,
              svc: Profile | None = None) -> "DesignNetwork":
-        """The seed SMIB (appendix A, math.md 9.4/9.5): machine 1 on an infinite bus (node 2).
+        """The seed SMIB (appendix A, docs/theory.md §9.4/9.5): machine 1 on an infinite bus (node 2).
 
         Terminal voltage ``Vt`` and power ``P`` fix the operating point.  ``svc``: an SVC
         at the line-side bus, t -> (B_svc, dB_svc/dt), with B_svc(0) = 0 (chapter 4: the
-        reduced network then follows x'_ds = X1 + X2 - X1 X2 B_svc, math.md 3.1).
+        reduced network then follows x'_ds = X1 + X2 - X1 X2 B_svc, docs/theory.md §3.1).
         """
         X2 = 1.0 / sum(1.0 / x for x in xL)
         X1 = xdp + xT
@@ -294,7 +294,7 @@ class DesignModel:
     def _oracle_estimate(self, delta: np.ndarray, Eq: np.ndarray, Id: np.ndarray, x2: np.ndarray,
                          Tm: np.ndarray, Y: np.ndarray, dY: np.ndarray, uf0: np.ndarray,
                          slope: np.ndarray) -> np.ndarray:
-        """d^_k = sigma_k d_k with the exact coupling d (math.md 1.3/1.4), solved with u_f.
+        """d^_k = sigma_k d_k with the exact coupling d (docs/theory.md §1.3/1.4), solved with u_f.
 
         d_i = E'_qi sum_j (a_ij dE'_qj/dt + omega0 b_ij E'_qj x2j + (da_ij/dt)_net E'_qj),
         plus omega0 B_ii E'_qi^2 x2i for variant B; dE'_qj/dt is affine in u_fj, which is

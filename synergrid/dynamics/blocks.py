@@ -12,7 +12,7 @@ State conventions (docs/models.md, "Blocks"):
 - lead-lag ``(1 + s T1)/(1 + s T2)``: ``y = (T1/T2) u + x``,
   ``dx/dt = ((1 - T1/T2) u - x)/T2``; with ``T2`` below :data:`T_MIN` the block is a
   unit gain (``y = u``), as PST does;
-- washout ``s Tw/(1 + s Tw)``: ``y = u - x``, ``dx/dt = (u - x)/Tw`` (math.md §5.1);
+- washout ``s Tw/(1 + s Tw)``: ``y = u - x``, ``dx/dt = (u - x)/Tw`` (docs/theory.md §5.1);
 - lag ``K/(1 + s T)``: ``y = x``, ``dx/dt = (K u - x)/T``;
 - non-windup limited state: the state itself is held in ``[lo, hi]`` and its rate is
   zeroed while it sits beyond a limit and pushes outwards (IEEE 421.5 non-windup limit);
@@ -59,7 +59,7 @@ def leadlag(x: float, u: float, T1: float, T2: float) -> tuple[float, float]:
 
 @njit(cache=True)
 def washout(x: float, u: float, Tw: float) -> tuple[float, float]:
-    """Washout ``s Tw/(1 + s Tw)``: (output, state rate) (math.md §5.1)."""
+    """Washout ``s Tw/(1 + s Tw)``: (output, state rate) (docs/theory.md §5.1)."""
     y = u - x
     return y, y / Tw
 

@@ -12,8 +12,8 @@ Every law has the same shape, ``law(p, m, z, dz) -> (output, phi)``:
   the lead-lag controllers).
 
 Nothing else reaches a law: decentralisation is a property of these signatures, not a
-convention.  Equation numbers refer to ``design/math.md``; the decisions on its open
-points (M1-M11) are explained in ``docs/control.md``.
+convention.  Equation numbers are the dissertation's, restated in ``docs/theory.md``; its §10
+states the decisions on the open points (M1-M11) and ``docs/control.md`` their switches.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ OUTPUT_A, OUTPUT_B = 0.0, 1.0
 #: x1 from the rotor angle (delta - delta0) or from the integral of omega0 (omega - 1).
 ANGLE_DELTA, ANGLE_INTEGRAL = 0.0, 1.0
 #: Adaptation law: the seed's printed c_k^' = Gamma_k phi x3^k whatever sigma is, or the
-#: law that makes V' = -phi^2/K for the sigma in use (math.md 2.4; the two agree at sigma = -1).
+#: law that makes V' = -phi^2/K for the sigma in use (docs/theory.md §2.4; the two agree at sigma = -1).
 ADAPT_LITERAL, ADAPT_LYAPUNOV = 0.0, 1.0
 
 # States of the synergetic controller.
@@ -68,7 +68,7 @@ LL_TYPE, LL_K, LL_TW, LL_T1, LL_T2, LL_T3, LL_T4, LL_VMAX, LL_VMIN = range(9)
 @njit(cache=True)
 def macro_variable(alpha: float, D: float, H: float, w0: float, x1: float, x2: float,
                    x3: float) -> float:
-    """phi = (d/dt + alpha)^2 x1 along (3.40)-(3.41), math.md (3.47)/(5.12)."""
+    """phi = (d/dt + alpha)^2 x1 along (3.40)-(3.41), docs/theory.md eq (3.47)/(5.12)."""
     return alpha * alpha * x1 + w0 * (2.0 * alpha - D / (2.0 * H)) * x2 - w0 / (2.0 * H) * x3
 
 
@@ -89,7 +89,7 @@ def reaching(phi: float, K: float, eta: float, eps: float, mode: float) -> float
 
 @njit(cache=True)
 def pseudo_reactive_power(qe: float, eqp: float, bii: float) -> float:
-    """Q~_e = -Q_e - B_ii E'_q^2, math.md 1.4 (variant B)."""
+    """Q~_e = -Q_e - B_ii E'_q^2, docs/theory.md §1.4 (variant B)."""
     return -qe - bii * eqp * eqp
 
 
@@ -169,7 +169,7 @@ def synergetic_output(p: np.ndarray, uf: float) -> float:
 
 @njit(cache=True)
 def leadlag(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple[float, float]:
-    """Gain, washout and two lead-lag stages on the configured input (math.md 5.1, 3.4)."""
+    """Gain, washout and two lead-lag stages on the configured input (docs/theory.md §5.1, §3.4)."""
     return _pss.evaluate(p, z, dz, 0, m[M_SIGNAL]), 0.0
 
 

@@ -15,7 +15,7 @@ q-axis currents of the salient machines exactly.
 model         source             x_net        x_qs          states used
 ============  =================  ===========  ============  ==========================
 classical     (0, E'_q)          x'_d         x'_d          delta, omega
-one_axis      (0, E'_q)          x'_d         x_q           + E'_q  (math.md §1.1, M6)
+one_axis      (0, E'_q)          x'_d         x_q           + E'_q  (docs/theory.md §1.1, M6)
 two_axis      (E'_d, E'_q)       x'_d         x'_q          + E'_d
 subtransient  (-psi''_q, psi''_d) x''_d       x''_q         + psi_kd, psi_kq
 ============  =================  ===========  ============  ==========================

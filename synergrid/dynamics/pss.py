@@ -1,4 +1,4 @@
-"""The conventional power system stabiliser (PST ``pss``, pss_con types 1 and 2; math.md §5.1).
+"""The conventional power system stabiliser (PST ``pss``, pss_con types 1 and 2; docs/theory.md §5.1).
 
 Washout, gain and two lead-lag stages with output limits::
 

@@ -3,7 +3,7 @@
 - ``pst`` (``svc_con``, PST 3.0 ``svc``): a regulator K_R (1 + s T_C)/((1 + s T_B)(1 + s T_R))
   on the voltage error drives the susceptance B_cv within [B_min, B_max] (eq. S-1).
 - ``tcr`` (``shc_con`` + ``svcm_ctrl``, the dissertation's thyristor-controlled reactor
-  with a fixed capacitor, math.md §3.3): a PI regulator with anti-windup orders the
+  with a fixed capacitor, docs/theory.md §3.3): a PI regulator with anti-windup orders the
   firing angle alpha in [pi/2, pi], a first-order firing delay T_d follows it, and the
   susceptance is B(alpha) = 1/X_C - (2(pi - alpha) + sin 2 alpha)/(pi X_L) (eq. 4.4, S-2).
 
@@ -36,7 +36,7 @@ STATE_NAMES = {PST: ("B_cv", "B_con", "unused"), TCR: ("alpha", "pi_integrator",
 
 (TYPE, BMAX, BMIN, KR, TR, A, TB, VREF, XC, XL, KP, KI, TD, REGULATED, COMPAT) = range(15)
 NP = 15
-#: The dissertation's firing delay, "about 3 ms" (math.md §3.3); no data column holds it.
+#: The dissertation's firing delay, "about 3 ms" (docs/theory.md §3.3); no data column holds it.
 FIRING_DELAY = 0.003
 #: Firing-angle range of the TCR (rad).
 ALPHA_MIN, ALPHA_MAX = 0.5 * math.pi, math.pi
@@ -50,7 +50,7 @@ def has_svc(case) -> bool:
 
 
 def tcr_susceptance(alpha, xc, xl):
-    """B(alpha) of a TCR beside a fixed capacitor, math.md eq. (4.4) (system base)."""
+    """B(alpha) of a TCR beside a fixed capacitor, docs/theory.md eq (4.4) (system base)."""
     return 1.0 / xc - (2.0 * (np.pi - alpha) + np.sin(2.0 * alpha)) / (np.pi * xl)
 
 

@@ -8,12 +8,12 @@ simulated and compared:
 - **exciter only**: the simple exciters, no stabiliser;
 - **PSS**: the dissertation's GA-tuned PSS on generators 2 and 3 (the case's ``pss_con``);
 - **synergetic**: the adaptive synergetic controllers on generators 2 and 3 with the
-  chapter-3 gains of math.md 9.2 (variant A, output mode B, the seed's literal
+  chapter-3 gains of docs/theory.md §9.2 (variant A, output mode B, the seed's literal
   adaptation law with the coupling cancelled as -T'do d^: sigma = +1, docs/control.md M3);
 - **synergetic, no adaptation**: the same with Gamma1 = Gamma2 = 0, which separates the
   effect of the adaptive coupling estimate from that of the manifold (a diagnostic row).
 
-Machines are simulated with the one-axis flux-decay model using x_q (math.md M6; the
+Machines are simulated with the one-axis flux-decay model using x_q (docs/theory.md §10 M6; the
 two-axis model of the case file is a keyword away), the controller's output mode B
 injects u_f - u_f0 at the AVR summing junction (M5).  J (3.76) takes every machine's
 angle deviation from its own pre-fault angle (:data:`ANGLE_REFERENCE`).  :func:`run_demo`
@@ -34,12 +34,12 @@ import numpy as np
 
 from synergrid.control import SynergeticExciterController
 
-#: The seed's chapter-3 two-area gains (math.md 9.2): generator -> (alpha, Gamma1, Gamma2, K, k_c).
+#: The seed's chapter-3 two-area gains (docs/theory.md §9.2): generator -> (alpha, Gamma1, Gamma2, K, k_c).
 CHAPTER3_GAINS: dict[int, dict[str, float]] = {
     2: {"alpha": 19.21, "gamma1": 18.5, "gamma2": 65.045, "K": 0.775, "kc": 3.172},
     3: {"alpha": 20.1, "gamma1": 112.076, "gamma2": 0.5, "K": 0.943, "kc": 1.75},
 }
-#: The seed's other two-area gain sets (math.md 9.2): chapter 4 without the SVC, and
+#: The seed's other two-area gain sets (docs/theory.md §9.2): chapter 4 without the SVC, and
 #: chapter 5's Table 5.2 (printed as plain text, so free of the equation garbling).
 CHAPTER4_GAINS: dict[int, dict[str, float]] = {
     2: {"alpha": 27.5519, "gamma1": 18.0618, "gamma2": 30.7813, "K": 0.946, "kc": 5.32},
@@ -49,7 +49,7 @@ CHAPTER5_GAINS: dict[int, dict[str, float]] = {
     2: {"alpha": 21.95, "gamma1": 32.74, "gamma2": 31.75, "K": 0.578, "kc": 3.341},
     3: {"alpha": 32.47, "gamma1": 21.65, "gamma2": 17.96, "K": 0.706, "kc": 8.962},
 }
-#: The seed's chapter-3 SMIB gains (math.md 9.2; no adaptation there, variant B per 1.4).
+#: The seed's chapter-3 SMIB gains (docs/theory.md §9.2; no adaptation there, variant B per 1.4).
 SMIB_GAINS = {"alpha": 10.3131, "K": 0.228, "kc": 1.0}
 #: The tie line whose power is plotted: both 101-13 circuits, measured at bus 101.
 TIE_LINE = ((101, 13, 1), (101, 13, 2))

@@ -1,4 +1,4 @@
-"""The chapter-3 toy examples of synergetic control (math.md §4), with their figures.
+"""The chapter-3 toy examples of synergetic control (docs/theory.md §4), with their figures.
 
 - **Example 2** (3.14-3.18): the third-order plant x''' + a1 (x'')^2 + a2 (x')^5 sin 4x = u
   under the synergetic law with phi = (d/dt + lambda)^2 x1 and K phi' + phi = 0; the
@@ -6,11 +6,11 @@
 - **Example 3** (3.19-3.29): dx1 = 1 + x2 + (x1 - 1)^3, dx2 = x1 + u with phi = x1' + lambda x1;
   sliding mode u = u_eq - eta sgn(phi) (eta = 0, 2, 5) against synergetic
   u = u_eq - phi/K (K = 1, 0.1): sliding mode chatters, synergetic does not
-  (:func:`chattering` gives the statistics of the math.md 4.3 table).
+  (:func:`chattering` gives the statistics of the docs/theory.md §4.3 table).
 
 Both laws are u = u_eq - r(phi) with the reaching term r of
 :func:`synergrid.control.laws.reaching`, the one the exciter controllers use.
-Integration follows the math.md 4.3 recipe: RK4 with a fixed step, the control held
+Integration follows the docs/theory.md §4.3 recipe: RK4 with a fixed step, the control held
 constant over each step (a sampled controller).
 """
 
@@ -24,11 +24,11 @@ import numpy as np
 
 from synergrid.control.laws import REACH_SIGN, REACH_SYNERGETIC, reaching
 
-#: Example 2 plant coefficients alpha1, alpha2 (math.md 4.2).
+#: Example 2 plant coefficients alpha1, alpha2 (docs/theory.md §4.2).
 ALPHA1, ALPHA2 = 2.25, -0.187
 #: Example 2 initial condition (x, x', x''): the default reading of the garbled IC (M7).
 X0_EXAMPLE2 = (-5.0, 3.0, -2.0)
-#: Example 3 initial condition and lambda (math.md 4.3).
+#: Example 3 initial condition and lambda (docs/theory.md §4.3).
 X0_EXAMPLE3 = (2.0, -3.0)
 LAMBDA_EXAMPLE3 = 5.0
 
@@ -105,7 +105,7 @@ def example3(*, eta: float | None = None, K: float | None = None, lam: float = L
 
 @dataclass
 class Chattering:
-    """Sign changes of phi and total variation of u over a window (math.md 4.3 table)."""
+    """Sign changes of phi and total variation of u over a window (docs/theory.md §4.3 table)."""
 
     sign_changes: int
     per_second: float

@@ -1,7 +1,7 @@
 """Controller tuning: the dissertation's PSO, batched swarm evaluation, executors.
 
 * :func:`pso` / :func:`psomax` / :func:`resume` — appendix E's constriction PSO
-  (math.md section 6), minimisation API, checkpoints (:mod:`synergrid.tuning.pso`);
+  (docs/theory.md §6), minimisation API, checkpoints (:mod:`synergrid.tuning.pso`);
 * :class:`SerialExecutor`, :class:`ProcessExecutor`, :class:`DaskExecutor` — where a
   swarm is evaluated (:mod:`synergrid.tuning.executors`);
 * :class:`ParameterSpace`, :class:`SimulationObjective`, :class:`SumObjective` — a flat

@@ -11,7 +11,7 @@ controller together is one call.  A name is
   ``"exc_con.KA"`` (every exciter), and the controller parameters ``"syn2.alpha"`` etc.
   as the controllers register them.
 
-``ties`` make one tuned value drive further names (math.md P2: T3 = T1, T4 = T2).
+``ties`` make one tuned value drive further names (docs/theory.md §10 P2: T3 = T1, T4 = T2).
 
 :class:`SimulationObjective` scores a whole swarm as ONE batched simulation of the same
 case and scenario with an objective of :mod:`synergrid.analysis.objectives`;
@@ -31,7 +31,7 @@ import numpy as np
 from synergrid import _toml
 from synergrid.tuning.errors import TuningError
 
-#: Search ranges proposed in math.md section 6 [A], per controller kind (the ``params``
+#: Search ranges proposed in docs/theory.md §6 [A], per controller kind (the ``params``
 #: prefix of synergrid.control: ``pss``, ``syn``, ``svcd``) and tunable parameter.
 DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
     "pss": {"K": (0.1, 100.0), "Tw": (0.5, 20.0), "T1": (0.01, 1.5), "T2": (0.01, 1.5),
@@ -111,7 +111,7 @@ class ParameterSpace:
         ``ranges`` may name ``"<kind>.<param>"`` (every listed controller of that kind) or
         ``"<device>.<param>"`` (one controller).  For a controller whose kind or device
         appears in ``ranges``, exactly the parameters named there are tuned; otherwise
-        every parameter of :data:`DEFAULT_RANGES` with its math.md range.
+        every parameter of :data:`DEFAULT_RANGES` with its docs/theory.md §6 range.
         """
         given = {str(k): v for k, v in (ranges or {}).items()}
         out: dict[str, Sequence[float]] = {}

@@ -1,6 +1,6 @@
 """The dissertation's particle swarm optimiser: appendix E ``psomax``, faithfully.
 
-:func:`psomax` is the appendix-E algorithm (math.md section 6, the code is
+:func:`psomax` is the appendix-E algorithm (docs/theory.md §6, the code is
 authoritative): it MAXIMISES a fitness.  Its rules, each kept on purpose:
 
 * constriction factor K = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| with phi = c1 + c2 > 4;
@@ -21,7 +21,7 @@ parameter, then all velocities, then r1, r2 per iteration) from a seeded
 (out-of-range updates clipped to the range instead of rejected).
 
 :func:`pso` is the minimisation API: it minimises a cost J by running psomax on the
-fitness -J (math.md C8: any strictly decreasing transform gives the same swarm).  The
+fitness -J (docs/theory.md §S C8: any strictly decreasing transform gives the same swarm).  The
 objective receives the whole swarm, an (n, p) array, and returns n costs, so that a
 swarm is one batched simulation; an :class:`~synergrid.tuning.executors.Executor`
 decides where it runs.  With ``checkpoint=DIR`` the full state is written atomically
@@ -42,7 +42,7 @@ from synergrid.tuning import checkpoint as ckpt
 from synergrid.tuning.errors import TuningError
 from synergrid.tuning.executors import Executor, make_executor
 
-#: Hyper-parameters proposed in math.md section 6 [A]: c1 = c2 = 2.05, n = 20, tmax = 50, M = 15.
+#: Hyper-parameters proposed in docs/theory.md §6 [A]: c1 = c2 = 2.05, n = 20, tmax = 50, M = 15.
 C1 = C2 = 2.05
 PARTICLES = 20
 TMAX = 50
@@ -73,7 +73,7 @@ def pso(objective: Callable[[np.ndarray], np.ndarray], bounds, *, particles: int
     ----------
     objective : maps an (n, p) array of parameter vectors to n costs J (no NaN).
     bounds : (p, 2) array of [min, max] per parameter.
-    particles, tmax, stall, c1, c2 : n, tmax, M, c1, c2 of psomax (math.md 6 defaults).
+    particles, tmax, stall, c1, c2 : n, tmax, M, c1, c2 of psomax (docs/theory.md §6 defaults).
     seed : seed (or Generator) of the random stream; the same seed gives the same run.
     random : ``"shared"`` (one r1, r2 per iteration, psomax) or ``"particle"``.
     limit : ``"reject"`` (psomax) or ``"clip"`` for out-of-range updates.

@@ -9,7 +9,7 @@
 % Sources:
 % - bus and line: PST 3.0's data50m.m (snl-pstess commit a207f93, file
 %   data/archive_data/archive_PSTv3p0_data/data50m.m), unchanged.  The
-%   dissertation's appendix D gives no bus or line data (design/math.md N1).
+%   dissertation's appendix D gives no bus or line data (docs/theory.md §10 N1).
 % - mac_con and exc_con: the dissertation's appendix D, "Fifty Machine System
 %   Data" (seed text lines 4129-4293), unchanged apart from one restored entry
 %   (machine 5) and rows re-joined where the text extraction wrapped them.
@@ -32,7 +32,7 @@
 % - appendix D has no pss_con: the PSO-tuned PSS of the comparison study
 %   (dissertation Table 3.4) are documented in docs/cases.md, not put here.
 % No sw_con: the disturbance (three-phase fault on line 6-9 at 0.1 s, cleared
-% and reclosed at 0.25 s; math.md section 9.1) needs a reclosure.
+% and reclosed at 0.25 s; docs/theory.md §9.1) needs a reclosure.
 
 
 % Bus data: data50m.m unchanged (145 buses, 10 columns; bus 145 is the swing bus,

@@ -7,8 +7,8 @@
 % the dissertation (T. Ademoye, WVU).
 %
 % Source of every number below: the dissertation's appendix C, "Two Area-Four
-% Machine System Data" (seed text lines 4016-4128), restated in design/math.md
-% section 9.4 (two-area Kundur).  Transcribed unchanged except for one repair of
+% Machine System Data" (seed text lines 4016-4128), restated in docs/theory.md
+% §9.4 (two-area Kundur).  Transcribed unchanged except for one repair of
 % text-extraction damage: the last line row (12-120) printed its tap limits as
 % "0    .   0.", which is not a valid matrix row; it is "0. 0. 0." here, as in
 % every other row without a tap changer.
@@ -20,8 +20,8 @@
 % - buses 3 and 13 are PQ buses with fixed reactive injections of 2.00 and
 %   3.50 pu (q_gen column); bus 101 has a 1.60 pu capacitive shunt.
 % - appendix C's exciters have T_A = 0; Table 5.1 of chapter 5 uses T_A = 0.05 s
-%   (math.md section 5.2, M8).  T_A = 0 is kept here.
-% No sw_con: every two-area disturbance of the dissertation (math.md section 9.1)
+%   (docs/theory.md §5.2, M8).  T_A = 0 is kept here.
+% No sw_con: every two-area disturbance of the dissertation (docs/theory.md §9.1)
 % recloses the faulted line, which PST 3.0 switching cannot express.
 
 % Bus data (appendix C): bus 1 swing at 1.03 pu; PV buses 2 (1.01 pu, 7.00),

@@ -10,7 +10,7 @@
 %   (seed text lines 4016-4128), as in kundur.m, with the same single repair of
 %   text-extraction damage (tap limits of line 12-120 printed "0    .   0.");
 % - the SVC: the dissertation gives no SVC data for the two-area system.  As
-%   design/math.md section 9.4 proposes, the SVC of appendix A (shc_con,
+%   docs/theory.md §9.4 proposes, the SVC of appendix A (shc_con,
 %   svcm_ctrl; seed lines 3786-3818) is assumed, moved to bus 101.
 %
 % The SVC and the 1.60 pu shunt at bus 101.  Appendix C puts a fixed 1.60 pu
@@ -24,8 +24,8 @@
 %
 % Model notes: as kundur.m (two-axis transient machines, T_A = 0, fixed reactive
 % injections at buses 3 and 13).  No sw_con: the chapter-4 disturbance (fault on
-% line 3-101 at 0.1 s, line out at 0.19 s, reclosed at 0.24 s; math.md section
-% 9.1) needs a reclosure.
+% line 3-101 at 0.1 s, line out at 0.19 s, reclosed at 0.24 s; docs/theory.md
+% §9.1) needs a reclosure.
 
 % Bus data (appendix C): bus 1 swing at 1.03 pu; PV buses 2 (1.01 pu, 7.00),
 % 11 (1.03 pu, 7.19) and 12 (1.01 pu, 7.00).  Loads 9.67 + j1 (bus 4) and

@@ -6,7 +6,7 @@
 %
 % Source of every number below: the dissertation's appendix A, "Single Machine
 % Infinite Bus System Data" (seed text lines 3663-3818), transcribed unchanged.
-% Restated in design/math.md section 9.4 (SMIB).
+% Restated in docs/theory.md §9.4 (SMIB).
 %
 % Model notes (synergrid reading of the PST columns):
 % - machine 1: x''_d = 0 and x_d > 0, so PST's two-axis transient model (mac_tra);
@@ -15,7 +15,7 @@
 % - the SVC rows of appendix A (shc_con, svcm_ctrl) belong to the chapter-4
 %   variant and are in smib_svc.m, not here.
 % - no sw_con: the chapter-3 disturbance (fault on the first 2-3 line at 0.2 s,
-%   line out at 0.27 s, reclosed at 0.36 s; math.md section 9.1) needs a
+%   line out at 0.27 s, reclosed at 0.36 s; docs/theory.md §9.1) needs a
 %   reclosure, which PST 3.0 switching cannot express.  See docs/cases.md.
 
 % Bus data (appendix A): bus 1 is a PV bus (V = 1.00, P = 0.9, Q guess 0.436),

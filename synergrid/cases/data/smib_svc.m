@@ -8,8 +8,8 @@
 % - network, exciter, governor, PSS, load_con, ibus_con, shc_con, svcm_ctrl:
 %   the dissertation's appendix A (seed text lines 3663-3818), unchanged;
 % - machine 1: Table 4.1 of the dissertation (seed line 2598; garbled, decoded
-%   with the rule of design/math.md section 0.2, restated in math.md sections 3.1
-%   and 9.4): x_l = 0.15, r_a = 0.003, x_d = 1.81, x_q = 1.494, x'_d = 0.3,
+%   with the rule of docs/theory.md §0.2, restated in docs/theory.md §3.1
+%   and §9.4): x_l = 0.15, r_a = 0.003, x_d = 1.81, x_q = 1.494, x'_d = 0.3,
 %   T'do = 8.0 s, H = 4.0 s.  Table 4.1 differs from appendix A in x_q (1.76)
 %   and H (3.5); the columns Table 4.1 does not list (x'_q = 0.65, T'qo = 1.0 s,
 %   d_o = 1) are appendix A's.  The line and transformer reactances of Table 4.1
@@ -22,7 +22,7 @@
 % (bus 2 a PQ bus); see docs/cases.md for what that means for the operating point.
 %
 % No sw_con: the chapter-4 disturbance (three-phase fault on line 2-3 at 0.5 s,
-% line out at 0.54 s, reclosed at 0.60 s; math.md section 9.1) needs a reclosure.
+% line out at 0.54 s, reclosed at 0.60 s; docs/theory.md §9.1) needs a reclosure.
 
 % Bus data (appendix A).
 % number V angle Pg Qg Pl Ql G B type Qmax Qmin
@@ -66,7 +66,7 @@ load_con = [2 0 0 0 0];
 
 % SVC at bus 2 (appendix A): V_ref = 1.00 pu, voltage control on, SVC (not
 % STATCOM), no coupling transformer, |X_C| = 1 pu, X_L/X_C = 0.55, in the load
-% flow, 220 kV.  Susceptance range (math.md section 3.3, eq. 4.4):
+% flow, 220 kV.  Susceptance range (docs/theory.md §3.3, eq. 4.4):
 % B from 1/X_C - 1/X_L = -0.818 pu (firing angle pi/2) to 1/X_C = 1.0 pu (pi).
 % bus Vref control model xt Xc Xl/Xc LF alpha_crit Cdc Vdc kV turns
 shc_con = [2 1.00 1 0 0 1 0.55 1 0 0 0 220 0];

@@ -8,7 +8,7 @@
 %
 % Source of every number below: the dissertation's appendix B, "Three Machine Nine
 % Bus System (with Induction Motor) Data" (seed text lines 3819-4015), restated in
-% design/math.md section 9.4 (9-bus WSCC).  Transcribed unchanged, including two
+% docs/theory.md §9.4 (9-bus WSCC).  Transcribed unchanged, including two
 % values that differ from Anderson & Fouad's published data (see docs/cases.md):
 % - line 1-4 has x = 0.0567 here; Anderson & Fouad (and PST's data3m9b.m) give
 %   0.0576.  It shifts the load-flow angles by up to 0.04 degrees.
@@ -18,7 +18,7 @@
 % was printed as a single ellipsis character; it is MATLAB's "..." here.
 %
 % No sw_con: the disturbance (three-phase fault on line 6-9 at 0.5 s, cleared
-% after 20 ms, line reconnected at 0.54 s; math.md section 9.1) needs a reclosure.
+% after 20 ms, line reconnected at 0.54 s; docs/theory.md §9.1) needs a reclosure.
 
 % System base (appendix B).
 basmva = 100;
