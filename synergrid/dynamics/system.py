@@ -142,6 +142,31 @@ class System:
             self._networks[key] = net
         return net
 
+    def with_params(self, params: dict | None = None, *, controllers=None,
+                    pst_compat: bool | None = None, ignore: tuple[str, ...] = ()) -> "System":
+        """This system rebuilt with other batch ``params`` (and/or ``controllers``,
+        ``pst_compat``), None keeping the current ones; same case, operating point and
+        machine models.
+
+        The reduced networks already built are shared with the new system when its network
+        is the same one (same formulation, source admittances, load admittances and retained
+        buses; the batch parameters cannot change them), so a study that sweeps gains pays
+        the network reductions once.
+        """
+        models = {int(n): machines.MODEL_NAMES[int(m)]
+                  for n, m in zip(self.machine_numbers, self.models)}
+        new = build(self.case, self.op,
+                    pst_compat=self.pst_compat if pst_compat is None else bool(pst_compat),
+                    params=self.params if params is None else params, ignore=ignore,
+                    models=models,
+                    controllers=self.controllers if controllers is None else controllers)
+        same = new.pst_compat == self.pst_compat and all(
+            np.array_equal(getattr(new, name), getattr(self, name))
+            for name in ("source_bus", "source_y", "load_admittance", "retained"))
+        if same:
+            new._networks = self._networks
+        return new
+
     def static(self) -> tuple:
         """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
         return (self.models, self.exc_mac, self.exc_pss, self.pss_mac, self.tg_mac,

@@ -52,7 +52,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
         half of :func:`svc_step_limit` when a firing-angle SVC needs less).
     method : ``"pst"`` (PST's predictor-corrector), ``"heun"`` or ``"rk4"``.
     dt, t_end : override the scenario's requested step (everywhere) and end time.
-    params, pst_compat : rebuild the system with these batch parameters / formulation.
+    params, pst_compat : rebuild the system with these batch parameters / formulation
+        (:meth:`System.with_params`, which keeps the reduced networks already built).
     controllers : controllers of :mod:`synergrid.control` to attach (a System given with
         ``controllers`` is rebuilt with them; otherwise it keeps its own).
     progress : show a tqdm bar on stderr; None = only for long runs on a terminal.
@@ -68,13 +69,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
         rebuild = params is not None or controllers is not None or (
             pst_compat is not None and bool(pst_compat) != system.pst_compat)
         if rebuild:
-            models = {int(n): machines.MODEL_NAMES[int(m)]
-                      for n, m in zip(system.machine_numbers, system.models)}
-            system = build(system.case, system.op,
-                           pst_compat=system.pst_compat if pst_compat is None else bool(pst_compat),
-                           params=params if params is not None else system.params,
-                           ignore=ignore, models=models,
-                           controllers=system.controllers if controllers is None else controllers)
+            system = system.with_params(params, controllers=controllers, pst_compat=pst_compat,
+                                        ignore=ignore)
     else:
         system = build(system_or_case, pst_compat=bool(pst_compat), params=params, ignore=ignore,
                        controllers=controllers or ())
