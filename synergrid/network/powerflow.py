@@ -40,6 +40,7 @@ import scipy.sparse.linalg as spla
 from synergrid.case.model import Case
 from synergrid.case.validate import validate
 from synergrid.errors import PowerFlowError
+from synergrid.network.sparselu import StaticLU
 from synergrid.network.ybus import BusIndex, branch_admittances, ybus
 
 SWING, PV, PQ = 1, 2, 3
@@ -146,8 +147,8 @@ class Jacobian:
     """Sparse power-flow Jacobian of one Y-bus for one set of bus types.
 
     Unknowns ``x = [theta[pvpq], V[pq]]``, equations ``[P[pvpq], Q[pq]]``.  The sparsity
-    pattern and its CSC ordering are fixed at construction, so each evaluation is a few
-    vector operations over the nonzeros of Y:
+    pattern, its CSC ordering and its :class:`StaticLU` analysis are fixed at
+    construction, so each evaluation is a few vector operations over the nonzeros of Y:
 
         dS_i/dtheta_k = -j V_i conj(Y_ik V_k)  (+ j V_i conj(I_i) on the diagonal),
         dS_i/d|V_k|   = V_i conj(Y_ik e_k)  (+ conj(I_i) e_i on the diagonal),  e_k = exp(j theta_k).
@@ -174,6 +175,7 @@ class Jacobian:
         self.perm = np.lexsort((rows, cols))          # CSC order: by column, then row
         self.indices = rows[self.perm]
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.size))])
+        self.lu = StaticLU(self.indices, cols[self.perm], self.size)
 
     def values(self, V: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """The nonzeros of the Jacobian at (V, theta), in the CSC order of the pattern."""
@@ -200,13 +202,16 @@ class Jacobian:
     def solve(self, V: np.ndarray, theta: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
         """J(V, theta)^-1 rhs, or ``None`` when J is singular.
 
-        SuperLU (scipy's ``splu``, partial pivoting) factorises it: the solve runs once per
-        Newton step, a fraction of a millisecond on the largest built-in case.
+        The pattern's :class:`StaticLU` does the work; where it meets a small pivot, SuperLU
+        with partial pivoting takes over for that solve.
         """
-        try:
-            x = spla.splu(self._matrix(self.values(V, theta))).solve(rhs)
-        except RuntimeError:         # SuperLU: "Factor is exactly singular"
-            return None
+        values = self.values(V, theta)
+        x = self.lu.solve(values, rhs)
+        if x is None:
+            try:
+                x = spla.splu(self._matrix(values)).solve(rhs)
+            except RuntimeError:         # SuperLU: "Factor is exactly singular"
+                return None
         return x if np.all(np.isfinite(x)) else None
 
 
