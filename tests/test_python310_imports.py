@@ -42,3 +42,18 @@ def test_every_module_imports_without_tomllib():
                           timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert int(proc.stdout.split()[-1]) > 40  # every module was imported, not a few
+
+
+def test_every_module_parses_as_python_310():
+    """No syntax newer than 3.10 (``except*``, PEP 695 generics, ...) in the package."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "synergrid"
+    bad = []
+    for path in root.rglob("*.py"):
+        try:
+            ast.parse(path.read_text(encoding="utf-8"), str(path), feature_version=(3, 10))
+        except SyntaxError as exc:
+            bad.append(f"{path.relative_to(root.parent)}:{exc.lineno}: {exc.msg}")
+    assert bad == []
