@@ -1,0 +1,239 @@
+"""Chapter 3, two-area system (TAS): the synergetic controllers against the GA-tuned PSS
+(dissertation Figs 3.19-3.27).
+
+Both studies run the built-in ``kundur`` case with the controllers on generators 2 and 3:
+the GA-tuned PSS of the case's ``pss_con`` against the adaptive synergetic controllers
+with the chapter-3 gains (docs/theory.md §9.2; variant A, output mode B, the literal
+adaptation law, docs/control.md M1, M3, M5), on the one-axis plant the design assumes
+(M6) and on the two-axis plant of the case file (the seed's "transient model").
+
+- **c3-tas-I** (Figs 3.19-3.23): three-phase fault on line 3-101 near bus 3 at 0.1 s; the
+  rest of the sequence is lost in the seed and taken from chapter 4 (line removed at
+  0.19 s, reclosed at 0.24 s; docs/theory.md §9.1, N2).  Claim: both stabilise the
+  fault, the synergetic controllers with the smaller J (eq 3.76).
+- **c3-tas-II** (Figs 3.25-3.27): the seed lost the case definition; it says only that
+  the PSS loses stability there.  We take it from chapter 5's operating condition 2 (one
+  13-101 circuit out before the fault, power flow re-solved), as docs/theory.md §9.1
+  proposes, and decide between its two scenarios on that one fact: case II is the first
+  of scenario II (cleared at 0.26 s, not reclosed) and scenario I (cleared 0.23 s,
+  reclosed 0.26 s) in which the PSS loses stability on the plant.  Claim: the synergetic
+  controllers keep it stable.  A run with the adaptation off (Γ = 0) says whether a
+  difference comes from the adaptive estimate.
+
+Fig 3.24 (the interconnection terms d̂ of generators 2 and 3) is not drawn: the engine
+does not record the controllers' adaptive states.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from synergrid.studies import comparison as C
+
+STUDIES = ("c3-tas-I", "c3-tas-II")
+#: The controlled generators and the tie line of Fig 3.23 (both 101-13 circuits at 101).
+CONTROLLED = (2, 3)
+#: Case-II candidates in the order they are tried: chapter 5, OC2 scenario II, then I.
+CASE_II_CANDIDATES = ("kundur-ch5-oc2-scenario2", "kundur-ch5-oc2-scenario1")
+READINGS = ["M1", "M3", "M5", "M6", "M9", "N2"]
+
+
+def run(study: str, *, out_dir: Path, quick: bool = False,
+        progress: bool = True) -> C.StudyResult:
+    """Run ``study`` ("c3-tas-I" or "c3-tas-II"), write figures and tables to ``out_dir``.
+
+    ``quick`` changes nothing here (every run is one short simulation); it is accepted so
+    that every study has the same signature.  ``progress`` shows a bar over the runs.
+    """
+    if study not in STUDIES:
+        from synergrid.errors import SynergridError
+        raise SynergridError(f"unknown study {study!r}; one of {', '.join(STUDIES)}")
+    started = time.perf_counter()
+    out = Path(out_dir)
+    res = (_case_one if study == "c3-tas-I" else _case_two)(out, progress)
+    res.seconds = time.perf_counter() - started
+    return res
+
+
+def configurations() -> dict[str, C.Configuration]:
+    """PSS, synergetic (chapter-3 gains) and synergetic with Γ = 0, by key."""
+    from synergrid.studies.demo import kundur_configurations
+
+    demo = {run.label: run for run in kundur_configurations()}
+    syn = demo["synergetic (chapter 3)"].controllers
+    return {"pss": C.Configuration("PSS (GA-tuned)", pss=True),
+            "syn": C.Configuration("synergetic (chapter 3)", syn),
+            "syn_g0": C.Configuration("synergetic, Γ = 0",
+                                      demo["synergetic, no adaptation"].controllers)}
+
+
+def oc2_case():
+    """Chapter 5's operating condition 2: ``kundur`` with the second 13-101 circuit
+    removed before the fault (docs/scenarios.md)."""
+    from synergrid import cases
+
+    case = cases.load("kundur")
+    rows = [r for r in range(len(case.line))
+            if {int(case.line.from_bus[r]), int(case.line.to_bus[r])} == {13, 101}]
+    return case.with_table("line", np.delete(case.line.array, rows[1], axis=0))
+
+
+def scenario(name: str):
+    """examples/scenarios/<name>.toml, cut at the objectives' horizon t_f."""
+    from synergrid.analysis.objectives import T_FINAL
+    from synergrid.simulate import load_scenario
+    from synergrid.studies.demo import scenario_path
+
+    return load_scenario(scenario_path(name)).until(T_FINAL)
+
+
+def _bar(total: int, progress: bool, desc: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not progress, leave=False)
+
+
+def _case_one(out: Path, progress: bool) -> C.StudyResult:
+    from synergrid import cases
+
+    case, sc = cases.load("kundur"), scenario("kundur")
+    configs = configurations()
+    res = C.StudyResult("c3-tas-I")
+    with _bar(2 * len(C.PLANTS), progress, "c3-tas-I") as bar:
+        for plant, model in C.PLANTS.items():
+            for key in ("pss", "syn"):
+                res.runs[(plant, key)] = C.run_configuration(
+                    case, sc, configs[key], models=C.one_axis(case, model))
+                bar.update()
+    for plant in C.PLANTS:
+        pss, syn = res.runs[(plant, "pss")], res.runs[(plant, "syn")]
+        verdict, reason = C.ordering_verdict({"synergetic": syn.J[0], "PSS": pss.J[0]},
+                                             ["synergetic", "PSS"])
+        if not (pss.ok and syn.ok):
+            verdict, reason = "differs", "a run lost synchronism"
+        res.claims.append(C.claim(
+            f"c3-tas-I.{plant}", "Case I: the synergetic controllers damp the fault better "
+            "than the GA-tuned PSS (Figs 3.19-3.23), both stable",
+            "synergetic better than PSS (figures; no J reported)",
+            f"{plant}: synergetic {syn.describe()}, PSS {pss.describe()} (eq 3.76)",
+            verdict, reason, READINGS))
+    traces = C.Traces()
+    runs = {plant: [res.runs[(plant, k)] for k in ("pss", "syn")] for plant in C.PLANTS}
+    res.figures += _angle_figures(out, runs, traces, ("3.19", "3.20"), "case I")
+    res.figures += _speed_figures(out, runs, traces)
+    res.figures += _tie_figure(out, runs, case, sc, traces)
+    res.tables.append(traces.write(out / "traces.csv"))
+    res.tables.append(C.write_rows(out / "J.csv", _rows(res.runs)))
+    return res
+
+
+def _case_two(out: Path, progress: bool) -> C.StudyResult:
+    case = oc2_case()
+    configs = configurations()
+    res = C.StudyResult("c3-tas-II")
+    chosen = {}
+    with _bar(len(C.PLANTS) * (len(CASE_II_CANDIDATES) + 2), progress, "c3-tas-II") as bar:
+        for plant, model in C.PLANTS.items():
+            models = C.one_axis(case, model)
+            for name in CASE_II_CANDIDATES:
+                sc = scenario(name)
+                res.runs[(plant, f"pss {name}")] = C.run_configuration(
+                    case, sc, configs["pss"], models=models)
+                bar.update()
+            lost = [n for n in CASE_II_CANDIDATES if not res.runs[(plant, f"pss {n}")].ok]
+            chosen[plant] = (lost or CASE_II_CANDIDATES)[0]
+            sc = scenario(chosen[plant])
+            res.runs[(plant, "pss")] = res.runs[(plant, f"pss {chosen[plant]}")]
+            for key in ("syn", "syn_g0"):
+                res.runs[(plant, key)] = C.run_configuration(case, sc, configs[key],
+                                                             models=models)
+                bar.update()
+    for plant in C.PLANTS:
+        pss, syn, g0 = (res.runs[(plant, k)] for k in ("pss", "syn", "syn_g0"))
+        reproduced = (not pss.ok) and syn.ok
+        if reproduced:
+            reason = "the PSS loses synchronism and the synergetic controllers do not"
+        elif pss.ok:
+            reason = "the PSS is stable in both candidate definitions of case II"
+        else:
+            reason = ("the synergetic controllers lose synchronism too"
+                      + (f"; with Γ = 0 they complete ({g0.describe()}), so the adaptive "
+                         "estimate winds up during the longer fault" if g0.ok else ""))
+        res.claims.append(C.claim(
+            f"c3-tas-II.{plant}", "Case II: the PSS loses stability, the synergetic "
+            "controllers keep the system stable (Figs 3.25-3.27)",
+            "PSS unstable, synergetic stable (figures)",
+            f"{plant}, case II = {chosen[plant]}: PSS {pss.describe()}, synergetic "
+            f"{syn.describe()}, synergetic with Γ = 0 {g0.describe()}",
+            "reproduced" if reproduced else "differs", reason, READINGS))
+    traces = C.Traces()
+    runs = {plant: [res.runs[(plant, k)] for k in ("pss", "syn", "syn_g0")]
+            for plant in C.PLANTS}
+    res.figures += _angle_figures(out, runs, traces, ("3.25", "3.26"), "case II")
+    res.figures += _control_figure(out, runs, traces)
+    res.tables.append(traces.write(out / "traces.csv"))
+    res.tables.append(C.write_rows(out / "J.csv", _rows(res.runs)))
+    return res
+
+
+def _rows(runs: dict) -> list[dict]:
+    return [{"plant": plant, **row} for (plant, key), run in runs.items()
+            for row in C.j_table({key: run})]
+
+
+def _lines(runs, signal) -> list:
+    return [(r.label, r.result.t, signal(r.result)) for r in runs]
+
+
+def _angle_figures(out, runs, traces, numbers, which) -> list[Path]:
+    files = []
+    for number, machine in zip(numbers, (3, 4)):
+        panels = [(f"{plant}: δ{machine}1 (deg)",
+                   _lines(rs, lambda r, m=machine: C.relative_angle(r, m, 1)))
+                  for plant, rs in runs.items()]
+        files += C.figure(out, f"fig{number.replace('.', '_')}",
+                          f"Fig {number}: relative rotor angle {machine} - 1, {which} (TAS)",
+                          panels, traces)
+    return files
+
+
+def _speed_figures(out, runs, traces) -> list[Path]:
+    files = []
+    for number, machine in (("3.21", 2), ("3.22", 3)):
+        panels = [(f"{plant}: ω{machine} (pu)",
+                   _lines(rs, lambda r, m=machine: r.omega[:, 0, r.machine_index(m)]))
+                  for plant, rs in runs.items()]
+        files += C.figure(out, f"fig{number.replace('.', '_')}",
+                          f"Fig {number}: speed of generator {machine}, case I", panels,
+                          traces)
+    return files
+
+
+def _tie_figure(out, runs, case, sc, traces) -> list[Path]:
+    from synergrid.analysis.objectives import tie_line_power
+    from synergrid.studies.demo import TIE_LINE
+
+    def deviation(r):
+        p = tie_line_power(r, case, TIE_LINE, sc)[:, 0] * case.basmva
+        return p - p[0]
+
+    panels = [(f"{plant}: ΔP tie (MW)", _lines(rs, deviation)) for plant, rs in runs.items()]
+    return C.figure(out, "fig3_23", "Fig 3.23: deviation of the tie-line power (both "
+                    "101-13 circuits at bus 101), case I", panels, traces)
+
+
+def _control_figure(out, runs, traces) -> list[Path]:
+    panels = []
+    for plant, rs in runs.items():
+        syn = [r for r in rs if r.configuration.controllers]
+        for machine in CONTROLLED:
+            panels.append((f"{plant}: V_s gen {machine} (pu)",
+                           _lines(syn, lambda r, m=machine: C.control_signal(r, m))))
+    return C.figure(out, "fig3_27", "Fig 3.27: synergetic excitation control signals of "
+                    "generators 2 and 3, case II", panels, traces)
+
+
+__all__ = ["run", "STUDIES", "configurations", "oc2_case", "scenario", "CASE_II_CANDIDATES"]

@@ -1,0 +1,280 @@
+"""What the reproduction studies share: configurations, scored runs, claims with verdicts,
+figures and CSV files.
+
+A study compares :class:`Configuration`\\ s (a label, the controllers attached, whether the
+case's own ``pss_con`` stays on) on one case and scenario.  :func:`run_configuration`
+simulates one through :class:`synergrid.tuning.objective.SimulationObjective`, so that
+the integrator, the step and the objective J are exactly those the tuning uses (one
+documented default for tuning and comparison; docs/tuning.md), and scores it with that
+objective.  A study returns a :class:`StudyResult`: its ``claims`` (the dissertation's
+claim, our number and a verdict computed from the run), the ``figures`` (PNG and SVG,
+titled with the dissertation's figure numbers) and the ``tables`` (CSV, among them every
+plotted trace).  Files are written atomically (a temporary file, then ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from synergrid.errors import SynergridError
+
+#: The verdicts a claim can have.
+VERDICTS = ("reproduced", "reproduced in order only", "differs", "new result")
+#: A reported number counts as reproduced when ours is within this relative distance.
+RTOL = 0.25
+#: Points per plotted line, about (the fine-step runs have far more).
+PLOT_POINTS = 4000
+#: The machine models every study reports on (math.md M6 prescribes one-axis; the case
+#: files hold the two-axis data the dissertation's text calls the "transient model").
+PLANTS = {"one-axis": "one_axis", "two-axis": "two_axis"}
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One controller set-up of a comparison.
+
+    ``controllers`` are :mod:`synergrid.control` configurations attached to the run;
+    ``pss`` keeps the case's ``pss_con`` rows (otherwise they are removed); ``case``
+    replaces the study's case for this configuration (another network or operating point).
+    """
+
+    label: str
+    controllers: tuple = ()
+    pss: bool = False
+    case: object = None
+
+
+@dataclass
+class Run:
+    """A simulated configuration: its Result and J (one value per batch element)."""
+
+    configuration: Configuration
+    result: object
+    J: np.ndarray
+
+    @property
+    def label(self) -> str:
+        return self.configuration.label
+
+    @property
+    def ok(self) -> bool:
+        """Whether every batch element reached the end of the scenario."""
+        return all(s.ok for s in self.result.status)
+
+    def describe(self) -> str:
+        """J, or how the run ended, for the claims' text."""
+        status = self.result.status[0]
+        return f"J = {self.J[0]:.4g}" if status.ok else f"lost at {status.t:.2f} s"
+
+
+@dataclass
+class StudyResult:
+    """What a study found and wrote.
+
+    ``claims``: dicts with keys id, claim, dissertation, ours, verdict (one of
+    :data:`VERDICTS`), reason, readings (the M-/R-point names of math.md section 10 the
+    result depends on); ``figures`` and ``tables``: the files written; ``runs``: the
+    scored runs by key; ``seconds``: wall time.
+    """
+
+    study: str
+    claims: list[dict] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+    tables: list[Path] = field(default_factory=list)
+    runs: dict = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def to_pandas(self):
+        """The claims as a DataFrame, one row per claim."""
+        import pandas as pd
+
+        return pd.DataFrame(self.claims)
+
+
+def claim(id: str, text: str, dissertation: str, ours: str, verdict: str, reason: str,
+          readings: Sequence[str]) -> dict:
+    """One claim of a study (see :class:`StudyResult`); the verdict is checked."""
+    if verdict not in VERDICTS:
+        raise SynergridError(f"claim {id}: verdict {verdict!r} is not one of {VERDICTS}")
+    return {"id": id, "claim": text, "dissertation": dissertation, "ours": ours,
+            "verdict": verdict, "reason": reason, "readings": list(readings)}
+
+
+def ordering_verdict(values: Mapping[str, float], order: Sequence[str],
+                     reported: Mapping[str, float] | None = None,
+                     rtol: float = RTOL) -> tuple[str, str]:
+    """Verdict of "J is smallest for order[0], then order[1], ...".
+
+    ``values``: our J per label (a lost run scores the objectives' penalty, so it sorts
+    last); ``reported``: the dissertation's numbers where it gives them.  "reproduced"
+    when the order holds and every reported number agrees within ``rtol``; "reproduced in
+    order only" when the order holds and a number does not; "differs" otherwise.
+    Returns the verdict and the reason, both from the numbers.
+    """
+    ours = [float(values[k]) for k in order]
+    holds = all(a < b for a, b in zip(ours, ours[1:]))
+    ranked = " < ".join(sorted(order, key=lambda k: values[k]))
+    if not holds:
+        return "differs", f"our order is {ranked}"
+    off = [k for k, v in (reported or {}).items()
+           if abs(values[k] - v) > rtol * abs(v)]
+    if off:
+        ratios = ", ".join(f"{k} {values[k] / reported[k]:.2f}x" for k in off)
+        return "reproduced in order only", (f"the order holds ({ranked}); our J against the "
+                                            f"dissertation's: {ratios}")
+    return "reproduced", f"the order holds ({ranked})"
+
+
+def one_axis(case, model: str = "one_axis") -> dict[int, str]:
+    """``build(models=...)``: every machine that is not classical or an infinite bus as
+    ``model``."""
+    ib = case.ibus_con.astype(bool) if case.has("ibus_con") else np.zeros(len(case.mac_con), bool)
+    return {int(n): model for n, xd, fixed in zip(case.mac_con.number, case.mac_con.xd, ib)
+            if xd > 0 and not fixed}
+
+
+def objective_for(case, scenario, configuration: Configuration, *, models=None,
+                  space=None, options: Mapping | None = None):
+    """The :class:`~synergrid.tuning.objective.SimulationObjective` of a configuration.
+
+    ``space`` names the parameters a batch varies (None: the configuration's own values;
+    the objective then needs a space only formally, the first exciter gain).  ``options``
+    are the cost's keywords that say *what* is measured (``svc_bus``, ``machines``), never
+    its weights, reference or step.
+    """
+    from synergrid.tuning.objective import ParameterSpace, SimulationObjective
+
+    base = configuration.case if configuration.case is not None else case
+    if not configuration.pss and base.has("pss_con"):
+        base = base.copy()
+        del base.tables["pss_con"]
+    if space is None:
+        ka = float(base.exc_con.KA[0])
+        space = ParameterSpace({"exc_con.KA[1]": (0.5 * ka, 1.5 * ka)})
+    return SimulationObjective(base, scenario, space, "ise", options,
+                               controllers=configuration.controllers, models=models)
+
+
+def run_configuration(case, scenario, configuration: Configuration, *, models=None,
+                      space=None, X=None, options: Mapping | None = None) -> Run:
+    """Simulate and score one configuration (batched over the rows of ``X`` in ``space``)."""
+    from synergrid.analysis import objectives
+
+    objective = objective_for(case, scenario, configuration, models=models, space=space,
+                              options=options)
+    result = objective.simulate(X)
+    J = getattr(objectives, objective.cost)(result, **objective.options)
+    return Run(configuration, result, np.asarray(J, dtype=float))
+
+
+# ---------------------------------------------------------------------- figures
+@dataclass
+class Traces:
+    """Every line drawn by :func:`figure`, for the traces CSV."""
+
+    rows: list = field(default_factory=list)
+
+    def add(self, figure: str, panel: str, label: str, t: np.ndarray, y: np.ndarray) -> None:
+        self.rows.append((figure, panel, label, np.asarray(t), np.asarray(y)))
+
+    def write(self, path: Path) -> Path:
+        """Long format: figure, panel, trace, t, value (the runs have different time grids)."""
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["figure", "panel", "trace", "t_s", "value"])
+        for fig, panel, label, t, y in self.rows:
+            for a, b in zip(t, y):
+                w.writerow([fig, panel, label, f"{a:.6g}", f"{b:.8g}"])
+        return write_text(path, buf.getvalue())
+
+
+def decimate(t: np.ndarray) -> slice:
+    """At most about :data:`PLOT_POINTS` points per line."""
+    return slice(None, None, max(1, t.size // PLOT_POINTS))
+
+
+def figure(out_dir: Path, stem: str, title: str,
+           panels: Sequence[tuple[str, Sequence[tuple[str, np.ndarray, np.ndarray]]]],
+           traces: Traces, xlabel: str = "time (s)") -> list[Path]:
+    """Draw ``panels`` (ylabel, [(label, x, y), ...]) one above the other; write
+    ``stem``.png and ``stem``.svg; record every line in ``traces``."""
+    from synergrid.studies.figures import new_figure, save_figure
+
+    fig = new_figure(len(panels), title, height=2.4)
+    for ax, (ylabel, lines) in zip(fig.axes, panels):
+        for label, x, y in lines:
+            k = decimate(np.asarray(x))
+            ax.plot(x[k], y[k], linewidth=1.0, label=label)
+            traces.add(title, ylabel, label, x[k], y[k])
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.axes[-1].set_xlabel(xlabel)
+    return [_atomic_figure(fig, out_dir / f"{stem}{suffix}", save_figure)
+            for suffix in (".png", ".svg")]
+
+
+def _atomic_figure(fig, path: Path, save) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    save(fig, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+# ---------------------------------------------------------------------- files
+def write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then
+    ``os.replace``)."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise SynergridError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def write_rows(path: Path, rows: Sequence[Mapping]) -> Path:
+    """A list of dicts as CSV (columns of the first row), atomically."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    return write_text(path, buf.getvalue())
+
+
+def j_table(runs: Mapping[str, Run]) -> list[dict]:
+    """Rows key, configuration, status, J of scored runs (first batch element)."""
+    return [{"run": key, "configuration": run.label, "status": str(run.result.status[0]),
+             "J": float(run.J[0])} for key, run in runs.items()]
+
+
+def relative_angle(result, i: int, j: int, b: int = 0) -> np.ndarray:
+    """delta_i - delta_j in degrees."""
+    return np.degrees(result.delta[:, b, result.machine_index(i)]
+                      - result.delta[:, b, result.machine_index(j)])
+
+
+def control_signal(result, site: int, b: int = 0) -> np.ndarray:
+    """The output of the controller attached at ``site`` (machine or SVC bus number)."""
+    sites = list(result.extra_numbers["control"])
+    return result.extra["control"][:, b, sites.index(site)]
+
+
+__all__ = ["Configuration", "Run", "StudyResult", "Traces", "claim", "ordering_verdict",
+           "one_axis", "objective_for", "run_configuration", "figure", "write_text",
+           "write_rows", "j_table", "relative_angle", "control_signal", "VERDICTS",
+           "PLANTS", "RTOL"]
