@@ -1,0 +1,133 @@
+"""Chapter 3, the 50-machine system: synergetic controllers against the PSO-tuned PSS and
+the exciters alone (dissertation Figs 3.29-3.32).
+
+The built-in ``ieee50`` case with controllers on generators 1, 2, 5 and 6 (buses 93, 104,
+110, 111): the adaptive synergetic controllers with the gains of Table 3.3 (docs/theory.md
+§9.2; variant A, output mode B, the literal adaptation law), the PSO-tuned PSS of
+Table 3.4 (speed input; the table gives K_w, T_w, T1, T2 only, so T3 = T1, T4 = T2 and
+the output within ±0.2, docs/theory.md §5.1, P2), and the simple exciters alone.  The
+fault is three-phase on line 6-9 at bus 6 at 0.1 s, cleared with the line reclosed at
+0.25 s (§9.1).  Claim: J (eq 3.76, every machine) is smallest with the synergetic
+controllers, then the PSS, then the exciters alone.  Both plants are reported: one-axis
+for the six detailed machines (M6) and the case's two-axis data.  A synergetic run with
+Γ = 0 separates the adaptive estimate from the manifold.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from synergrid.studies import comparison as C
+
+#: Table 3.3: generator -> (alpha, Gamma1, Gamma2, K, k_c).
+SYNERGETIC_GAINS = {1: (65.0, 23.25, 31.0, 0.895, 3.5), 2: (53.5, 61.3, 28.5, 0.705, 1.75),
+                    5: (65.0, 23.25, 31.0, 0.895, 3.5), 6: (53.5, 61.3, 28.5, 0.705, 1.75)}
+#: Table 3.4: generator -> (K_w, T_w, T1, T2).
+PSS_GAINS = {1: (93.4223, 3.4140, 0.59, 0.39), 2: (28.3032, 1.6609, 1.01, 0.35),
+             5: (81.3726, 8.5178, 0.38, 0.28), 6: (7.1390, 0.5353, 0.99, 0.40)}
+#: P2: the PSS output limits (not given).
+PSS_LIMIT = 0.2
+READINGS = ["M1", "M3", "M5", "M6", "M9", "N1", "P2"]
+#: Horizon of the quick runs (s); the full run uses the objectives' t_f.
+QUICK_HORIZON = 5.0
+
+
+def configurations() -> dict[str, C.Configuration]:
+    """Exciter only, PSS (Table 3.4), synergetic (Table 3.3) and synergetic with Γ = 0."""
+    from synergrid.control import LeadLagPSS, SynergeticExciterController
+
+    def synergetic(adaptive: bool) -> tuple:
+        return tuple(SynergeticExciterController(
+            machine=m, alpha=a, K=K, kc=kc, gamma1=g1 if adaptive else 0.0,
+            gamma2=g2 if adaptive else 0.0, variant="A", output="B")
+            for m, (a, g1, g2, K, kc) in SYNERGETIC_GAINS.items())
+
+    pss = tuple(LeadLagPSS(machine=m, K=K, Tw=Tw, T1=T1, T2=T2, T3=T1, T4=T2,
+                           vmax=PSS_LIMIT, vmin=-PSS_LIMIT)
+                for m, (K, Tw, T1, T2) in PSS_GAINS.items())
+    return {"exciter": C.Configuration("exciter only"),
+            "pss": C.Configuration("PSS (PSO-tuned, Table 3.4)", pss),
+            "syn": C.Configuration("synergetic (Table 3.3)", synergetic(True)),
+            "syn_g0": C.Configuration("synergetic, Γ = 0", synergetic(False))}
+
+
+def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> C.StudyResult:
+    """The comparison on both plants; figures and tables in ``out_dir``.
+
+    ``quick``: a 5 s horizon (J over it) instead of the objectives' t_f; the order of the
+    configurations is decided in the first swings.
+    """
+    from tqdm.auto import tqdm
+
+    from synergrid import cases
+    from synergrid.analysis.objectives import T_FINAL
+    from synergrid.simulate import load_scenario
+    from synergrid.studies.demo import scenario_path
+
+    started = time.perf_counter()
+    out = Path(out_dir)
+    case = cases.load("ieee50")
+    sc = load_scenario(scenario_path("ieee50")).until(QUICK_HORIZON if quick else T_FINAL)
+    configs = configurations()
+    res = C.StudyResult("c3-50m")
+    with tqdm(total=len(C.PLANTS) * len(configs), desc="c3-50m", disable=not progress,
+              leave=False) as bar:
+        for plant, model in C.PLANTS.items():
+            for key, config in configs.items():
+                res.runs[(plant, key)] = C.run_configuration(case, sc, config,
+                                                             models=C.one_axis(case, model))
+                bar.update()
+    for plant in C.PLANTS:
+        runs = {k: res.runs[(plant, k)] for k in configs}
+        verdict, reason = C.ordering_verdict(
+            {"synergetic": runs["syn"].J[0], "PSS": runs["pss"].J[0],
+             "exciter only": runs["exciter"].J[0]}, ["synergetic", "PSS", "exciter only"])
+        if not runs["syn"].ok and runs["syn_g0"].ok:
+            reason += (f"; the synergetic run {runs['syn'].describe()}, with Γ = 0 it "
+                       f"completes ({runs['syn_g0'].describe()}): the adaptive estimate "
+                       "destabilises it")
+        res.claims.append(C.claim(
+            f"c3-50m.{plant}", "The synergetic controllers damp the rotor oscillations better "
+            "than the PSO-tuned PSS and the exciters alone (Figs 3.29-3.30)",
+            "synergetic < PSS < exciter only (figures; no J reported)",
+            f"{plant}: " + ", ".join(f"{r.label} {r.describe()}" for r in runs.values()),
+            verdict, reason, READINGS))
+    traces = C.Traces()
+    for plant in C.PLANTS:
+        runs = [res.runs[(plant, k)] for k in configs]
+        res.figures += _figures(out, plant, runs, traces)
+    res.tables.append(traces.write(out / "traces.csv"))
+    res.tables.append(C.write_rows(out / "J.csv", [
+        {"plant": plant, **row} for (plant, key), r in res.runs.items()
+        for row in C.j_table({key: r})]))
+    res.seconds = time.perf_counter() - started
+    return res
+
+
+def _figures(out: Path, plant: str, runs: list, traces: C.Traces) -> list[Path]:
+    def lines(signal, only=None):
+        return [(r.label, r.result.t, signal(r.result)) for r in runs
+                if only is None or only(r)]
+
+    tag = plant.replace("-", "_")
+    files = C.figure(out, f"fig3_29_{tag}", f"Fig 3.29: relative rotor angles 6 - 1 and "
+                     f"2 - 6, 50-machine system ({plant})",
+                     [("δ61 (deg)", lines(lambda r: C.relative_angle(r, 6, 1))),
+                      ("δ26 (deg)", lines(lambda r: C.relative_angle(r, 2, 6)))], traces)
+    files += C.figure(out, f"fig3_30_{tag}", f"Fig 3.30: relative rotor angle 2 - 1, "
+                      f"50-machine system ({plant})",
+                      [("δ21 (deg)", lines(lambda r: C.relative_angle(r, 2, 1)))], traces)
+    controlled = lambda r: bool(r.configuration.controllers)  # noqa: E731
+    files += C.figure(out, f"fig3_31_{tag}", f"Fig 3.31: excitation control signals of "
+                      f"generators 2 and 6 ({plant})",
+                      [(f"V_s gen {m} (pu)", lines(lambda r, m=m: C.control_signal(r, m),
+                                                   controlled)) for m in (2, 6)], traces)
+    files += C.figure(out, f"fig3_32_{tag}", f"Fig 3.32: terminal voltages of generators 2 "
+                      f"and 6 ({plant})",
+                      [(f"V_T gen {m} (pu)", lines(lambda r, m=m: r.Vt[:, 0, r.machine_index(m)]))
+                       for m in (2, 6)], traces)
+    return files
+
+
+__all__ = ["run", "configurations", "SYNERGETIC_GAINS", "PSS_GAINS"]
