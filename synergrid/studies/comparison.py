@@ -206,7 +206,7 @@ def figure(out_dir: Path, stem: str, title: str,
            traces: Traces, xlabel: str = "time (s)") -> list[Path]:
     """Draw ``panels`` (ylabel, [(label, x, y), ...]) one above the other; write
     ``stem``.png and ``stem``.svg; record every line in ``traces``."""
-    from synergrid.studies.figures import new_figure, save_figure
+    from synergrid.studies.figures import new_figure
 
     fig = new_figure(len(panels), title, height=2.4)
     for ax, (ylabel, lines) in zip(fig.axes, panels):
@@ -218,16 +218,21 @@ def figure(out_dir: Path, stem: str, title: str,
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     fig.axes[-1].set_xlabel(xlabel)
-    return [_atomic_figure(fig, out_dir / f"{stem}{suffix}", save_figure)
-            for suffix in (".png", ".svg")]
+    return save_pair(fig, out_dir, stem)
 
 
-def _atomic_figure(fig, path: Path, save) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    save(fig, tmp)
-    os.replace(tmp, path)
-    return path
+def save_pair(fig, out_dir: Path, stem: str) -> list[Path]:
+    """Write ``fig`` as ``stem``.png and ``stem``.svg in ``out_dir``, each atomically."""
+    from synergrid.studies.figures import save_figure
+
+    files = []
+    for suffix in (".png", ".svg"):
+        path = Path(out_dir) / f"{stem}{suffix}"
+        tmp = path.with_name(f".{stem}.tmp{suffix}")
+        save_figure(fig, tmp)
+        os.replace(tmp, path)
+        files.append(path)
+    return files
 
 
 # ---------------------------------------------------------------------- files
@@ -275,6 +280,6 @@ def control_signal(result, site: int, b: int = 0) -> np.ndarray:
 
 
 __all__ = ["Configuration", "Run", "StudyResult", "Traces", "claim", "ordering_verdict",
-           "one_axis", "objective_for", "run_configuration", "figure", "write_text",
+           "one_axis", "objective_for", "run_configuration", "figure", "save_pair", "write_text",
            "write_rows", "j_table", "relative_angle", "control_signal", "VERDICTS",
            "PLANTS", "RTOL"]
