@@ -3,7 +3,9 @@
 The scenario is, in order of precedence: the ``--scenario`` TOML file; the ``sw_con``
 matrix of a PST case file; a flat run (no disturbance) of ``--t-end`` seconds.  The run
 prints a short summary; ``--csv`` writes the trajectories in the column layout of PST's
-reference files and ``--plot`` draws them.
+reference files and ``--plot`` draws them.  ``--gains FILE`` (what ``synergrid tune``
+writes) runs the tuned configuration: its controllers with the tuned gains
+(:func:`synergrid.tuning.devices.controllers_from_gains`) and its machine model.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from synergrid.errors import SynergridError
 
 #: End time of a flat run when neither a scenario nor --t-end gives one (s).
 DEFAULT_T_END = 10.0
+#: Machine models --model can name.
+MODELS = ("classical", "one_axis", "two_axis", "subtransient")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +42,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pst-compat", action="store_true",
                    help="reproduce PST's modelling quirks (e.g. the unlimited field voltage "
                         "of smpexc with TA = TB = 0)")
+    p.add_argument("--gains", metavar="FILE",
+                   help="gains file written by 'synergrid tune' (gains.toml/.json): attach its "
+                        "controllers with the tuned gains")
+    p.add_argument("--model", choices=MODELS,
+                   help="model of every machine that is not classical (default: the gains "
+                        "file's, else the case file's)")
     p.add_argument("--csv", metavar="OUT", help="write the trajectories as CSV "
                    "(t, delta_<n>, omega_<n>, Efd_<n>, vex_<n>, Vt_<n>, Pe_<n>, Qe_<n>)")
     p.add_argument("--plot", metavar="OUT.png", help="draw angles, speeds, voltages and power "
@@ -57,11 +67,22 @@ def run(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     scenario = choose_scenario(case, args)
 
+    from synergrid.dynamics import build
     from synergrid.simulate import simulate
 
+    controllers, params, model = tuned_configuration(case, args.gains) if args.gains else \
+        ((), None, None)
+    if controllers and case.has("pss_con"):
+        case = case.copy()
+        del case.tables["pss_con"]
+    model = args.model or model
     print(scenario.describe())
-    result = simulate(case, scenario, method=args.method,
-                      pst_compat=True if args.pst_compat else None)
+    system = build(case, pst_compat=bool(args.pst_compat), params=params,
+                   controllers=controllers, models=machine_models(case, model))
+    result = simulate(system, scenario, method=args.method)
+    if controllers:
+        print(f"controllers from {args.gains}: "
+              + ", ".join(c.describe() for c in controllers))
     print(f"{case.name}, method {args.method}{', PST-compatible models' if args.pst_compat else ''}")
     print(result.summary())
     if args.csv:
@@ -76,6 +97,27 @@ def run(args: argparse.Namespace) -> int:
             raise SynergridError(f"cannot write {args.plot}: {exc.strerror or exc}") from None
         print(f"figure written to {args.plot}")
     return 0
+
+
+def tuned_configuration(case, path: str):
+    """(controllers, params, model) of a gains file written by ``synergrid tune``."""
+    from synergrid.tuning.devices import controllers_from_gains
+    from synergrid.tuning.objective import _read_mapping, load_gains
+
+    meta = _read_mapping(path).get("tuning", {})
+    params = {k: v for k, v in load_gains(path, case).items()}
+    flat = {k: float(v[0]) for k, v in params.items() if v.ndim == 1}
+    controllers, rest = controllers_from_gains(flat, meta, case)
+    rest = {k: params[k] for k in rest} | {k: v for k, v in params.items() if v.ndim > 1}
+    return controllers, rest or None, meta.get("model") or None
+
+
+def machine_models(case, model: str | None) -> dict[int, str] | None:
+    """``build(models=...)``: every machine that is not classical as ``model`` (None: the
+    case file's models)."""
+    if model is None:
+        return None
+    return {int(n): model for n, xd in zip(case.mac_con.number, case.mac_con.xd) if xd > 0}
 
 
 def choose_scenario(case, args: argparse.Namespace):

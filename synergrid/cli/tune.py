@@ -5,12 +5,17 @@ every swarm one batched simulation of the scenario, scored by eq. 3.70/3.76 (``i
 5.34 (``itae``).  ``--controllers`` names devices (``pss2``, ``syn3``, ...); their
 parameters and ranges come from ``--bounds`` (a TOML/JSON file, see docs/tuning.md) or
 from math.md's default ranges.  Synergetic and sliding-mode controllers (``synN``,
-``smcN``) are attached to generator N, with starting gains from ``--start``.  Without
-``--controllers`` the bounds file names the parameters directly (``pss_con.K[1]``,
-``exc1.KA``...).
+``smcN``) are attached to generator N, SVC damping controllers (``svcdB``) to the SVC at
+bus B with the input signal of ``--svc-signal B=SIGNAL`` (``line:FROM-TO[-CIRCUIT]``,
+``voltage:BUS`` or ``speed:MACHINE``; :mod:`synergrid.tuning.devices`), all with starting
+gains from ``--start``, so that ``--controllers syn1,svcd2 --svc-signal 2=line:2-3-2``
+tunes the coordinated synergetic + SVC design of chapter 4.  Without ``--controllers``
+the bounds file names the parameters directly (``pss_con.K[1]``, ``exc1.KA``...).
 
 Writes to ``--out``: ``gains.toml`` and ``gains.json`` (the best parameters, readable by
-:func:`synergrid.tuning.objective.load_gains` as ``simulate(..., params=...)``),
+:func:`synergrid.tuning.objective.load_gains` as ``simulate(..., params=...)``, and by
+``synergrid simulate --gains`` / ``synergrid demo --gains``, which rebuild the controllers
+from the ``[tuning]`` table),
 ``history.csv`` (best J per iteration) and ``convergence.png``.  With ``--checkpoint DIR``
 the run can be continued after an interruption with ``--resume DIR``.
 """
@@ -54,6 +59,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--start", metavar="FILE",
                    help="gains file (as written by tune) with starting values of synN/smcN "
                         "controllers: the untuned reference and the values not tuned")
+    p.add_argument("--svc-signal", nargs="+", default=[], metavar="BUS=SIGNAL",
+                   help="input of the SVC damping controller svcdBUS: line:FROM-TO[-CIRCUIT] "
+                        "(active power into the line at FROM), voltage:BUS or speed:MACHINE")
     p.add_argument("--variant", choices=("A", "B"), default="A",
                    help="synergetic law variant: A multimachine (default), B SMIB (math.md M1)")
     p.add_argument("--output", choices=("A", "B"), default="B",
@@ -142,6 +150,10 @@ def _problem(args: argparse.Namespace) -> dict:
         space = ParameterSpace.from_file(args.bounds, controllers or None)
     else:
         space = ParameterSpace.for_controllers(controllers)
+    from synergrid.tuning.devices import parse_signals
+
+    signals = [f"{bus}={sig}" for bus, sig in parse_signals(
+        [s for item in args.svc_signal for s in item.split(",") if s]).items()]
     start = {}
     if args.start:
         from synergrid.tuning.objective import load_gains
@@ -157,12 +169,15 @@ def _problem(args: argparse.Namespace) -> dict:
                       "ties": space.ties, "fixed": space.fixed},
             "cost": args.cost, "options": options, "method": args.method,
             "controllers": controllers, "start": start, "variant": args.variant,
+            "svc_signals": signals,
             "output": args.output, "without_pss": args.without_pss, "model": args.model}
 
 
 def _objective(problem: dict):
     from synergrid.case import load_case
+    from synergrid.cli.simulate import machine_models
     from synergrid.simulate.scenario import Scenario
+    from synergrid.tuning.devices import parse_signals, svc_damping_controllers
     from synergrid.tuning.objective import (ParameterSpace, SimulationObjective,
                                             generator_controllers)
 
@@ -174,8 +189,9 @@ def _objective(problem: dict):
     space = ParameterSpace(s["bounds"], s.get("ties"), s.get("fixed"))
     attached = generator_controllers(problem["controllers"], space, problem["start"],
                                      variant=problem["variant"], output=problem["output"])
-    models = ({int(n): problem["model"] for n, xd in zip(case.mac_con.number, case.mac_con.xd)
-               if xd > 0} if problem["model"] else None)
+    attached += svc_damping_controllers(problem["controllers"], space, problem["start"],
+                                        parse_signals(problem.get("svc_signals", [])))
+    models = machine_models(case, problem["model"])
     objective = SimulationObjective(case, scenario, space, problem["cost"], problem["options"],
                                     method=problem["method"], controllers=attached,
                                     models=models)
@@ -213,8 +229,18 @@ def _write_outputs(out: Path, result, space, problem: dict, baseline: float, wal
         raise SynergridError(f"cannot create {out}: {exc.strerror or exc}") from None
     meta = {"case": problem["case"], "cost": problem["cost"], "J": float(result.fun),
             "J_start": baseline, "iterations": int(result.nit),
-            "evaluations": int(result.nfev), "stop": result.stop, "seconds": round(wall, 3)}
-    gains = space.as_dict(result.x)
+            "evaluations": int(result.nfev), "stop": result.stop, "seconds": round(wall, 3),
+            # what simulate/demo --gains need to rebuild the tuned configuration
+            "controllers": problem["controllers"], "variant": problem["variant"],
+            "output": problem["output"], "svc_signals": problem.get("svc_signals", []),
+            "without_pss": bool(problem["without_pss"])}
+    if problem["model"]:
+        meta["model"] = problem["model"]
+    # the starting values of the attached controllers' untuned gains too, so that the
+    # file alone rebuilds the tuned configuration (simulate/demo --gains)
+    attached = set(problem["controllers"])
+    gains = {**{k: v for k, v in problem["start"].items() if k.split(".", 1)[0] in attached},
+             **space.as_dict(result.x)}
     save_gains(out / "gains.toml", gains, meta)
     save_gains(out / "gains.json", gains, meta)
     write_history(out / "history.csv", result.history, len(result.swarm))
