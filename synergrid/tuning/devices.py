@@ -108,9 +108,9 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
     table (``variant``, ``output``, ``svc_signals``, ``without_pss`` as ``synergrid tune``
     writes them; missing keys take tune's defaults).  ``syn``/``smc``/``svcd`` names
     become those controllers.  Unless ``without_pss``, every row of the case's
-    ``pss_con`` becomes a :class:`~synergrid.control.LeadLagPSS` (bit for bit the same
-    device), with the tuned values of its ``pss<N>`` names; the caller then runs the case
-    without its ``pss_con``.  Every other name (``exc_con.KA``, ``pss_con.K[1]``...) is
+    ``pss_con`` on a machine without a ``syn``/``smc`` controller becomes a
+    :class:`~synergrid.control.LeadLagPSS` (bit for bit the same device), with the tuned
+    values of its ``pss<N>`` names; the caller then runs the case without its ``pss_con``.  Every other name (``exc_con.KA``, ``pss_con.K[1]``...) is
     returned as a ``params=`` entry.
     """
     from synergrid.control import (LeadLagPSS, SlidingModeExciterController,
@@ -126,8 +126,9 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
             continue
         by_device.setdefault(dev, {})[param] = float(value)
     out = []
+    excited = {parse_device(d)[1] for d in by_device if parse_device(d)[0] in ("syn", "smc")}
     if not meta.get("without_pss", False) and case.has("pss_con"):
-        for machine in sorted({int(round(n)) for n in case.pss_con.machine}):
+        for machine in sorted({int(round(n)) for n in case.pss_con.machine} - excited):
             gains = by_device.pop(f"pss{machine}", {})
             _check_names(f"pss{machine}", gains, LeadLagPSS)
             out.append(dataclasses.replace(LeadLagPSS.from_case(case, machine), **gains))
