@@ -184,49 +184,57 @@ def _bars(out: Path, table: list[dict], names: list[str], traces: C.Traces) -> l
     return C.save_pair(fig, out, "robust_J")
 
 
-def sensitivity_grid(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The scale factors of α and K (each of length n; the middle one is 1)."""
-    s = np.linspace(*SCALE, n)
-    return s, s
-
-
-def _sensitivity(out: Path, quick: bool, progress: bool) -> C.StudyResult:
-    from synergrid import cases
-    from synergrid.studies.chapter3_tas import configurations, scenario
+def sensitivity_grid(n: int):
+    """The sensitivity grid: the ParameterSpace of the four gains (α and K of generators 2
+    and 3), the scale factors (length n, the middle one 1) and the (n*n, 4) rows X, α
+    scale major."""
     from synergrid.studies.demo import CHAPTER3_GAINS
     from synergrid.tuning.objective import ParameterSpace
 
-    n = GRID_QUICK if quick else GRID_FULL
-    sa, sk = sensitivity_grid(n)
-    case, sc = cases.load("kundur"), scenario("kundur")
     names = [f"syn{m}.{p}" for p in ("alpha", "K") for m in CHAPTER3_GAINS]
     nominal = np.array([CHAPTER3_GAINS[int(nm[3])][nm.split(".")[1]] for nm in names])
     space = ParameterSpace({nm: (SCALE[0] * v, SCALE[1] * v) for nm, v in zip(names, nominal)})
-    A, K = np.meshgrid(sa, sk, indexing="ij")
+    scale = np.linspace(*SCALE, n)
+    A, K = np.meshgrid(scale, scale, indexing="ij")
     X = np.column_stack([A.ravel(), A.ravel(), K.ravel(), K.ravel()]) * nominal
+    return space, scale, X
+
+
+def sensitivity_run(n: int):
+    """J of the chapter-3 gains on OC1 over the n x n grid: ONE batched simulation."""
+    from synergrid import cases
+    from synergrid.studies.chapter3_tas import configurations, scenario
+
+    space, scale, X = sensitivity_grid(n)
+    case = cases.load("kundur")
+    return C.run_configuration(case, scenario("kundur"), configurations()["syn"],
+                               models=C.one_axis(case), space=space, X=X), scale
+
+
+def _sensitivity(out: Path, quick: bool, progress: bool) -> C.StudyResult:
+    from synergrid.analysis.objectives import PENALTY
+
+    n = GRID_QUICK if quick else GRID_FULL
     res = C.StudyResult("sensitivity")
-    run = C.run_configuration(case, sc, configurations()["syn"], models=C.one_axis(case),
-                              space=space, X=X)
+    run, scale = sensitivity_run(n)
     res.runs["grid"] = run
     J = run.J.reshape(n, n)
     centre = J[n // 2, n // 2]
-    from synergrid.analysis.objectives import PENALTY
-
     ok = J < PENALTY
     i, k = np.unravel_index(np.argmin(J), J.shape)
     res.claims.append(C.claim(
         "sensitivity.alpha-K", "J of the chapter-3 two-area gains over α and K scaled by "
         f"{SCALE[0]:g}-{SCALE[1]:g} (both generators; OC1)", "not studied",
-        f"J at the tuned gains {centre:.4g}; grid minimum {J[i, k]:.4g} at α x{sa[i]:.2f}, "
-        f"K x{sk[k]:.2f}; stable at {int(ok.sum())}/{J.size} points; J over the stable "
+        f"J at the tuned gains {centre:.4g}; grid minimum {J[i, k]:.4g} at α x{scale[i]:.2f}, "
+        f"K x{scale[k]:.2f}; stable at {int(ok.sum())}/{J.size} points; J over the stable "
         f"points {J[ok].min():.4g}-{J[ok].max():.4g}", "new result",
         ("the tuned point is the grid's minimum" if (i, k) == (n // 2, n // 2) else
          f"the tuned point is {centre / J[i, k]:.2f} times the grid's minimum"), READINGS))
-    fig_files = _heat_map(out, sa, sk, J)
-    res.figures += fig_files
+    res.figures += _heat_map(out, scale, scale, J)
+    A, K = np.meshgrid(scale, scale, indexing="ij")
     res.tables.append(C.write_rows(out / "grid.csv", [
-        {"alpha_scale": float(a), "K_scale": float(b), "J": float(j), "status":
-         str(s)} for a, b, j, s in zip(A.ravel(), K.ravel(), run.J, run.result.status)]))
+        {"alpha_scale": float(a), "K_scale": float(b), "J": float(j), "status": str(st)}
+        for a, b, j, st in zip(A.ravel(), K.ravel(), run.J, run.result.status)]))
     return res
 
 
@@ -247,4 +255,5 @@ def _heat_map(out: Path, sa: np.ndarray, sk: np.ndarray, J: np.ndarray) -> list[
     return C.save_pair(fig, out, "sensitivity")
 
 
-__all__ = ["run", "STUDIES", "scenarios", "seed_gains", "sensitivity_grid", "TUNING_SCENARIOS"]
+__all__ = ["run", "STUDIES", "scenarios", "seed_gains", "sensitivity_grid", "sensitivity_run",
+           "TUNING_SCENARIOS"]
