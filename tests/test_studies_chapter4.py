@@ -57,21 +57,23 @@ def test_generation_levels_resolve_the_load_flow(level):
 
 def test_pgen_study_quick(tmp_path):
     res = c4.run("c4-smib-pgen", out_dir=tmp_path, quick=True, progress=False)
-    (claim,) = res.claims
-    assert claim["id"] == "c4-smib-pgen.one-axis" and claim["verdict"] in C.VERDICTS
-    assert all(f"P = {p:g}" in claim["ours"] for p in c4.LEVELS)
+    assert [c["id"] for c in res.claims] == [f"c4-smib-pgen.{p}" for p in C.PLANTS]
+    for claim in res.claims:
+        assert claim["verdict"] in ("reproduced", "differs")
+        assert all(f"P = {p:g}" in claim["ours"] for p in c4.LEVELS)
     rows = list(csv.DictReader((tmp_path / "J.csv").open()))
-    assert [r["run"] for r in rows] == [f"P = {p:g}" for p in c4.LEVELS]
+    assert [r["run"] for r in rows] == [f"P = {p:g}" for p in c4.LEVELS] * len(C.PLANTS)
     # the initial electrical power of each run is its generation level (the load flow
     # was solved again for it): the traces of Fig 4.6 start there
     traces = list(csv.DictReader((tmp_path / "traces.csv").open()))
     first = {}
     for row in traces:
         if row["figure"].startswith("Fig 4.6"):
-            first.setdefault(row["trace"], float(row["value"]))
-    assert first == pytest.approx({f"P = {p:g}": p for p in c4.LEVELS}, abs=1e-6)
-    assert {p.stem for p in res.figures} == {"fig4_6_one_axis", "fig4_7_one_axis",
-                                            "fig4_8_one_axis"}
+            first.setdefault((row["figure"], row["trace"]), float(row["value"]))
+    assert len(first) == len(c4.LEVELS) * len(C.PLANTS)
+    assert all(v == pytest.approx(float(trace[4:]), abs=1e-6) for (_, trace), v in first.items())
+    assert {p.stem for p in res.figures} == {f"fig4_{n}_{p.replace('-', '_')}"
+                                            for n in (6, 7, 8) for p in C.PLANTS}
 
 
 @pytest.mark.slow

@@ -61,7 +61,8 @@ def run(study: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> C.StudyResult:
     """Run ``study`` (one of :data:`STUDIES`); figures and tables in ``out_dir``.
 
-    ``quick``: c4-smib-pgen on the one-axis plant only (the others are unchanged)."""
+    ``quick`` changes nothing here (every run is one short simulation); it is accepted so
+    that every study has the same signature.  ``progress`` shows a bar over the runs."""
     if study not in STUDIES:
         from synergrid.errors import SynergridError
         raise SynergridError(f"unknown study {study!r}; one of {', '.join(STUDIES)}")
@@ -191,7 +192,7 @@ def _smib_pgen(out: Path, quick: bool, progress: bool) -> C.StudyResult:
 
     sc = _scenario("smib_svc")
     config = smib_configurations()["coordinated"]
-    plants = ["one-axis"] if quick else list(C.PLANTS)
+    plants = list(C.PLANTS)
     res = C.StudyResult("c4-smib-pgen")
     with tqdm(total=len(plants) * len(LEVELS), desc=res.study, disable=not progress,
               leave=False) as bar:
@@ -211,7 +212,7 @@ def _smib_pgen(out: Path, quick: bool, progress: bool) -> C.StudyResult:
             "damped from low to high generation (Figs 4.6-4.8)",
             "stable and damped at every level (figures; levels not given)",
             f"{plant}: " + ", ".join(
-                f"{k}: {r.describe()}, late/peak |Δω| {decay[k]:.3f}" for k, r in runs.items()),
+                f"{k}: {r.describe()}, late/peak |Δω| {decay[k]:.2g}" for k, r in runs.items()),
             "differs" if failed else "reproduced",
             (f"not damped or not stable at {', '.join(failed)}" if failed else
              f"every level completes and its swing decays (late/peak |Δω| < {DECAY_RATIO})"),
