@@ -139,6 +139,11 @@ def _robust(out: Path, quick: bool, progress: bool) -> C.StudyResult:
     robust, single = labels[2], labels[1]
     # First more scenarios kept stable, then the smaller worst J.
     better = (stable[robust], -worst[robust]) > (stable[single], -worst[single])
+    lost_by_all = [n for n in parts if all(J[n] >= objectives.PENALTY)]
+    both = [n for n in parts if max(J[n][1], J[n][2]) < objectives.PENALTY]
+    common = (f"; over the {len(both)} scenarios both keep stable the worst J is "
+              f"{max(J[n][2] for n in both):.4g} (robust) against "
+              f"{max(J[n][1] for n in both):.4g} (OC1 only)") if both else ""
     res.claims.append(C.claim(
         "robust-tuning.worst-case", "Tuning on the three chapter-5 scenarios at once does "
         "better over the three and two unseen faults (first: more scenarios stable; then: "
@@ -148,7 +153,10 @@ def _robust(out: Path, quick: bool, progress: bool) -> C.StudyResult:
                   for g in labels),
         "new result",
         ("it does" if better else "it does not") + f" with a PSO of {particles} particles "
-        f"and {iters} iterations per tuning", READINGS))
+        f"and {iters} iterations per tuning" + common
+        + (f"; lost by every gain set: {', '.join(lost_by_all)} (its penalty, which grows "
+           "the earlier the loss, then dominates the sum)" if lost_by_all else ""),
+        READINGS))
     traces = C.Traces()
     res.figures += C.figure(out, "robust_convergence", "Robust tuning: best J per PSO "
                             "iteration (two-area, gens 2 and 3)",
