@@ -119,7 +119,7 @@ def _case_one(out: Path, progress: bool) -> C.StudyResult:
             "than the GA-tuned PSS (Figs 3.19-3.23), both stable",
             "synergetic better than PSS (figures; no J reported)",
             f"{plant}: synergetic {syn.describe()}, PSS {pss.describe()} (eq 3.76)",
-            verdict, reason, READINGS))
+            verdict, reason + C.rest_note([pss, syn]), READINGS))
     traces = C.Traces()
     runs = {plant: [res.runs[(plant, k)] for k in ("pss", "syn")] for plant in C.PLANTS}
     res.figures += _angle_figures(out, runs, traces, ("3.19", "3.20"), "case I")
@@ -168,7 +168,8 @@ def _case_two(out: Path, progress: bool) -> C.StudyResult:
             "PSS unstable, synergetic stable (figures)",
             f"{plant}, case II = {chosen[plant]}: PSS {pss.describe()}, synergetic "
             f"{syn.describe()}, synergetic with Γ = 0 {g0.describe()}",
-            "reproduced" if reproduced else "differs", reason, READINGS))
+            "reproduced" if reproduced else "differs", reason + C.rest_note([pss, syn, g0]),
+            READINGS))
     traces = C.Traces()
     runs = {plant: [res.runs[(plant, k)] for k in ("pss", "syn", "syn_g0")]
             for plant in C.PLANTS}

@@ -155,7 +155,8 @@ def _best_claim(res, plant, runs, best, text, dissertation, readings) -> None:
     res.claims.append(C.claim(
         f"{res.study}.{plant}", text, dissertation,
         f"{plant}: " + ", ".join(f"{r.label} {r.describe()}" for r in runs.values()),
-        "reproduced" if wins else "differs", f"our order is {ranked}", readings))
+        "reproduced" if wins else "differs",
+        f"our order is {ranked}" + C.rest_note(runs.values()), readings))
 
 
 def _smib_fault(out: Path, quick: bool, progress: bool) -> C.StudyResult:
@@ -215,7 +216,8 @@ def _smib_pgen(out: Path, quick: bool, progress: bool) -> C.StudyResult:
                 f"{k}: {r.describe()}, late/peak |Δω| {decay[k]:.2g}" for k, r in runs.items()),
             "differs" if failed else "reproduced",
             (f"not damped or not stable at {', '.join(failed)}" if failed else
-             f"every level completes and its swing decays (late/peak |Δω| < {DECAY_RATIO})"),
+             f"every level completes and its swing decays (late/peak |Δω| < {DECAY_RATIO})")
+            + C.rest_note(runs.values()),
             READINGS_SMIB + ["levels assumed"]))
     traces = C.Traces()
     for plant in plants:

@@ -32,6 +32,8 @@ VERDICTS = ("reproduced", "reproduced in order only", "differs", "new result")
 RTOL = 0.25
 #: Points per plotted line, about (the fine-step runs have far more).
 PLOT_POINTS = 4000
+#: Largest speed deviation (pu) before the first event for a run to count as at rest there.
+REST_TOL = 1e-5
 #: The machine models every study reports on (math.md M6 prescribes one-axis; the case
 #: files hold the two-axis data the dissertation's text calls the "transient model").
 PLANTS = {"one-axis": "one_axis", "two-axis": "two_axis"}
@@ -59,6 +61,8 @@ class Run:
     configuration: Configuration
     result: object
     J: np.ndarray
+    #: largest |omega - 1| (pu) before the scenario's first event, over the batch
+    drift: float = 0.0
 
     @property
     def label(self) -> str:
@@ -172,7 +176,18 @@ def run_configuration(case, scenario, configuration: Configuration, *, models=No
                               options=options)
     result = objective.simulate(X)
     J = getattr(objectives, objective.cost)(result, **objective.options)
-    return Run(configuration, result, np.asarray(J, dtype=float))
+    first = min((e.t for e in objective.scenario.events), default=result.t[-1])
+    before = result.t < first
+    drift = float(np.nanmax(np.abs(result.omega[before] - 1.0))) if before.any() else 0.0
+    return Run(configuration, result, np.asarray(J, dtype=float), drift)
+
+
+def rest_note(runs) -> str:
+    """A note for a claim's reason naming the runs that were not at rest before the
+    disturbance (the step has not converged for them, or the operating point is unstable);
+    empty when all were."""
+    moving = [f"{r.label} (|Δω| {r.drift:.2g} pu)" for r in runs if r.drift > REST_TOL]
+    return (f"; not at rest before the disturbance: {', '.join(moving)}" if moving else "")
 
 
 # ---------------------------------------------------------------------- figures
@@ -281,5 +296,5 @@ def control_signal(result, site: int, b: int = 0) -> np.ndarray:
 
 __all__ = ["Configuration", "Run", "StudyResult", "Traces", "claim", "ordering_verdict",
            "one_axis", "objective_for", "run_configuration", "figure", "save_pair", "write_text",
-           "write_rows", "j_table", "relative_angle", "control_signal", "VERDICTS",
+           "write_rows", "j_table", "relative_angle", "control_signal", "rest_note", "VERDICTS",
            "PLANTS", "RTOL"]
