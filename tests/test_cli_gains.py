@@ -66,8 +66,9 @@ def test_the_gains_file_alone_rebuilds_the_tuned_run(coordinated):
     g = meta["params"]
     case = cases.load("smib_svc")
     del case.tables["pss_con"]
-    by_hand = (SynergeticExciterController(machine=1, variant="B", output="B", alpha=g["syn1.alpha"],
-                                           K=g["syn1.K"], kc=g["syn1.kc"], gamma1=g["syn1.gamma1"],
+    by_hand = (SynergeticExciterController(machine=1, variant="B", output="B",
+                                           alpha=g["syn1.alpha"], K=g["syn1.K"],
+                                           kc=g["syn1.kc"], gamma1=g["syn1.gamma1"],
                                            gamma2=g["syn1.gamma2"]),
                SVCDampingController(svc_bus=2, KS=g["svcd2.KS"], Tws=g["svcd2.Tws"],
                                     T1=g["svcd2.T1"], T2=g["svcd2.T2"],
@@ -75,9 +76,9 @@ def test_the_gains_file_alone_rebuilds_the_tuned_run(coordinated):
     sc = load_scenario(SMIB_SVC).until(T_END)
     r = simulate(build(case, models={1: "one_axis"}, controllers=by_hand), sc)
     assert ise(r, t_final=T_END)[0] == pytest.approx(meta["tuning"]["J"], rel=1e-12)
-    rebuilt, params, model = tuned_configuration(cases.load("smib_svc"),
-                                                 str(coordinated / "gains.toml"))
-    assert rebuilt == by_hand and params is None and model == "one_axis"
+    rebuilt, params, model, bare = tuned_configuration(cases.load("smib_svc"),
+                                                       str(coordinated / "gains.toml"))
+    assert rebuilt == by_hand and params is None and model == "one_axis" and bare
 
 
 def test_simulate_gains_runs_the_tuned_configuration(coordinated, tmp_path, capsys):
@@ -89,7 +90,8 @@ def test_simulate_gains_runs_the_tuned_configuration(coordinated, tmp_path, caps
     tuned = np.genfromtxt(csv_gains, delimiter=",", names=True)
     plain = np.genfromtxt(csv_plain, delimiter=",", names=True)
     meta = json.loads((coordinated / "gains.json").read_text())
-    rebuilt, _, _ = tuned_configuration(cases.load("smib_svc"), str(coordinated / "gains.toml"))
+    rebuilt, _, _, _ = tuned_configuration(cases.load("smib_svc"),
+                                           str(coordinated / "gains.toml"))
     case = cases.load("smib_svc")
     del case.tables["pss_con"]
     r = simulate(build(case, models={1: "one_axis"}, controllers=rebuilt),
@@ -113,6 +115,27 @@ def test_a_pss_gains_file_equals_the_params_route(tmp_path):
                  str(out / "gains.toml"), "--csv", str(csv_path)]) == 0
     got = np.genfromtxt(csv_path, delimiter=",", names=True)
     assert np.allclose(got["delta_1"], ref.delta[:, 0, 0], rtol=0, atol=1e-9)
+    assert not np.allclose(got["delta_1"], simulate(case, sc).delta[:, 0, 0], atol=1e-6)
+
+
+def test_a_pss_con_row_gains_file_keeps_the_case_table(tmp_path):
+    """Row names (tune without --controllers) tune the case's pss_con in place: simulate
+    --gains equals simulate(params=load_gains(...))."""
+    bounds = write(tmp_path / "b.toml", "bounds", {"pss_con.K[1]": [1.0, 40.0]})
+    out = tmp_path / "rows"
+    assert main(["tune", "smib", "--bounds", str(bounds), "--scenario", SMIB, "--t-end", "1",
+                 "--particles", "3", "--iters", "2", "--out", str(out), "--no-plot"]) == 0
+    case = cases.load("smib")
+    controllers, params, _, bare = tuned_configuration(case, str(out / "gains.toml"))
+    assert controllers == () and not bare and set(params) == {"pss_con.K"}
+    sc = load_scenario(SMIB).until(1.0)
+    ref = simulate(case, sc, params=load_gains(out / "gains.toml", case))
+    csv_path = tmp_path / "t.csv"
+    assert main(["simulate", "smib", "--scenario", SMIB, "--t-end", "1", "--gains",
+                 str(out / "gains.toml"), "--csv", str(csv_path)]) == 0
+    got = np.genfromtxt(csv_path, delimiter=",", names=True)
+    assert np.allclose(got["delta_1"], ref.delta[:, 0, 0], rtol=0, atol=1e-9)
+    assert not np.allclose(got["delta_1"], simulate(case, sc).delta[:, 0, 0], atol=1e-6)
 
 
 def test_demo_gains_adds_the_tuned_controllers(tmp_path):

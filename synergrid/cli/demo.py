@@ -64,7 +64,7 @@ def tuned_run(path: str):
     from synergrid.errors import SynergridError
     from synergrid.studies.demo import SYNERGETIC_DT, DemoRun
 
-    controllers, params, _ = tuned_configuration(cases.load("kundur"), path)
+    controllers, params, _, _ = tuned_configuration(cases.load("kundur"), path)
     if params:
         raise SynergridError(f"{path}: the demo attaches controllers only; "
                              f"{', '.join(params)} are case parameters (use "

@@ -70,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.dynamics import build
     from synergrid.simulate import simulate
 
-    controllers, params, model = tuned_configuration(case, args.gains) if args.gains else \
-        ((), None, None)
-    if controllers and case.has("pss_con"):
+    controllers, params, model, bare = tuned_configuration(case, args.gains) if args.gains \
+        else ((), None, None, False)
+    if bare and case.has("pss_con"):
         case = case.copy()
         del case.tables["pss_con"]
     model = args.model or model
@@ -100,16 +100,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def tuned_configuration(case, path: str):
-    """(controllers, params, model) of a gains file written by ``synergrid tune``."""
+    """(controllers, params, model, bare) of a gains file written by ``synergrid tune``;
+    ``bare``: run the case without its ``pss_con`` (its rows are among the controllers, or
+    the tuning ran without them)."""
+    from synergrid.control import LeadLagPSS
     from synergrid.tuning.devices import controllers_from_gains
     from synergrid.tuning.objective import _read_mapping, load_gains
 
     meta = _read_mapping(path).get("tuning", {})
-    params = {k: v for k, v in load_gains(path, case).items()}
-    flat = {k: float(v[0]) for k, v in params.items() if v.ndim == 1}
-    controllers, rest = controllers_from_gains(flat, meta, case)
-    rest = {k: params[k] for k in rest} | {k: v for k, v in params.items() if v.ndim > 1}
-    return controllers, rest or None, meta.get("model") or None
+    params = load_gains(path, case)
+    controllers, rest = controllers_from_gains(
+        {k: float(v[0]) if v.ndim == 1 else v for k, v in params.items()}, meta, case)
+    rest = {k: params[k] for k in rest}
+    bare = bool(meta.get("without_pss")) or any(isinstance(c, LeadLagPSS) for c in controllers)
+    return controllers, rest or None, meta.get("model") or None, bare
 
 
 def machine_models(case, model: str | None) -> dict[int, str] | None:

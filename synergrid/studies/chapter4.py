@@ -178,7 +178,8 @@ def _smib_fault(out: Path, quick: bool, progress: bool) -> C.StudyResult:
         tag = plant.replace("-", "_")
         res.figures += C.figure(out, f"fig4_4_{tag}", f"Fig 4.4: power angle of the "
                                 f"generator ({plant})",
-                                [("δ (deg)", [(r.label, r.result.t, C.relative_angle(r.result, 1, 2))
+                                [("δ (deg)", [(r.label, r.result.t,
+                                               C.relative_angle(r.result, 1, 2))
                                               for r in runs])], traces)
         res.figures += C.figure(out, f"fig4_5_{tag}", f"Fig 4.5: speed of the generator "
                                 f"({plant})",
@@ -269,11 +270,15 @@ def _tas_svc(out: Path, quick: bool, progress: bool) -> C.StudyResult:
         runs = [res.runs[(plant, k)] for k in configs]
         tag = plant.replace("-", "_")
         for number, ylabel, signal, title in (
-                ("4.10", "δ31 (deg)", lambda r: C.relative_angle(r, 3, 1), "relative power angle 3 - 1"),
-                ("4.11", "δ41 (deg)", lambda r: C.relative_angle(r, 4, 1), "relative power angle 4 - 1"),
+                ("4.10", "δ31 (deg)", lambda r: C.relative_angle(r, 3, 1),
+                 "relative power angle 3 - 1"),
+                ("4.11", "δ41 (deg)", lambda r: C.relative_angle(r, 4, 1),
+                 "relative power angle 4 - 1"),
                 ("4.12", "ΔP (MW)", tie, "tie-line power deviation on line 3-101 (circuit 2)"),
-                ("4.13", "ω3 (pu)", lambda r: r.omega[:, 0, r.machine_index(3)], "speed of generator 3"),
-                ("4.14", "ω4 (pu)", lambda r: r.omega[:, 0, r.machine_index(4)], "speed of generator 4")):
+                ("4.13", "ω3 (pu)", lambda r: r.omega[:, 0, r.machine_index(3)],
+                 "speed of generator 3"),
+                ("4.14", "ω4 (pu)", lambda r: r.omega[:, 0, r.machine_index(4)],
+                 "speed of generator 4")):
             res.figures += C.figure(out, f"fig{number.replace('.', '_')}_{tag}",
                                     f"Fig {number}: {title} ({plant})",
                                     [(ylabel, [(r.label, r.result.t, signal(r.result))

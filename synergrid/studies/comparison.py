@@ -34,8 +34,8 @@ RTOL = 0.25
 PLOT_POINTS = 4000
 #: Largest speed deviation (pu) before the first event for a run to count as at rest there.
 REST_TOL = 1e-5
-#: The machine models every study reports on (math.md M6 prescribes one-axis; the case
-#: files hold the two-axis data the dissertation's text calls the "transient model").
+#: The machine models every study reports on: one-axis, as docs/theory.md §10 (M6)
+#: prescribes, and two-axis, the case files' data (the seed's "transient model").
 PLANTS = {"one-axis": "one_axis", "two-axis": "two_axis"}
 
 
@@ -84,7 +84,7 @@ class StudyResult:
     """What a study found and wrote.
 
     ``claims``: dicts with keys id, claim, dissertation, ours, verdict (one of
-    :data:`VERDICTS`), reason, readings (the M-/R-point names of math.md section 10 the
+    :data:`VERDICTS`), reason, readings (the M-/R-point names of docs/theory.md §10 the
     result depends on); ``figures`` and ``tables``: the files written; ``runs``: the
     scored runs by key; ``seconds``: wall time.
     """

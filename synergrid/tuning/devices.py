@@ -104,14 +104,17 @@ def _svc_damping(dev: str, bus: int, gains: Mapping[str, float], signals: Mappin
 def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> tuple[tuple, dict]:
     """The controllers of a tuning run with its tuned gains, and the parameters left over.
 
-    ``params``: name -> value of a gains file's ``[params]``; ``meta``: its ``[tuning]``
+    ``params``: name -> value of a gains file's ``[params]`` (device names must be
+    numbers; other entries are passed through as they are); ``meta``: its ``[tuning]``
     table (``variant``, ``output``, ``svc_signals``, ``without_pss`` as ``synergrid tune``
     writes them; missing keys take tune's defaults).  ``syn``/``smc``/``svcd`` names
     become those controllers.  Unless ``without_pss``, every row of the case's
     ``pss_con`` on a machine without a ``syn``/``smc`` controller becomes a
     :class:`~synergrid.control.LeadLagPSS` (bit for bit the same device), with the tuned
-    values of its ``pss<N>`` names; the caller then runs the case without its ``pss_con``.  Every other name (``exc_con.KA``, ``pss_con.K[1]``...) is
-    returned as a ``params=`` entry.
+    values of its ``pss<N>`` names; the caller then runs the case without its ``pss_con``.
+    Every other name (``exc_con.KA``, ``pss_con.K[1]``...) is returned as a ``params=``
+    entry; with ``pss_con`` row names among them the case's ``pss_con`` stays as it is,
+    and ``pss<N>`` names are returned as ``params=`` entries too.
     """
     from synergrid.control import (LeadLagPSS, SlidingModeExciterController,
                                    SynergeticExciterController)
@@ -127,7 +130,9 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
         by_device.setdefault(dev, {})[param] = float(value)
     out = []
     excited = {parse_device(d)[1] for d in by_device if parse_device(d)[0] in ("syn", "smc")}
-    if not meta.get("without_pss", False) and case.has("pss_con"):
+    # row names of pss_con tune the case's table itself: it stays, and so do pss<N> names
+    as_devices = not any(k.startswith("pss_con.") for k in rest)
+    if as_devices and not meta.get("without_pss", False) and case.has("pss_con"):
         for machine in sorted({int(round(n)) for n in case.pss_con.machine} - excited):
             gains = by_device.pop(f"pss{machine}", {})
             _check_names(f"pss{machine}", gains, LeadLagPSS)
@@ -136,6 +141,9 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
     options = {"variant": str(meta.get("variant", "A")), "output": str(meta.get("output", "B"))}
     for dev, gains in by_device.items():
         kind, number = parse_device(dev)
+        if kind == "pss" and not as_devices:
+            rest.update({f"{dev}.{k}": v for k, v in gains.items()})
+            continue
         if kind == "pss":
             raise TuningError(f"{dev}: case {case.name} has no PSS on machine {number} "
                               "to tune" + (" (the gains file says without_pss)"
