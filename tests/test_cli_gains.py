@@ -13,7 +13,7 @@ from synergrid import cases
 from synergrid.analysis import ise
 from synergrid.cli import main
 from synergrid.cli.simulate import tuned_configuration
-from synergrid.control import (SVCDampingController, SynergeticExciterController,
+from synergrid.control import (SMIBSVC, SVCDampingController, SynergeticExciterController,
                                TieLinePower)
 from synergrid.dynamics import build
 from synergrid.simulate import load_scenario, simulate
@@ -23,6 +23,8 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 SMIB_SVC = str(SCENARIOS / "smib_svc.toml")
 SMIB = str(SCENARIOS / "smib.toml")
 T_END = 1.0
+#: Table 4.1: X2 = x_L1 || x_L2 (math.md 3.1).
+X2 = 0.93 * 0.5 / 1.43
 #: Table 4.2, column 4: the coordinated synergetic + SVC gains (math.md 9.2).
 START = {"syn1.alpha": 13.5, "syn1.K": 0.75, "syn1.kc": 3.5, "syn1.gamma1": 7.9677,
          "syn1.gamma2": 8.4808, "svcd2.KS": 3.3564, "svcd2.Tws": 9.9978, "svcd2.T1": 0.7009,
@@ -36,14 +38,16 @@ def write(path: Path, table: str, values: dict) -> Path:
 
 @pytest.fixture(scope="module")
 def coordinated(tmp_path_factory):
-    """A tiny coordinated tuning of syn1 + svcd2 on smib_svc (alpha and K_S tuned)."""
+    """A tiny coordinated tuning of syn1 (SMIB+SVC form) + svcd2 on smib_svc (alpha and
+    K_S tuned)."""
     tmp = tmp_path_factory.mktemp("coord")
     start = write(tmp / "start.toml", "params", START)
     bounds = write(tmp / "bounds.toml", "bounds", {"syn.alpha": [5.0, 30.0],
                                                    "svcd.KS": [0.5, 20.0]})
     out = tmp / "out"
     assert main(["tune", "smib_svc", "--controllers", "syn1,svcd2", "--svc-signal",
-                 "2=line:2-3-2", "--bounds", str(bounds), "--start", str(start),
+                 "2=line:2-3-2", "--smib-svc", "0.5", repr(X2), "2", "--bounds", str(bounds),
+                 "--start", str(start),
                  "--without-pss", "--variant", "B", "--model", "one_axis", "--scenario",
                  SMIB_SVC, "--t-end", str(T_END), "--particles", "3", "--iters", "2",
                  "--out", str(out), "--no-plot"]) == 0
@@ -67,6 +71,7 @@ def test_the_gains_file_alone_rebuilds_the_tuned_run(coordinated):
     case = cases.load("smib_svc")
     del case.tables["pss_con"]
     by_hand = (SynergeticExciterController(machine=1, variant="B", output="B",
+                                           svc=SMIBSVC(X1=0.5, X2=X2, bus=2),
                                            alpha=g["syn1.alpha"], K=g["syn1.K"],
                                            kc=g["syn1.kc"], gamma1=g["syn1.gamma1"],
                                            gamma2=g["syn1.gamma2"]),

@@ -8,8 +8,9 @@ from math.md's default ranges.  Synergetic and sliding-mode controllers (``synN`
 ``smcN``) are attached to generator N, SVC damping controllers (``svcdB``) to the SVC at
 bus B with the input signal of ``--svc-signal B=SIGNAL`` (``line:FROM-TO[-CIRCUIT]``,
 ``voltage:BUS`` or ``speed:MACHINE``; :mod:`synergrid.tuning.devices`), all with starting
-gains from ``--start``, so that ``--controllers syn1,svcd2 --svc-signal 2=line:2-3-2``
-tunes the coordinated synergetic + SVC design of chapter 4.  Without ``--controllers``
+gains from ``--start``, so that ``--controllers syn1,svcd2 --svc-signal 2=line:2-3-2
+--variant B --smib-svc 0.5 0.32517 2`` tunes the coordinated synergetic + SVC design of
+chapter 4 (the synergetic law in its SMIB+SVC form).  Without ``--controllers``
 the bounds file names the parameters directly (``pss_con.K[1]``, ``exc1.KA``...).
 
 Writes to ``--out``: ``gains.toml`` and ``gains.json`` (the best parameters, readable by
@@ -62,6 +63,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--svc-signal", nargs="+", default=[], metavar="BUS=SIGNAL",
                    help="input of the SVC damping controller svcdBUS: line:FROM-TO[-CIRCUIT] "
                         "(active power into the line at FROM), voltage:BUS or speed:MACHINE")
+    p.add_argument("--smib-svc", nargs=3, type=float, metavar=("X1", "X2", "BUS"),
+                   help="synergetic law in its SMIB+SVC form (chapter 4): B_ii follows "
+                        "x'_ds = X1 + X2 - X1 X2 B_svc of the SVC at BUS (use with --variant B)")
     p.add_argument("--variant", choices=("A", "B"), default="A",
                    help="synergetic law variant: A multimachine (default), B SMIB (math.md M1)")
     p.add_argument("--output", choices=("A", "B"), default="B",
@@ -169,7 +173,7 @@ def _problem(args: argparse.Namespace) -> dict:
                       "ties": space.ties, "fixed": space.fixed},
             "cost": args.cost, "options": options, "method": args.method,
             "controllers": controllers, "start": start, "variant": args.variant,
-            "svc_signals": signals,
+            "svc_signals": signals, "smib_svc": args.smib_svc,
             "output": args.output, "without_pss": args.without_pss, "model": args.model}
 
 
@@ -177,7 +181,7 @@ def _objective(problem: dict):
     from synergrid.case import load_case
     from synergrid.cli.simulate import machine_models
     from synergrid.simulate.scenario import Scenario
-    from synergrid.tuning.devices import parse_signals, svc_damping_controllers
+    from synergrid.tuning.devices import parse_signals, svc_damping_controllers, with_smib_svc
     from synergrid.tuning.objective import (ParameterSpace, SimulationObjective,
                                             generator_controllers)
 
@@ -189,6 +193,7 @@ def _objective(problem: dict):
     space = ParameterSpace(s["bounds"], s.get("ties"), s.get("fixed"))
     attached = generator_controllers(problem["controllers"], space, problem["start"],
                                      variant=problem["variant"], output=problem["output"])
+    attached = with_smib_svc(attached, problem.get("smib_svc"))
     attached += svc_damping_controllers(problem["controllers"], space, problem["start"],
                                         parse_signals(problem.get("svc_signals", [])))
     models = machine_models(case, problem["model"])
@@ -236,6 +241,8 @@ def _write_outputs(out: Path, result, space, problem: dict, baseline: float, wal
             "without_pss": bool(problem["without_pss"])}
     if problem["model"]:
         meta["model"] = problem["model"]
+    if problem.get("smib_svc"):
+        meta["smib_svc"] = problem["smib_svc"]
     # the starting values of the attached controllers' untuned gains too, so that the
     # file alone rebuilds the tuned configuration (simulate/demo --gains)
     attached = set(problem["controllers"])

@@ -101,12 +101,30 @@ def _svc_damping(dev: str, bus: int, gains: Mapping[str, float], signals: Mappin
     return SVCDampingController(svc_bus=bus, signal=parse_signal(signals[bus]), **gains)
 
 
+def with_smib_svc(controllers: Sequence, spec: Sequence[float] | None) -> tuple:
+    """The synergetic controllers in their SMIB+SVC form (docs/theory.md §3.2):
+    ``spec = (X1, X2, bus)``, B_ii following x'_ds = X1 + X2 - X1 X2 B_svc with B_svc
+    measured at ``bus``.  None leaves the controllers as they are."""
+    from synergrid.control import SMIBSVC, SlidingModeExciterController, SynergeticExciterController
+
+    if not spec:
+        return tuple(controllers)
+    try:
+        x1, x2, bus = (float(v) for v in spec)
+    except (TypeError, ValueError):
+        raise TuningError(f"smib_svc must be X1 X2 BUS, got {spec!r}") from None
+    svc = SMIBSVC(X1=x1, X2=x2, bus=int(bus))
+    return tuple(dataclasses.replace(c, svc=svc) if isinstance(c, SynergeticExciterController)
+                 and not isinstance(c, SlidingModeExciterController) else c
+                 for c in controllers)
+
+
 def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> tuple[tuple, dict]:
     """The controllers of a tuning run with its tuned gains, and the parameters left over.
 
     ``params``: name -> value of a gains file's ``[params]`` (device names must be
     numbers; other entries are passed through as they are); ``meta``: its ``[tuning]``
-    table (``variant``, ``output``, ``svc_signals``, ``without_pss`` as ``synergrid tune``
+    table (``variant``, ``output``, ``svc_signals``, ``smib_svc``, ``without_pss`` as ``synergrid tune``
     writes them; missing keys take tune's defaults).  ``syn``/``smc``/``svcd`` names
     become those controllers.  Unless ``without_pss``, every row of the case's
     ``pss_con`` on a machine without a ``syn``/``smc`` controller becomes a
@@ -156,7 +174,7 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
         if "alpha" not in gains:
             raise TuningError(f"{dev}: the gains file has no {dev}.alpha")
         out.append(cls(machine=number, **options, **gains))
-    return tuple(out), rest
+    return with_smib_svc(out, meta.get("smib_svc")), rest
 
 
 def _check_names(dev: str, gains: Mapping[str, float], cls) -> None:
@@ -166,5 +184,5 @@ def _check_names(dev: str, gains: Mapping[str, float], cls) -> None:
                           f"{', '.join(cls.tunable)})")
 
 
-__all__ = ["parse_device", "parse_signal", "parse_signals",
+__all__ = ["parse_device", "parse_signal", "parse_signals", "with_smib_svc",
            "svc_damping_controllers", "controllers_from_gains", "KINDS"]
