@@ -124,11 +124,11 @@ def controllers_from_gains(params: Mapping[str, float], meta: Mapping, case) -> 
 
     ``params``: name -> value of a gains file's ``[params]`` (device names must be
     numbers; other entries are passed through as they are); ``meta``: its ``[tuning]``
-    table (``variant``, ``output``, ``svc_signals``, ``smib_svc``, ``without_pss`` as ``synergrid tune``
-    writes them; missing keys take tune's defaults).  ``syn``/``smc``/``svcd`` names
-    become those controllers.  Unless ``without_pss``, every row of the case's
-    ``pss_con`` on a machine without a ``syn``/``smc`` controller becomes a
-    :class:`~synergrid.control.LeadLagPSS` (bit for bit the same device), with the tuned
+    table (``variant``, ``output``, ``svc_signals``, ``smib_svc``, ``without_pss`` as
+    ``synergrid tune`` writes them; missing keys take tune's defaults).
+    ``syn``/``smc``/``svcd`` names become those controllers.  Unless ``without_pss``, every
+    row of the case's ``pss_con`` on a machine without a ``syn``/``smc`` controller becomes
+    a :class:`~synergrid.control.LeadLagPSS` (bit for bit the same device), with the tuned
     values of its ``pss<N>`` names; the caller then runs the case without its ``pss_con``.
     Every other name (``exc_con.KA``, ``pss_con.K[1]``...) is returned as a ``params=``
     entry; with ``pss_con`` row names among them the case's ``pss_con`` stays as it is,
