@@ -219,7 +219,7 @@ def _smib_pgen(out: Path, quick: bool, progress: bool) -> C.StudyResult:
             (f"not damped or not stable at {', '.join(failed)}" if failed else
              f"every level completes and its swing decays (late/peak |Δω| < {DECAY_RATIO})")
             + C.rest_note(runs.values()),
-            READINGS_SMIB + ["levels assumed"]))
+            READINGS_SMIB))
     traces = C.Traces()
     for plant in plants:
         runs = [(k, r) for (p, k), r in res.runs.items() if p == plant]

@@ -31,7 +31,7 @@ VERDICTS = ("reproduced", "reproduced in order only", "differs", "new result")
 #: A reported number counts as reproduced when ours is within this relative distance.
 RTOL = 0.25
 #: Points per plotted line, about (the fine-step runs have far more).
-PLOT_POINTS = 4000
+PLOT_POINTS = 2000
 #: Largest speed deviation (pu) before the first event for a run to count as at rest there.
 REST_TOL = 1e-5
 #: The machine models every study reports on: one-axis, as docs/theory.md §10 (M6)
