@@ -92,7 +92,8 @@ def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> C.Study
             "than the PSO-tuned PSS and the exciters alone (Figs 3.29-3.30)",
             "synergetic < PSS < exciter only (figures; no J reported)",
             f"{plant}: " + ", ".join(f"{r.label} {r.describe()}" for r in runs.values()),
-            verdict, reason + C.rest_note(runs.values()), READINGS))
+            verdict, reason + C.angle_readings(list(runs.values()))
+            + C.rest_note(runs.values()), READINGS))
     traces = C.Traces()
     for plant in C.PLANTS:
         runs = [res.runs[(plant, k)] for k in configs]

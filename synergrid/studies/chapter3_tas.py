@@ -119,7 +119,8 @@ def _case_one(out: Path, progress: bool) -> C.StudyResult:
             "than the GA-tuned PSS (Figs 3.19-3.23), both stable",
             "synergetic better than PSS (figures; no J reported)",
             f"{plant}: synergetic {syn.describe()}, PSS {pss.describe()} (eq 3.76)",
-            verdict, reason + C.rest_note([pss, syn]), READINGS))
+            verdict, reason + C.angle_readings([syn, pss]) + C.rest_note([pss, syn]),
+            READINGS))
     traces = C.Traces()
     runs = {plant: [res.runs[(plant, k)] for k in ("pss", "syn")] for plant in C.PLANTS}
     res.figures += _angle_figures(out, runs, traces, ("3.19", "3.20"), "case I")

@@ -146,17 +146,23 @@ def _compare(case, sc, configs, plants, options, progress, desc) -> dict:
     return runs
 
 
-def _best_claim(res, plant, runs, best, text, dissertation, readings) -> None:
+def _best_claim(res, plant, runs, best, text, dissertation, readings,
+                multimachine=False) -> None:
     """Claim "``best`` has the smallest J of ``runs``" (a lost run scores the penalty)."""
     values = {r.label: float(r.J[0]) for r in runs.values()}
     ranked = " < ".join(sorted(values, key=values.get))
-    wins = all(values[runs[best].label] < v for k, v in values.items()
-               if k != runs[best].label)
+    label = runs[best].label
+    wins = all(values[label] < v for k, v in values.items() if k != label)
+    reason = f"our order is {ranked}"
+    if not wins:
+        reason += (f"; {label} is {100 * (values[label] / min(values.values()) - 1):.1f} % "
+                   "above the smallest")
+    if multimachine:
+        reason += C.angle_readings(list(runs.values()))
     res.claims.append(C.claim(
         f"{res.study}.{plant}", text, dissertation,
         f"{plant}: " + ", ".join(f"{r.label} {r.describe()}" for r in runs.values()),
-        "reproduced" if wins else "differs",
-        f"our order is {ranked}" + C.rest_note(runs.values()), readings))
+        "reproduced" if wins else "differs", reason + C.rest_note(runs.values()), readings))
 
 
 def _smib_fault(out: Path, quick: bool, progress: bool) -> C.StudyResult:
@@ -259,7 +265,7 @@ def _tas_svc(out: Path, quick: bool, progress: bool) -> C.StudyResult:
         _best_claim(res, plant, {k: res.runs[(plant, k)] for k in configs}, "coordinated",
                     "The coordinated synergetic + SVC damping design is best of the three "
                     "(Figs 4.10-4.14)", "coordinated best (figures; no J reported)",
-                    READINGS_TAS)
+                    READINGS_TAS, multimachine=True)
     traces = C.Traces()
 
     def tie(r):

@@ -182,6 +182,22 @@ def run_configuration(case, scenario, configuration: Configuration, *, models=No
     return Run(configuration, result, np.asarray(J, dtype=float), drift)
 
 
+def angle_readings(runs) -> str:
+    """J of each run under both angle readings of docs/theory.md §7 (M9), each machine's
+    own pre-fault angle and the angle relative to the first machine, for a claim's reason:
+    the verdicts of the multimachine studies can turn on this reading."""
+    from synergrid.analysis.objectives import ise
+
+    def one(reference) -> str:
+        return ", ".join(
+            f"{r.label} {ise(r.result, reference=reference, t_final=None)[0]:.4g}"
+            for r in runs)
+
+    first = int(runs[0].result.machine_numbers[0])
+    return (f"; J with own angles: {one(None)}; relative to machine {first}: "
+            f"{one(first)}")
+
+
 def rest_note(runs) -> str:
     """A note for a claim's reason naming the runs that were not at rest before the
     disturbance (the step has not converged for them, or the operating point is unstable);
@@ -296,5 +312,6 @@ def control_signal(result, site: int, b: int = 0) -> np.ndarray:
 
 __all__ = ["Configuration", "Run", "StudyResult", "Traces", "claim", "ordering_verdict",
            "one_axis", "objective_for", "run_configuration", "figure", "save_pair", "write_text",
-           "write_rows", "j_table", "relative_angle", "control_signal", "rest_note", "VERDICTS",
+           "write_rows", "j_table", "relative_angle", "control_signal", "rest_note",
+           "angle_readings", "VERDICTS",
            "PLANTS", "RTOL"]
