@@ -93,3 +93,23 @@ def test_study_writes_its_figures_tables_and_claims(study, tmp_path):
     traces = list(csv.DictReader((tmp_path / "traces.csv").open()))
     assert {row["figure"].split(":")[0] for row in traces} == {f"Fig {n}" for n in numbers}
     assert len(res.to_pandas()) == len(res.claims)
+
+
+def test_rest_note_names_the_runs_moving_before_the_disturbance():
+    still = C.Run(C.Configuration("still"), None, np.zeros(1), drift=1e-9)
+    moving = C.Run(C.Configuration("moving"), None, np.zeros(1), drift=2e-3)
+    assert C.rest_note([still]) == ""
+    assert C.rest_note([still, moving]) == ("; not at rest before the disturbance: moving "
+                                            "(|Δω| 0.002 pu)")
+
+
+def test_run_configuration_measures_the_drift_before_the_first_event():
+    """A flat start of the two-area PSS case is at rest; the drift is measured before the
+    fault only (the fault moves every machine)."""
+    from synergrid import cases
+
+    case = cases.load("kundur")
+    sc = tas.scenario("kundur").until(0.3)
+    run = C.run_configuration(case, sc, tas.configurations()["pss"], models=C.one_axis(case))
+    assert run.drift < 1e-9
+    assert np.nanmax(np.abs(run.result.omega - 1)) > 1e-4
