@@ -84,3 +84,38 @@ def test_study_writes_its_figures_tables_and_claims(study, figures, tmp_path):
     assert all(c["verdict"] in ("reproduced", "differs") for c in res.claims)
     assert len(res.figures) == 2 * figures * len(C.PLANTS)
     assert all(p.exists() and p.stat().st_size > 1000 for p in res.figures)
+
+
+def test_an_unwritable_output_folder_is_a_clear_error(tmp_path):
+    from synergrid.errors import SynergridError
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(SynergridError, match="cannot write"):
+        C.write_rows(blocker / "J.csv", [{"a": 1.0}])
+    fig_dir = blocker / "figs"
+    from synergrid.studies.figures import new_figure
+
+    with pytest.raises(SynergridError):
+        C.save_pair(new_figure(1, "t"), fig_dir, "x")
+
+
+def test_a_study_scores_a_gain_set_as_the_tuning_does():
+    """run_configuration's J is the SimulationObjective's own J of the same rows (what PSO
+    minimises), so a study and a tuning run never disagree on a gain set."""
+    from synergrid import cases
+    from synergrid.studies.chapter3_tas import scenario
+    from synergrid.tuning.objective import ParameterSpace
+
+    case = cases.load("smib_svc")
+    sc = scenario("smib_svc").until(1.0)
+    config = c4.smib_configurations()["coordinated"]
+    space = ParameterSpace({"syn1.alpha": (5.0, 30.0), "svcd2.KS": (0.5, 20.0)})
+    X = np.array([[13.5, 3.3564], [20.0, 10.0]])
+    models = C.one_axis(case)
+    run = C.run_configuration(case, sc, config, models=models, space=space, X=X,
+                              options={"svc_bus": 2})
+    objective = C.objective_for(case, sc, config, models=models, space=space,
+                                options={"svc_bus": 2})
+    assert np.array_equal(run.J, objective(X))
+    assert run.J[0] != run.J[1]

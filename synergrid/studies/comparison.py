@@ -260,8 +260,11 @@ def save_pair(fig, out_dir: Path, stem: str) -> list[Path]:
     for suffix in (".png", ".svg"):
         path = Path(out_dir) / f"{stem}{suffix}"
         tmp = path.with_name(f".{stem}.tmp{suffix}")
-        save_figure(fig, tmp)
-        os.replace(tmp, path)
+        try:
+            save_figure(fig, tmp)
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise SynergridError(f"cannot write {path}: {exc.strerror or exc}") from None
         files.append(path)
     return files
 
