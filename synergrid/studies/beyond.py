@@ -32,9 +32,9 @@ from synergrid.studies import comparison as C
 STUDIES = ("robust-tuning", "sensitivity")
 CONTROLLED = ("syn2", "syn3")
 #: PSO budget (particles, iterations) of the full and the quick run.
-PSO_FULL, PSO_QUICK = (20, 30), (4, 3)
+PSO_FULL, PSO_QUICK = (20, 30), (3, 2)
 #: Grid points per axis of the sensitivity map (full, quick) and the scale range.
-GRID_FULL, GRID_QUICK = 9, 5
+GRID_FULL, GRID_QUICK = 9, 3
 SCALE = (0.5, 1.5)
 SEED = 1
 READINGS = ["M1", "M3", "M5", "M6", "M9", "P1"]
@@ -44,7 +44,7 @@ def run(study: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> C.StudyResult:
     """Run ``study`` ("robust-tuning" or "sensitivity"); figures and tables in ``out_dir``.
 
-    ``quick``: a PSO of 4 particles and 3 iterations instead of 20 and 30; a 5 x 5 grid
+    ``quick``: a PSO of 3 particles and 2 iterations instead of 20 and 30; a 3 x 3 grid
     instead of 9 x 9.
     """
     if study not in STUDIES:

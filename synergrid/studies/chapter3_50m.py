@@ -30,7 +30,7 @@ PSS_GAINS = {1: (93.4223, 3.4140, 0.59, 0.39), 2: (28.3032, 1.6609, 1.01, 0.35),
 PSS_LIMIT = 0.2
 READINGS = ["M1", "M3", "M5", "M6", "M9", "N1", "P2"]
 #: Horizon of the quick runs (s); the full run uses the objectives' t_f.
-QUICK_HORIZON = 5.0
+QUICK_HORIZON = 3.0
 
 
 def configurations() -> dict[str, C.Configuration]:
@@ -55,7 +55,7 @@ def configurations() -> dict[str, C.Configuration]:
 def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> C.StudyResult:
     """The comparison on both plants; figures and tables in ``out_dir``.
 
-    ``quick``: a 5 s horizon (J over it) instead of the objectives' t_f; the order of the
+    ``quick``: a 3 s horizon (J over it) instead of the objectives' t_f; the order of the
     configurations is decided in the first swings.
     """
     from tqdm.auto import tqdm
