@@ -164,12 +164,42 @@ def _local(system, c, i: int, m0: np.ndarray):
     e = system.mac_exc[i]
     limits = (-np.inf, np.inf) if e < 0 else \
         (system.exc_p[:, e, exciters.VRMIN], system.exc_p[:, e, exciters.VRMAX])
-    bii = system.network(Topology()).Y[i, i].imag * mp[:, machines.MPOT]
+    bii = driving_point_susceptance(system, system.network(Topology()), i)
     return LocalMachine(name=f"machine {system.machine_numbers[i]}", m0=m0,
                         H=mp[:, machines.H], D=mp[:, machines.D], Tdop=mp[:, machines.TDOP],
                         xd=mp[:, machines.XD], xdp=mp[:, machines.XDP],
                         w0=float(mp[0, machines.WB]), Efd0=system.vex0[:, i], Bii=bii,
                         efd_limits=limits)
+
+
+def driving_point_susceptance(system, net, i: int) -> np.ndarray:
+    """B_ii of machine ``i``'s internal node in the network reduced onto the internal
+    nodes alone, (B,) on the machine's base (docs/theory.md §1.4, the B_ii of
+    Q~_e = -Q_e - B_ii E'_q^2).
+
+    ``net`` keeps the retained buses (SVC and non-conforming-load buses) as nodes, so its
+    Y11[i, i] is the admittance seen with those buses shorted.  They are eliminated here
+    by the Schur complement Y11 - Y12 (Y22 + Y_sh)^-1 Y21, with Y_sh the shunt each
+    retained bus holds at the operating point: the SVC's initial susceptance j B_0 and
+    the non-impedance load drawing conj(S)/|V_0|^2 (the admittance that draws the same
+    current at V_0).
+    """
+    B = system.batch_size
+    out = np.empty(B)
+    m = system.retained.size
+    base = system.mac_p[:, i, machines.MPOT]
+    if m == 0:
+        return net.Y[i, i].imag * base
+    for b in range(B):
+        shunt = system.retained_loads.ylv.conjugate().astype(complex)
+        for k in range(system.svc_bus.size):
+            o = int(system.offsets[3]) + svc.NS * k
+            shunt[system.svc_ret[k]] += 1j * svc.susceptance(system.svc_p[b, k], system.x0[b], o)
+        free = ~np.asarray(net.fixed, dtype=bool)
+        Y22 = net.Y22[np.ix_(free, free)] + np.diag(shunt[free])
+        schur = net.Y[i, i] - net.Y12[i, free] @ np.linalg.solve(Y22, net.Y21[free, i])
+        out[b] = schur.imag * base[b]
+    return out
 
 
 def _station_svc(system, c) -> int:
