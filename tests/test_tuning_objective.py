@@ -12,8 +12,9 @@ from synergrid import cases
 from synergrid.analysis import ise
 from synergrid.simulate import load_scenario, simulate
 from synergrid.tuning import ProcessExecutor, SerialExecutor, TuningError, make_executor, pso
-from synergrid.tuning.objective import (DEFAULT_RANGES, ParameterSpace, SimulationObjective,
-                                        SumObjective, load_gains, save_gains)
+from synergrid.tuning.objective import (DEFAULT_RANGES, DT, METHOD, ParameterSpace,
+                                        SimulationObjective, SumObjective,
+                                        generator_controllers, load_gains, save_gains)
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 
@@ -100,7 +101,8 @@ def test_objective_is_the_analysis_index_of_the_simulation(smib, pss_objective):
     X = swarm(pss_objective.space, 3, 1)
     params = {"pss1.K": X[:, 0], "pss1.Tw": X[:, 1], "pss1.T1": X[:, 2], "pss1.T2": X[:, 3],
               "pss1.T3": X[:, 2], "pss1.T4": X[:, 3]}
-    direct = ise(simulate(case, scenario, params=params), t_final=2.0)
+    direct = ise(simulate(case, scenario.with_dt(DT), method=METHOD, params=params),
+                 t_final=2.0)
     assert np.allclose(pss_objective(X), direct, rtol=1e-12)
 
 
@@ -137,11 +139,37 @@ def test_tuned_pss_beats_its_starting_range_and_gains_reload(tmp_path, smib, pss
     save_gains(path, pss_objective.space.as_dict(r.x), {"J": r.fun})
     params = load_gains(path, case)
     assert params["pss1.T3"][0] == params["pss1.T1"][0]
-    again = ise(simulate(case, scenario, params=params), t_final=2.0)
+    again = ise(simulate(case, scenario.with_dt(DT), method=METHOD, params=params),
+                t_final=2.0)
     assert again[0] == pytest.approx(r.fun, rel=1e-12)
     js = tmp_path / "gains.json"
     save_gains(js, pss_objective.space.as_dict(r.x))
     assert load_gains(js, case).keys() == params.keys()
+
+
+@pytest.mark.parametrize("svc", [True, False], ids=["with-SVC", "without-SVC"])
+def test_default_step_has_converged_and_is_the_comparisons_objective(svc):
+    """One objective for tuning and comparison: SimulationObjective's defaults (rk4 at DT,
+    own-angle J) give the J of the chapter-3 SMIB synergetic run within 1 % of the run at
+    half the step, and exactly the J the comparison (demo.compare) reports."""
+    from synergrid.studies.demo import SMIB_GAINS, compare, scenario_path, smib_case
+    from synergrid.studies.demo import smib_configurations
+
+    case = smib_case(svc=svc)
+    case.tables.pop("pss_con")
+    scenario = load_scenario(scenario_path("smib"))
+    space = ParameterSpace({"syn1.alpha": (5.0, 15.0)},
+                           fixed={f"syn1.{k}": v for k, v in SMIB_GAINS.items() if k != "alpha"})
+    start = {"syn1.alpha": SMIB_GAINS["alpha"]}
+    ctl = generator_controllers(["syn1"], space, start, variant="B")
+    kw = dict(controllers=ctl, models={1: "one_axis"})
+    J = SimulationObjective(case, scenario, space, **kw).score_case()
+    J_half = SimulationObjective(case, scenario, space, dt=DT / 2, **kw).score_case()
+    assert J < 1e3                                  # completed: no loss-of-synchronism penalty
+    assert abs(J - J_half) < 0.01 * J_half
+    runs = compare(smib_case(svc=svc), scenario_path("smib"), smib_configurations()[2:],
+                   controlled=None)
+    assert runs[0].J == pytest.approx(J, rel=1e-12)
 
 
 def test_executor_spellings():

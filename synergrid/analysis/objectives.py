@@ -2,7 +2,7 @@
 
 Every function here takes a :class:`~synergrid.simulate.Result` of B parameter sets and
 returns an array of shape (B,) (or (B, n_machines) with ``per_machine=True``), so that a
-whole PSO swarm simulated as one batch is scored in one call (math.md section 7):
+whole PSO swarm simulated as one batch is scored in one call (docs/theory.md §7):
 
 * :func:`ise` — eq. 3.70 (SMIB) and 3.76 (sum over generators):
   J = sum_i integral_0^t_f [k1 dDelta_i^2 + k2 dOmega_i^2 + k3 dV_Ti^2] dt;
@@ -25,14 +25,19 @@ import numpy as np
 
 from synergrid.errors import SynergridError
 
-#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, math.md 7].
+#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, docs/theory.md §7].
 ISE_WEIGHTS = (1.0, 100.0, 10.0)
 #: k4 of eq. 4.26 (SVC-bus voltage deviation, pu); not given in the dissertation [A]: the
 #: weight of the terminal voltage.
 SVC_WEIGHT = 10.0
 #: kappa1 (P_e), kappa2 (speed), kappa3 (terminal voltage) of eq. 5.4, also the default of 5.34.
 ITAE_WEIGHTS = (200.0, 500.0, 10.0)
-#: Integration horizon t_f (s) [A, math.md 7].
+#: Angle deviations in J (3.70/3.76): each machine's own angle from its pre-fault value
+#: (None), not relative to machine 1.  Table 3.2's PSS values J_i (0.3238, 0.3231, 0.3269)
+#: are nearly equal, generator 1 included, which own-angle deviations give and relative
+#: ones cannot (generator 1 would have no angle term).  Tuning and every comparison use it.
+ANGLE_REFERENCE = None
+#: Integration horizon t_f (s) [A, docs/theory.md §7].
 T_FINAL = 10.0
 #: Score of a run that lost synchronism or diverged at t = 0; one that fails at t_f scores
 #: exactly this, earlier failures up to twice as much.
@@ -43,7 +48,7 @@ _T_TOL = 1e-9
 
 
 def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None = T_FINAL,
-        machines: Sequence[int] | None = None, reference: int | str | None = "auto",
+        machines: Sequence[int] | None = None, reference: int | str | None = ANGLE_REFERENCE,
         svc_bus: int | None = None, svc_weight: float = SVC_WEIGHT, per_machine: bool = False,
         penalty: float = PENALTY) -> np.ndarray:
     """Weighted integral of squared deviations, eq. 3.70 (one machine) / 3.76 (summed J_i).
@@ -53,20 +58,16 @@ def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None
     weights : (k1, k2, k3) for the rotor angle (rad), speed (pu) and terminal voltage (pu).
     t_final : horizon t_f in s; None = the whole run.  The run must reach it.
     machines : machine numbers to sum over; None = every machine except infinite buses.
-    reference : angle reference (see :func:`angle_deviation`).
+    reference : angle reference (see :func:`angle_deviation`); the default
+        :data:`ANGLE_REFERENCE` is each machine's own angle.
     svc_bus : bus number of an SVC; adds ``svc_weight`` times the integral of its squared
         voltage-magnitude deviation, eq. 4.26 (in the total, not in per-machine values).
     per_machine : return the (B, n) values J_i of eq. 3.76 instead of their sum.
     penalty : see :func:`penalise`.
     """
-    k1, k2, k3 = _weights(weights, 3, "weights")
+    k = np.array(_weights(weights, 3, "weights"))
     t_end = _horizon(result, t_final)
-    cols = _machine_columns(result, machines)
-    d_delta = angle_deviation(result, reference)[:, :, cols]
-    d_omega = result.omega[:, :, cols] - 1.0
-    d_vt = result.Vt[:, :, cols] - result.Vt[:1, :, cols]
-    integrand = k1 * d_delta ** 2 + k2 * d_omega ** 2 + k3 * d_vt ** 2
-    per = integrate(result.t, integrand, 0.0, t_end)
+    per = ise_terms(result, t_final=t_end, machines=machines, reference=reference) @ k
     if per_machine:
         return penalise(result, per, t_end, penalty)
     total = per.sum(axis=1)
@@ -76,6 +77,24 @@ def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None
     return penalise(result, total, t_end, penalty)
 
 
+def ise_terms(result, *, t_final: float | None = T_FINAL, machines: Sequence[int] | None = None,
+              reference: int | str | None = ANGLE_REFERENCE) -> np.ndarray:
+    """The three unweighted integrals of eq. 3.70 / 3.76 per machine, (B, n, 3):
+    integral dDelta^2, integral dOmega^2, integral dV_T^2 over [0, t_f].
+
+    J is linear in the weights, J_i = terms[..., :] @ (k1, k2, k3), so a table of J over
+    several weight readings needs one simulation (the sensitivity of docs/theory.md §7).
+    No penalty is applied: a failed run's terms are those of the part it completed.
+    """
+    t_end = _horizon(result, t_final)
+    cols = _machine_columns(result, machines)
+    d_delta = angle_deviation(result, reference)[:, :, cols]
+    d_omega = result.omega[:, :, cols] - 1.0
+    d_vt = result.Vt[:, :, cols] - result.Vt[:1, :, cols]
+    squares = np.stack([d_delta ** 2, d_omega ** 2, d_vt ** 2], axis=-1)
+    return integrate(result.t, squares, 0.0, t_end)
+
+
 def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.0,
          t_final: float | None = T_FINAL, machines: Sequence[int] | None = None, case=None,
          per_machine: bool = False, penalty: float = PENALTY) -> np.ndarray:
@@ -83,7 +102,7 @@ def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.
 
     J = sum_i integral_{t_start}^{t_final} t [kp |dP_ei| + kw |dOmega_i| + kv |dV_Ti|] dt
     with the absolute time t as weight, so a window [t_start, t_final] gives the windowed
-    ITAE of math.md R1.  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
+    ITAE of docs/theory.md §10 (R1).  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
     when ``case`` is given (its ``mac_con`` bases and ``basmva``), else on the system
     base of the Result.  Other arguments as in :func:`ise`.
     """
@@ -152,7 +171,7 @@ def angle_deviation(result, reference: int | str | None = "auto") -> np.ndarray:
 
     ``reference``: a machine number (angles relative to that machine), None (each
     machine's own angle), or ``"auto"``: own angles when the run holds an infinite bus
-    (:func:`infinite_buses`), else relative to machine 1 (math.md 7 [A]),
+    (:func:`infinite_buses`), else relative to machine 1 (docs/theory.md §7 [A]),
     so that a common drift of the system frequency does not count as a swing.
     """
     if reference == "auto":

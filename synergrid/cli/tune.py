@@ -47,7 +47,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="scenario TOML file (docs/scenarios.md); default: the file's sw_con")
     p.add_argument("--t-end", type=float, metavar="T", help="cut the scenario at T s")
     p.add_argument("--dt", type=float, metavar="DT", help="time step in s")
-    p.add_argument("--method", choices=("pst", "rk4", "heun"), default="pst", help="integrator")
+    p.add_argument("--method", choices=("pst", "rk4", "heun"), default="rk4",
+                   help="integrator (default: rk4, the comparisons' own, "
+                        "synergrid.tuning.objective.METHOD)")
     p.add_argument("--model", choices=("classical", "one_axis", "two_axis", "subtransient"),
                    help="model of every machine that is not classical in the case (default: "
                         "the case file's; the synergetic design assumes one_axis, math.md M6)")
@@ -155,7 +157,7 @@ def _problem(args: argparse.Namespace) -> dict:
     return {"case": args.case, "scenario": scenario.to_dict(),
             "space": {"bounds": dict(zip(space.names, space.bounds.tolist())),
                       "ties": space.ties, "fixed": space.fixed},
-            "cost": args.cost, "options": options, "method": args.method,
+            "cost": args.cost, "options": options, "method": args.method, "dt": args.dt,
             "controllers": controllers, "start": start, "variant": args.variant,
             "output": args.output, "without_pss": args.without_pss, "model": args.model}
 
@@ -163,7 +165,7 @@ def _problem(args: argparse.Namespace) -> dict:
 def _objective(problem: dict):
     from synergrid.case import load_case
     from synergrid.simulate.scenario import Scenario
-    from synergrid.tuning.objective import (ParameterSpace, SimulationObjective,
+    from synergrid.tuning.objective import (DT, ParameterSpace, SimulationObjective,
                                             generator_controllers)
 
     case = load_case(problem["case"])
@@ -178,7 +180,7 @@ def _objective(problem: dict):
                if xd > 0} if problem["model"] else None)
     objective = SimulationObjective(case, scenario, space, problem["cost"], problem["options"],
                                     method=problem["method"], controllers=attached,
-                                    models=models)
+                                    models=models, dt=problem.get("dt") or DT)
     return objective, space, case.name
 
 

@@ -32,7 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrid.analysis import objectives
 from synergrid.control import SynergeticExciterController
+from synergrid.tuning import objective
 
 #: The seed's chapter-3 two-area gains (math.md 9.2): generator -> (alpha, Gamma1, Gamma2, K, k_c).
 CHAPTER3_GAINS: dict[int, dict[str, float]] = {
@@ -55,17 +57,18 @@ SMIB_GAINS = {"alpha": 10.3131, "K": 0.228, "kc": 1.0}
 TIE_LINE = ((101, 13, 1), (101, 13, 2))
 #: The machines whose relative angles are plotted (against machine 1).
 ANGLE_PAIRS = ((3, 1), (4, 1))
-#: Step (s) and method.  The synergetic runs use :data:`SYNERGETIC_DT`: with the adapted
+#: Step (s) and method: those of every objective (synergrid.tuning.objective).  The synergetic
+#: two-area runs use :data:`SYNERGETIC_DT`: with the adapted
 #: estimate the x3 loop through K_A = 200 has a time constant of about 0.1 ms, and RK4 at a
 #: larger step leaves E_fd oscillating between its limits at the step rate
 #: (docs/control.md, "Step size").
-DT, SYNERGETIC_DT, METHOD = 5e-4, 5e-5, "rk4"
+DT, METHOD = objective.DT, objective.METHOD
+SYNERGETIC_DT = 5e-5
 #: Points per plotted line, about (the figures cannot show more).
 PLOT_POINTS = 5000
-#: Angle deviations in J (3.76): each machine's own (None) rather than relative to machine
-#: 1.  The dissertation's 9-bus J_i of the PSS (Table 3.2: 0.3238, 0.3231, 0.3269) are
-#: nearly equal, generator 1 included, which only own-angle deviations give.
-ANGLE_REFERENCE = None
+#: Angle deviations in J (3.76): each machine's own, the objectives' default (the one
+#: tuning uses too).
+ANGLE_REFERENCE = objectives.ANGLE_REFERENCE
 
 
 @dataclass

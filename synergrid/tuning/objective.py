@@ -161,6 +161,14 @@ class ParameterSpace:
             raise TuningError(f"{path}: {exc}") from None
 
 
+#: Integrator and step of every objective, for tuning and for the comparisons alike.  At
+#: this step J has converged: halving it changes the chapter-3 SMIB J (exciter only, PSS,
+#: synergetic, with and without the SVC) by at most 0.1 %, where the scenario files' 10 ms
+#: (PST's default) gives 0.414 instead of 0.350 for the synergetic controller and loses
+#: synchronism with the SVC (tests/test_tuning_objective.py).
+METHOD, DT = "rk4", 5e-4
+
+
 class SimulationObjective:
     """Cost of each row of a swarm: one batched simulation of ``case`` under ``scenario``.
 
@@ -172,19 +180,25 @@ class SimulationObjective:
         ``"itae"`` (eq. 5.4 / 5.34) or a callable ``cost(result, **options) -> (B,)``
         (module level, so that worker processes can receive it).
     options : keyword arguments of the cost; ``t_final`` defaults to the scenario's end.
-    method, pst_compat : integrator and formulation of :func:`~synergrid.simulate.simulate`.
+        The angle reference of ``"ise"`` is that of every comparison
+        (:data:`synergrid.analysis.objectives.ANGLE_REFERENCE`, own angles).
+    method, pst_compat : integrator and formulation of :func:`~synergrid.simulate.simulate`;
+        :data:`METHOD` by default, the integrator of the comparisons.
+    dt : step in s, replacing the scenario's; :data:`DT` by default (None: the
+        scenario's own step).
     controllers : controllers of :mod:`synergrid.control` attached to every run (their
         gains are the starting values; ``space`` names such as ``"syn1.alpha"`` vary them).
     models : machine model per machine number (``"one_axis"``, ...), as in ``build``.
     """
 
     def __init__(self, case, scenario, space: ParameterSpace, cost: str | Callable = "ise",
-                 options: Mapping | None = None, method: str = "pst", pst_compat: bool = False,
-                 controllers: Sequence = (), models: Mapping[int, str] | None = None):
+                 options: Mapping | None = None, method: str = METHOD, pst_compat: bool = False,
+                 controllers: Sequence = (), models: Mapping[int, str] | None = None,
+                 dt: float | None = DT):
         self.case = case
         self.controllers = tuple(controllers)
         self.models = dict(models) if models else None
-        self.scenario = scenario.validate(case)
+        self.scenario = (scenario if dt is None else scenario.with_dt(dt)).validate(case)
         self.space = space
         self.cost = cost
         self.options = {"t_final": scenario.t_end, **dict(options or {})}
