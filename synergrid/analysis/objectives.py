@@ -25,11 +25,19 @@ import numpy as np
 
 from synergrid.errors import SynergridError
 
-#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, docs/theory.md §7].
-ISE_WEIGHTS = (1.0, 100.0, 10.0)
+#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76.  The
+#: dissertation does not give them [A, docs/theory.md §7]; one weighting serves every
+#: study, decided on all nine reported numbers together (the chapter-3 SMIB triple and
+#: Table 3.2's six J_i), never per study.  Over the half-decade grid k3 in {0, 0.3, 1, 3,
+#: 10}, k2 in {1, 10, 100} (``synergrid reproduce c3-smib``, weights.csv), the RMS log10
+#: ratio of our J to those numbers, averaged over every plant and fault reading that
+#: completes, is 0.25 for k3 = 3, 0.30 for k3 = 1, 0.47 for k3 = 10 (the former
+#: assumption) and 0.84 for k3 = 0.  k2 is not decided by the evidence: the speed term is
+#: below 1 % of every J; 100 is kept.
+ISE_WEIGHTS = (1.0, 100.0, 3.0)
 #: k4 of eq. 4.26 (SVC-bus voltage deviation, pu); not given in the dissertation [A]: the
 #: weight of the terminal voltage.
-SVC_WEIGHT = 10.0
+SVC_WEIGHT = ISE_WEIGHTS[2]
 #: kappa1 (P_e), kappa2 (speed), kappa3 (terminal voltage) of eq. 5.4, also the default of 5.34.
 ITAE_WEIGHTS = (200.0, 500.0, 10.0)
 #: Angle deviations in J (3.70/3.76): each machine's own angle from its pre-fault value

@@ -1,0 +1,509 @@
+"""Chapter 3's case studies for ``synergrid reproduce``: the toy examples, the SMIB and the
+WSCC 9-bus system with its induction machine (docs/theory.md §4, §7, §9).
+
+- ``toy``: examples 2 and 3 (Figs 3.1-3.7) from :mod:`synergrid.studies.toy`.
+- ``c3-smib``: exciter only, the PSS of eq. (3.72) and the synergetic controller (variant
+  B, mode B, α = 10.3131, K = 0.228, k_c = 1) through the fault of
+  ``examples/scenarios/smib.toml`` (Figs 3.9-3.11; J of eq. 3.70: 2.276, 0.1865, 0.116).
+- ``c3-9bus``: the case's PSO-tuned PSSs against the adaptive synergetic controllers of
+  §9.2 on generators 1-3 (variant A, mode B) through the line 6-9 fault of
+  ``examples/scenarios/wscc9.toml`` (Figs 3.13-3.17; Table 3.2).
+
+The seed leaves open which plant (appendix A's SVC at bus 2 or not; one-axis or two-axis
+machines), which circuit and which end of the SMIB's faulted line, and the weights
+k1, k2, k3 of J.  Every plant is reported (none is chosen).  J is linear in the weights, so
+each run keeps the three unweighted integrals (:func:`~synergrid.analysis.objectives.ise_terms`)
+and the weights are one decision for all studies, :data:`~synergrid.analysis.objectives.ISE_WEIGHTS`,
+taken on the evidence of the sensitivity table both studies write (``weights.csv``): the
+root-mean-square log10 ratio of our J to every reported number, per candidate weighting.
+All runs use the objectives' integrator and step (:data:`synergrid.tuning.objective.DT`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from synergrid.analysis import objectives
+from synergrid.studies.reproduce.result import (StudyOutput, claim, save_both, value_verdict,
+                                                write_csv, write_traces)
+from synergrid.tuning.objective import DT, METHOD
+
+#: The dissertation's J (3.70) of the SMIB (§9.3), in :data:`SMIB_CONTROLLERS` order.
+SMIB_REPORTED = (2.276, 0.1865, 0.116)
+SMIB_CONTROLLERS = ("exciter only", "PSS (3.72)", "synergetic")
+#: Table 3.2: J_i (3.76) of generators 1-3.
+TABLE_3_2 = {"synergetic": (0.009253, 0.004278, 0.01111), "PSS": (0.3238, 0.3231, 0.3269)}
+#: The 9-bus synergetic gains (§9.2).
+WSCC9_GAINS = {1: {"alpha": 9.0, "gamma1": 1.0, "gamma2": 15.0, "K": 0.15, "kc": 1.5},
+               2: {"alpha": 9.0, "gamma1": 4.0, "gamma2": 18.0, "K": 0.015, "kc": 1.5},
+               3: {"alpha": 7.0, "gamma1": 3.0, "gamma2": 21.0, "K": 0.015, "kc": 1.5}}
+#: Candidate weightings (k1, k2, k3) of the sensitivity table.
+WEIGHT_CANDIDATES = tuple((1.0, k2, k3) for k2 in (1.0, 10.0, 100.0)
+                          for k3 in (0.0, 0.3, 1.0, 3.0, 10.0))
+#: The horizon t_f of J (s).
+T_FINAL = objectives.T_FINAL
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A reading of the plant: a label, appendix A's SVC at bus 2 (SMIB only) and the
+    machine model (None: the case file's two-axis model)."""
+
+    label: str
+    svc: bool
+    model: str | None
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A reading of the fault: the faulted bus (the line end) and the circuit."""
+
+    label: str
+    at: int
+    circuit: int
+
+
+SMIB_PLANTS = (Plant("with SVC, one-axis", True, "one_axis"),
+               Plant("with SVC, two-axis", True, None),
+               Plant("without SVC, one-axis", False, "one_axis"),
+               Plant("without SVC, two-axis", False, None))
+SMIB_FAULTS = (Fault("bus-2 end of circuit 1 (x = 0.93)", 2, 1),
+               Fault("bus-3 end of circuit 1 (x = 0.93)", 3, 1),
+               Fault("bus-2 end of circuit 2 (x = 0.5)", 2, 2),
+               Fault("bus-3 end of circuit 2 (x = 0.5)", 3, 2))
+WSCC9_PLANTS = (Plant("one-axis", False, "one_axis"), Plant("two-axis", False, None))
+WSCC9_FAULTS = (Fault("bus-6 end", 6, 1), Fault("bus-9 end", 9, 1))
+
+
+@dataclass
+class Run:
+    """One simulation: its readings, controller, status and the (n, 3) unweighted J terms."""
+
+    plant: Plant
+    fault: Fault
+    controller: str
+    status: str
+    ok: bool
+    terms: np.ndarray
+    result: object = None
+
+    def J(self, weights: Sequence[float] = objectives.ISE_WEIGHTS) -> np.ndarray:
+        """J_i per machine (NaN where the run lost synchronism)."""
+        return self.terms @ np.asarray(weights, dtype=float) if self.ok else \
+            np.full(self.terms.shape[0], np.nan)
+
+
+# ---------------------------------------------------------------------- simulation
+def _scenario(name: str, fault: Fault):
+    """The study's scenario file with the fault moved to ``fault``'s end and circuit."""
+    from synergrid.simulate import Scenario, load_scenario
+    from synergrid.studies.demo import scenario_path
+
+    data = load_scenario(scenario_path(name)).to_dict()
+    for ev in data["event"]:
+        ev["line"] = [ev["line"][0], ev["line"][1], fault.circuit]
+        if ev["kind"] == "fault":
+            ev["at"] = fault.at
+    return Scenario.from_dict(data, source=f"{name}.toml ({fault.label})").with_dt(DT)
+
+
+def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Fault,
+              keep: bool) -> Run:
+    from synergrid.dynamics import build
+    from synergrid.simulate import simulate
+
+    ib = case.ibus_con.astype(bool)
+    models = None if plant.model is None else \
+        {int(n): plant.model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    r = simulate(build(case, controllers=controllers, models=models), scenario,
+                 method=METHOD, progress=False)
+    status = r.status[0]
+    ok = bool(status.ok)
+    terms = objectives.ise_terms(r, t_final=T_FINAL)[0] if ok else \
+        np.full((int((~objectives.infinite_buses(r)).sum()), 3), np.nan)
+    text = "completed" if ok else f"lost synchronism at {status.t:.2f} s"
+    return Run(plant, fault, label, text, ok, terms, r if keep else None)
+
+
+def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = SMIB_PLANTS,
+              progress=None) -> list[Run]:
+    """Every SMIB plant x fault reading x controller; the results of the first plant and
+    fault (the plotted ones) are kept."""
+    from synergrid.control import SynergeticExciterController
+    from synergrid.studies.demo import SMIB_GAINS, smib_case
+
+    syn = SynergeticExciterController(machine=1, variant="B", output="B", **SMIB_GAINS)
+    runs = []
+    for p, plant in enumerate(plants):
+        case = smib_case(svc=plant.svc)
+        bare = case.copy()
+        bare.tables.pop("pss_con")
+        for f, fault in enumerate(faults):
+            sc = _scenario("smib", fault)
+            for label, c, ctl in zip(SMIB_CONTROLLERS, (bare, case, bare), ((), (), (syn,))):
+                runs.append(_simulate(c, ctl, plant, sc, label, fault, p == f == 0))
+                _tick(progress)
+    return runs
+
+
+def wscc9_runs(faults: Sequence[Fault] = WSCC9_FAULTS, plants: Sequence[Plant] = WSCC9_PLANTS,
+               progress=None) -> list[Run]:
+    """Every 9-bus plant x fault end x controller (PSS, synergetic)."""
+    from synergrid import cases
+    from synergrid.control import SynergeticExciterController
+
+    case = cases.load("wscc9")
+    bare = case.copy()
+    bare.tables.pop("pss_con")
+    syn = tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
+                for m, g in WSCC9_GAINS.items())
+    runs = []
+    for p, plant in enumerate(plants):
+        for f, fault in enumerate(faults):
+            sc = _scenario("wscc9", fault)
+            for label, c, ctl in (("PSS", case, ()), ("synergetic", bare, syn)):
+                runs.append(_simulate(c, ctl, plant, sc, label, fault, p == f == 0))
+                _tick(progress)
+    return runs
+
+
+def _tick(progress) -> None:
+    if progress is not None:
+        progress.update(1)
+
+
+def _bar(total: int, name: str, progress: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=name, unit="run", disable=not progress, leave=False)
+
+
+# ---------------------------------------------------------------------- evidence
+def _pick(runs: Sequence[Run], plant: Plant, fault: Fault) -> list[Run]:
+    return [r for r in runs if r.plant == plant and r.fault == fault]
+
+
+def _smib_values(runs: Sequence[Run], weights) -> np.ndarray:
+    return np.array([r.J(weights)[0] for r in runs])
+
+
+def _wscc9_values(runs: Sequence[Run], weights) -> np.ndarray:
+    """(PSS J_1..3, synergetic J_1..3)."""
+    by = {r.controller: r.J(weights) for r in runs}
+    return np.concatenate([by["PSS"], by["synergetic"]])
+
+
+def weight_table(smib: Sequence[Run], wscc9: Sequence[Run]) -> list[dict]:
+    """Per candidate weighting and reading of each system: the RMS log10 ratio of our J to
+    the SMIB triple and Table 3.2's six values (NaN where a run lost synchronism)."""
+    rows = []
+    reported = np.log10(np.concatenate([SMIB_REPORTED, TABLE_3_2["PSS"],
+                                        TABLE_3_2["synergetic"]]))
+    for plant_s in SMIB_PLANTS:
+        for fault_s in SMIB_FAULTS:
+            a = _pick(smib, plant_s, fault_s)
+            for plant_w in WSCC9_PLANTS:
+                for fault_w in WSCC9_FAULTS:
+                    b = _pick(wscc9, plant_w, fault_w)
+                    if not a or not b:
+                        continue
+                    for w in WEIGHT_CANDIDATES:
+                        ours = np.log10(np.concatenate([_smib_values(a, w), _wscc9_values(b, w)]))
+                        err = ours - reported
+                        rows.append({"k1": w[0], "k2": w[1], "k3": w[2],
+                                     "smib_plant": plant_s.label, "smib_fault": fault_s.label,
+                                     "wscc9_plant": plant_w.label, "wscc9_fault": fault_w.label,
+                                     "rms_log10_all": float(np.sqrt(np.mean(err ** 2))),
+                                     "rms_log10_smib": float(np.sqrt(np.mean(err[:3] ** 2))),
+                                     "rms_log10_wscc9": float(np.sqrt(np.mean(err[3:] ** 2)))})
+    return rows
+
+
+def _weights_claim(table: Sequence[dict]) -> dict:
+    """The evidence for the weights: the mean RMS log10 error of each candidate over every
+    reading, against that of the decided weights."""
+    score: dict[tuple, list[float]] = {}
+    for row in table:
+        score.setdefault((row["k1"], row["k2"], row["k3"]), []).append(row["rms_log10_all"])
+    mean = {k: float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
+            for k, v in score.items()}
+    best = min((k for k in mean if np.isfinite(mean[k])), key=mean.get)
+    chosen = tuple(float(x) for x in objectives.ISE_WEIGHTS)
+    ours = {f"k = ({k[0]:g}, {k[1]:g}, {k[2]:g})": v for k, v in mean.items()}
+    return claim(
+        "weights", "the weights k1, k2, k3 of J (3.70, 3.76) are not given", None, ours,
+        "new result",
+        f"mean over every plant and fault reading of the RMS log10 ratio of our J to the "
+        f"nine reported values (SMIB triple, Table 3.2); lowest for k = "
+        f"({best[0]:g}, {best[1]:g}, {best[2]:g}) at {mean[best]:.3f}; the decided weights "
+        f"(objectives.ISE_WEIGHTS) k = ({chosen[0]:g}, {chosen[1]:g}, {chosen[2]:g}) score "
+        f"{mean.get(chosen, float('nan')):.3f}; weights.csv has every reading",
+        ["M9: weights and t_f = 10 s assumed", "one weighting for every study, not fitted "
+         "per study"])
+
+
+# ---------------------------------------------------------------------- studies
+def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
+    """c3-smib: every plant and fault reading; claims at the decided weights."""
+    out_dir = Path(out_dir)
+    with _bar(len(SMIB_PLANTS) * len(SMIB_FAULTS) * 3 + 2 * 2 * 2, "c3-smib", progress) as bar:
+        smib = smib_runs(progress=bar)
+        wscc9 = wscc9_runs(progress=bar)
+    w = objectives.ISE_WEIGHTS
+    weights_txt = f"k = ({w[0]:g}, {w[1]:g}, {w[2]:g}), t_f = {T_FINAL:g} s"
+    claims = []
+    main_fault = SMIB_FAULTS[0]
+    for k, plant in enumerate(SMIB_PLANTS):
+        runs = _pick(smib, plant, main_fault)
+        ours = _smib_values(runs, w)
+        verdict = value_verdict(SMIB_REPORTED, ours)
+        claims.append(claim(
+            "J" if k == 0 else f"J, {plant.label}",
+            "J (3.70): exciter only 2.276 > PSS 0.1865 > synergetic 0.116",
+            dict(zip(SMIB_CONTROLLERS, SMIB_REPORTED)),
+            dict(zip(SMIB_CONTROLLERS, ours)), verdict,
+            _smib_reason(runs, w, plant),
+            [f"plant: {plant.label}" + (" (M6, M8: the demo's reading)" if k == 0 else ""),
+             f"fault: {main_fault.label} (docs/theory.md §9.1 [A])", f"M9: {weights_txt}",
+             "M1: variant B", "M5: output mode B"]))
+    plant = SMIB_PLANTS[0]
+    per_fault = {f.label: _smib_values(_pick(smib, plant, f), w) for f in SMIB_FAULTS}
+    verdicts = [value_verdict(SMIB_REPORTED, v) for v in per_fault.values()]
+    claims.append(claim(
+        "fault readings", "the fault is on 'the first transmission line'; its end is not "
+        "stated", dict(zip(SMIB_CONTROLLERS, SMIB_REPORTED)),
+        {k: dict(zip(SMIB_CONTROLLERS, v)) for k, v in per_fault.items()},
+        _worst(verdicts),
+        "the verdict of the worst reading; per reading: " + "; ".join(
+            f"{k}: {v}" for k, v in zip(per_fault, verdicts)),
+        [f"plant: {plant.label}", f"M9: {weights_txt}"]))
+    table = weight_table(smib, wscc9)
+    claims.append(_weights_claim(table))
+    files = _smib_figures(_pick(smib, plant, main_fault), out_dir)
+    tables = [write_csv(out_dir / "J.csv", _run_rows(smib, "smib")),
+              write_csv(out_dir / "weights.csv", table)]
+    return StudyOutput(claims=claims, figures=files[:-1], tables=tables + files[-1:],
+                       system="single machine on an infinite bus (appendix A), one machine, "
+                              "plants with and without appendix A's SVC at bus 2, one-axis and "
+                              "two-axis machine models",
+                       scenario="three-phase fault on a 2-3 line at 0.2 s, line opened at "
+                                "0.27 s, reclosed at 0.36 s (examples/scenarios/smib.toml); "
+                                f"rk4 at {DT:g} s, {T_FINAL:g} s",
+                       controllers="exciter only; PSS (3.72); synergetic, alpha = 10.3131, "
+                                   "K = 0.228, k_c = 1, variant B, output mode B")
+
+
+def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
+    lost = [r.controller for r in runs if not r.ok]
+    if lost:
+        return (f"{', '.join(lost)} lost synchronism on this plant"
+                + ("; without the SVC the exciter-only SMIB is small-signal unstable "
+                   "(docs/control.md)" if not plant.svc else ""))
+    J = _smib_values(runs, w)
+    volt = np.array([r.terms[0, 2] * w[2] for r in runs]) / J
+    ratio = J[2] / J[1]
+    return (f"synergetic/PSS ratio {ratio:.3g} (dissertation 0.622); the terminal-voltage "
+            f"term is {', '.join(f'{v:.0%}' for v in volt)} of the three J, most of it the "
+            "dip while the fault is on, which no excitation controller removes, so the "
+            "values follow k3 (decided once on all nine reported numbers: the claim "
+            "'weights')")
+
+
+def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
+    """c3-9bus: PSS against synergetic, both plants and fault ends; Table 3.2."""
+    out_dir = Path(out_dir)
+    with _bar(len(WSCC9_PLANTS) * len(WSCC9_FAULTS) * 2, "c3-9bus", progress) as bar:
+        runs = wscc9_runs(progress=bar)
+    w = objectives.ISE_WEIGHTS
+    weights_txt = f"k = ({w[0]:g}, {w[1]:g}, {w[2]:g}), t_f = {T_FINAL:g} s"
+    reported = {"PSS": list(TABLE_3_2["PSS"]), "synergetic": list(TABLE_3_2["synergetic"])}
+    claims = []
+    for plant in WSCC9_PLANTS:
+        for fault in WSCC9_FAULTS:
+            sel = _pick(runs, plant, fault)
+            v = _wscc9_values(sel, w)
+            ours = {"PSS": v[:3], "synergetic": v[3:]}
+            pairs = [value_verdict([TABLE_3_2["PSS"][i], TABLE_3_2["synergetic"][i]],
+                                   [v[i], v[3 + i]]) for i in range(3)]
+            main = plant == WSCC9_PLANTS[0] and fault == WSCC9_FAULTS[0]
+            pss = next(r for r in sel if r.controller == "PSS")
+            claims.append(claim(
+                "Table 3.2" if main else f"Table 3.2, {plant.label}, {fault.label}",
+                "J_i (3.76): synergetic far below the PSS on every generator", reported, ours,
+                _worst(pairs),
+                f"per generator: {', '.join(pairs)}; the PSS's J_i are "
+                f"{_spread(v[:3]):.1%} apart (dissertation 1.2 %): its angle term "
+                f"{pss.terms[:, 0].mean():.3g} is the common drift of the absolute angles, "
+                "which the synergetic controllers pull back",
+                [f"plant: {plant.label}" + (" (M6)" if main else ""),
+                 f"fault: line 6-9, {fault.label} (docs/theory.md §9.1 [A])",
+                 f"M9: {weights_txt}, own-angle deviations", "M1: variant A",
+                 "M5: output mode B", "M3: sigma = +1, literal adaptation"]))
+    main = _pick(runs, WSCC9_PLANTS[0], WSCC9_FAULTS[0])
+    files = _wscc9_figures(main, out_dir)
+    tables = [write_csv(out_dir / "J.csv", _run_rows(runs, "wscc9"))]
+    return StudyOutput(claims=claims, figures=files[:-1], tables=tables + files[-1:],
+                       system="WSCC 9-bus (appendix B), three machines, the induction "
+                              "machine at bus 8 (the built-in wscc9 case), one-axis and "
+                              "two-axis machine models",
+                       scenario="three-phase fault on line 6-9 at 0.5 s, removed at 0.52 s, "
+                                "reconnected at 0.54 s (examples/scenarios/wscc9.toml); "
+                                f"rk4 at {DT:g} s, {T_FINAL:g} s",
+                       controllers="the case's PSO-tuned PSSs; adaptive synergetic "
+                                   "controllers on generators 1-3 (gains of §9.2), variant A, "
+                                   "output mode B")
+
+
+def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
+    """toy: examples 2 and 3 (Figs 3.1-3.7) and the chattering table (docs/theory.md §4)."""
+    from synergrid.studies import toy
+
+    out_dir = Path(out_dir)
+    with _bar(5, "toy", progress) as bar:
+        by_K = [toy.settling(toy.example2(5.0, K, t_end=8.0)) for K in (0.05, 1.0)]
+        bar.update(1)
+        by_lam = [toy.settling(toy.example2(lam, 0.1, t_end=8.0)) for lam in (2.0, 10.0)]
+        bar.update(1)
+        smc = [toy.chattering(toy.example3(eta=e)) for e in (2.0, 5.0)]
+        syn = [toy.chattering(toy.example3(K=K)) for K in (1.0, 0.1)]
+        bar.update(1)
+        fig2 = toy.figure_example2()
+        fig3 = toy.figure_example3()
+        bar.update(1)
+        figures = []
+        for fig, stem, title in (
+                (fig2, "fig3_1-3_3_example2", "Figs 3.1-3.3: example 2, effect of K and lambda"),
+                (fig3, "fig3_4-3_7_example3", "Figs 3.4-3.7: example 3, sliding mode against "
+                                              "synergetic control")):
+            fig.suptitle(title, fontsize="medium")
+            figures += save_both(fig, out_dir / stem)
+        traces = _toy_traces(toy, out_dir)
+        bar.update(1)
+    claims = [
+        claim("K", "example 2: a smaller K settles faster (lambda = 5)", None,
+              {"settling K = 0.05 (s)": by_K[0][0], "settling K = 1 (s)": by_K[1][0]},
+              "reproduced" if by_K[0][0] < by_K[1][0] else "differs",
+              "2 % settling time of x2", ["M7: initial condition {-5, 3, -2}"]),
+        claim("lambda", "example 2: a larger lambda settles faster (K = 0.1)", None,
+              {"settling lambda = 2 (s)": by_lam[0][0], "settling lambda = 10 (s)": by_lam[1][0]},
+              "reproduced" if by_lam[1][0] < by_lam[0][0] else "differs",
+              "2 % settling time of x2", ["M7: initial condition {-5, 3, -2}"]),
+        claim("chattering", "example 3: sliding mode chatters, the synergetic law does not",
+              None, {"sign changes of phi in [5, 6] s, eta = 2, 5": [s.sign_changes for s in smc],
+                     "same, synergetic K = 1, 0.1": [s.sign_changes for s in syn],
+                     "TV(u), eta = 2, 5": [s.total_variation for s in smc],
+                     "TV(u), K = 1, 0.1": [s.total_variation for s in syn]},
+              "reproduced" if min(s.sign_changes for s in smc) > 100 and
+              max(s.sign_changes for s in syn) == 0 else "differs",
+              "RK4 at 1 ms with the control held over each step (a sampled controller)",
+              ["docs/theory.md §4.3: example 3 as decoded"]),
+    ]
+    return StudyOutput(claims=claims, figures=figures, tables=[traces],
+                       system="example 2: third-order nonlinear plant; example 3: "
+                              "second-order plant of Haddad and Chellaboina",
+                       scenario="initial conditions {-5, 3, -2} and {2, -3}, 6 s",
+                       controllers="synergetic (K, lambda); sliding mode (eta)")
+
+
+def _toy_traces(toy, out_dir: Path) -> Path:
+    """The traces of both toy figures, on the common 1 ms grid."""
+    series = {}
+    for K in (0.05, 0.1, 0.5, 1.0):
+        series[f"ex2_x2_lambda5_K{K:g}"] = toy.example2(5.0, K).x[:, 1]
+    for lam in (2.0, 5.0, 10.0):
+        series[f"ex2_x2_K0.1_lambda{lam:g}"] = toy.example2(lam, 0.1).x[:, 1]
+    for run in [toy.example3(eta=e) for e in (0.0, 2.0, 5.0)] + \
+            [toy.example3(K=K) for K in (1.0, 0.1)]:
+        tag = run.label.replace(" ", "").replace(",", "_")
+        series[f"ex3_x1_{tag}"], series[f"ex3_phi_{tag}"], series[f"ex3_u_{tag}"] = \
+            run.x[:, 0], run.phi, run.u
+    return write_traces(out_dir / "traces.csv", toy.example3(K=1.0).t, series)
+
+
+# ---------------------------------------------------------------------- figures and tables
+def _run_rows(runs: Sequence[Run], system: str) -> list[dict]:
+    rows = []
+    for r in runs:
+        for i, terms in enumerate(r.terms):
+            rows.append({"system": system, "plant": r.plant.label, "fault": r.fault.label,
+                         "controller": r.controller, "status": r.status, "machine": i + 1,
+                         "int_ddelta2": terms[0], "int_domega2": terms[1], "int_dvt2": terms[2],
+                         "J": r.J()[i]})
+    return rows
+
+
+def _plot(runs: Sequence[Run], panels, out_dir: Path, stem: str, title: str,
+          traces: dict) -> list[Path]:
+    """One figure of ``panels`` (ylabel, pick(result) -> (nt,) array), every run a line."""
+    from synergrid.studies.figures import new_figure
+
+    fig = new_figure(len(panels), title)
+    for ax, (ylabel, pick) in zip(fig.axes, panels):
+        for r in runs:
+            t, y = _every(r.result.t), _every(pick(r.result))
+            ax.plot(t, y, linewidth=1.0, label=r.controller)
+            traces[f"{ylabel} [{r.controller}]"] = y
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    fig.axes[0].legend(fontsize=8)
+    fig.axes[-1].set_xlabel("time (s)")
+    return save_both(fig, out_dir / stem)
+
+
+def _every(y: np.ndarray) -> np.ndarray:
+    """Every 10th point (5 ms at the default step): what the figures and traces hold."""
+    return y[::10]
+
+
+def _smib_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
+    traces: dict = {}
+    files = []
+    for stem, title, ylabel, pick in (
+            ("fig3_9_angle", "Fig 3.9: power angle of the generator (SMIB)", "delta (deg)",
+             lambda r: np.degrees(r.delta[:, 0, 0])),
+            ("fig3_10_speed", "Fig 3.10: angular speed of the generator (SMIB)", "omega (pu)",
+             lambda r: r.omega[:, 0, 0]),
+            ("fig3_11_voltage", "Fig 3.11: terminal voltage of the generator (SMIB)",
+             "V_T (pu)", lambda r: r.Vt[:, 0, 0])):
+        files += _plot(runs, [(ylabel, pick)], out_dir, stem,
+                       f"{title}; plant {runs[0].plant.label}", traces)
+    return files + [write_traces(out_dir / "traces.csv", _every(runs[0].result.t), traces)]
+
+
+def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
+    traces: dict = {}
+    files = []
+
+    def rel(i):
+        return lambda r: np.degrees(r.delta[:, 0, r.machine_index(i)] - r.delta[:, 0, r.machine_index(1)])
+
+    def speed(i):
+        return lambda r: r.omega[:, 0, r.machine_index(i)]
+
+    for stem, title, ylabel, pick in (
+            ("fig3_13_delta21", "Fig 3.13: relative rotor angle 2-1", "delta21 (deg)", rel(2)),
+            ("fig3_14_delta31", "Fig 3.14: relative rotor angle 3-1", "delta31 (deg)", rel(3)),
+            ("fig3_15_speed1", "Fig 3.15: speed of generator 1", "omega1 (pu)", speed(1)),
+            ("fig3_16_speed2", "Fig 3.16: speed of generator 2", "omega2 (pu)", speed(2)),
+            ("fig3_17_speed3", "Fig 3.17: speed of generator 3", "omega3 (pu)", speed(3))):
+        files += _plot(runs, [(ylabel, pick)], out_dir, stem,
+                       f"{title} (WSCC 9-bus, {runs[0].plant.label})", traces)
+    return files + [write_traces(out_dir / "traces.csv", _every(runs[0].result.t), traces)]
+
+
+def _spread(v: np.ndarray) -> float:
+    return float((np.max(v) - np.min(v)) / np.mean(v))
+
+
+def _worst(verdicts: Sequence[str]) -> str:
+    order = ("differs", "reproduced in order only", "reproduced")
+    return next(v for v in order if v in verdicts)
+
+
+__all__ = ["run_toy", "run_smib", "run_wscc9", "smib_runs", "wscc9_runs", "weight_table",
+           "Plant", "Fault", "Run", "SMIB_PLANTS", "SMIB_FAULTS", "WSCC9_PLANTS",
+           "WSCC9_FAULTS", "WEIGHT_CANDIDATES", "SMIB_REPORTED", "TABLE_3_2", "WSCC9_GAINS"]

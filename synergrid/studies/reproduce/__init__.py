@@ -1,0 +1,68 @@
+"""Reproduce the dissertation: one call per study, one report for all.
+
+>>> from synergrid.studies.reproduce import reproduce, write_report
+>>> r = reproduce("c3-smib", quick=True)           # out/reproduce/c3-smib/result.json
+>>> r.claims[0]["verdict"]
+>>> write_report("out/reproduce")                   # report.md and report.html
+
+Each study (:mod:`.registry`) writes its figures (PNG and SVG), the CSV of every plotted
+trace and its tables into ``<out>/<study>/`` and returns its claims; :func:`reproduce`
+writes them, with the study's description, to ``result.json`` (atomically).  The report
+(:mod:`.report`) is made from those files alone.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from synergrid.errors import SynergridError
+from synergrid.studies.reproduce.registry import STUDIES, Study, StudyUnavailable, get, names
+from synergrid.studies.reproduce.report import write_report
+from synergrid.studies.reproduce.result import (NOT_RUN, VERDICTS, StudyResult, normalise,
+                                                read_result, write_result)
+
+#: Where ``synergrid reproduce`` writes by default.
+OUT_DIR = Path("out/reproduce")
+
+
+def reproduce(name: str, *, out_dir: str | Path = OUT_DIR, quick: bool = False,
+              progress: bool = True) -> StudyResult:
+    """Run study ``name`` and write ``<out_dir>/<name>/result.json``.
+
+    ``quick`` uses the study's coarser settings (each keeps every verdict).  A study whose
+    module is not installed raises :class:`StudyUnavailable`; its result.json then says
+    "not run" with the reason, so the report never shows a verdict for it.
+    """
+    study = get(name)
+    folder = Path(out_dir) / study.name
+    folder.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    try:
+        run = study.load()
+    except StudyUnavailable as exc:
+        write_result(StudyResult(study=study.name, title=study.title, chapter=study.chapter,
+                                 status=NOT_RUN, quick=quick, error=str(exc)), folder)
+        raise
+    out = run(out_dir=folder, quick=quick, progress=progress)
+    result = normalise(study.name, study.title, study.chapter, out, quick=quick,
+                       seconds=time.perf_counter() - started)
+    result.figures = [_relative(p, folder) for p in result.figures]
+    result.tables = [_relative(p, folder) for p in result.tables]
+    write_result(result, folder)
+    return result
+
+
+def _relative(path: str, folder: Path) -> str:
+    """A file of the study as a path relative to its folder (the report links it so)."""
+    p = Path(path)
+    if not p.is_file():
+        raise SynergridError(f"the study says it wrote {p}, but there is no such file")
+    try:
+        return str(p.resolve().relative_to(folder.resolve()))
+    except ValueError:
+        raise SynergridError(f"the study wrote {p} outside its folder {folder}") from None
+
+
+__all__ = ["reproduce", "write_report", "names", "get", "STUDIES", "Study", "StudyResult",
+           "StudyUnavailable", "read_result", "VERDICTS", "NOT_RUN", "OUT_DIR"]

@@ -1,0 +1,131 @@
+"""The inventory of studies: every case study of the dissertation, and the ones beyond it.
+
+Each :class:`Study` has a name (``c3-smib``), a title, its chapter, the dissertation's
+figures and tables it redraws, the claims it checks, and the module and call that run it.
+The module is imported only when the study runs, so a study whose module another part of
+the project provides (chapter 5, the small-signal tables, ...) is registered here even
+where that module is not installed; running it then fails with one line
+(:class:`StudyUnavailable`) and the report marks it "not run".
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Callable
+
+from synergrid.errors import SynergridError
+
+
+class StudyUnavailable(SynergridError):
+    """The module a study needs is not installed (not merged yet, or left out)."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """One entry of the inventory.
+
+    ``module`` and ``function`` name the callable; ``args`` are its leading positional
+    arguments (``run("c3-tas-I", out_dir=..., quick=..., progress=...)``).
+    """
+
+    name: str
+    title: str
+    chapter: str
+    figures: str
+    claims: str
+    module: str
+    function: str = "run"
+    args: tuple = ()
+
+    def load(self) -> Callable:
+        """The study's ``run(*, out_dir, quick, progress)``."""
+        try:
+            mod = importlib.import_module(self.module)
+        except ModuleNotFoundError as exc:
+            if exc.name and (self.module == exc.name or self.module.startswith(exc.name + ".")):
+                raise StudyUnavailable(f"study {self.name} needs {self.module}, "
+                                       "not installed") from None
+            raise
+        fn = getattr(mod, self.function, None)
+        if fn is None:
+            raise StudyUnavailable(f"study {self.name} needs {self.module}.{self.function}, "
+                                   "not installed")
+
+        def run(*, out_dir, quick, progress):
+            return fn(*self.args, out_dir=out_dir, quick=quick, progress=progress)
+
+        return run
+
+
+_OURS = "synergrid.studies.chapter3"
+
+#: Every study, in report order.
+STUDIES: tuple[Study, ...] = (
+    Study("toy", "Toy examples 2 and 3: synergetic against sliding-mode control", "3",
+          "Figs 3.1-3.7",
+          "K and lambda set the settling of example 2; sliding mode chatters, synergetic "
+          "control does not (example 3)", _OURS, "run_toy"),
+    Study("c3-smib", "SMIB: synergetic vs PSS vs exciter only", "3", "Figs 3.9-3.11",
+          "J (3.70) synergetic 0.116 < PSS 0.1865 < exciter only 2.276", _OURS, "run_smib"),
+    Study("c3-9bus", "WSCC 9-bus with an induction machine: synergetic vs PSO-tuned PSS", "3",
+          "Figs 3.13-3.17, Table 3.2",
+          "J_i (3.76) synergetic 0.009253, 0.004278, 0.01111 against PSS 0.3238, 0.3231, 0.3269",
+          _OURS, "run_wscc9"),
+    Study("c3-tas-I", "Two-area system, case I", "3", "Figs 3.19-3.23",
+          "the synergetic controllers damp the inter-area swing better than the PSS",
+          "synergrid.studies.chapter3_tas", args=("c3-tas-I",)),
+    Study("c3-tas-II", "Two-area system, case II", "3", "Figs 3.24-3.27",
+          "the PSS loses stability, the synergetic controllers do not",
+          "synergrid.studies.chapter3_tas", args=("c3-tas-II",)),
+    Study("c3-50m", "50-machine system: synergetic vs PSO-tuned PSS vs exciter only", "3",
+          "Figs 3.29-3.32, Tables 3.3-3.4",
+          "the synergetic controllers on generators 1, 2, 5, 6 damp best",
+          "synergrid.studies.chapter3_50m"),
+    Study("c4-smib-fault", "SMIB+SVC: SVC damping, synergetic, PSS, coordinated", "4",
+          "Figs 4.4-4.5, Table 4.2", "the coordinated synergetic + SVC design is best",
+          "synergrid.studies.chapter4", args=("c4-smib-fault",)),
+    Study("c4-smib-pgen", "SMIB+SVC: the coordinated controller from low to high generation",
+          "4", "Figs 4.6-4.8", "the coordinated controller is stable and damped at every level",
+          "synergrid.studies.chapter4", args=("c4-smib-pgen",)),
+    Study("c4-tas-svc", "Two-area system with the SVC at bus 101", "4", "Figs 4.10-4.14",
+          "coordinated synergetic + SVC beats synergetic without the SVC and the PSS",
+          "synergrid.studies.chapter4", args=("c4-tas-svc",)),
+    Study("c5-oc1", "Q-learning supervisor, operating condition 1", "5", "chapter 5 figures",
+          "RL-synergetic outperforms fixed synergetic and the PSS",
+          "synergrid.studies.chapter5", args=("oc1",)),
+    Study("c5-oc2-I", "Q-learning supervisor, operating condition 2, scenario I", "5",
+          "chapter 5 figures", "RL-synergetic outperforms fixed synergetic and the PSS",
+          "synergrid.studies.chapter5", args=("oc2-I",)),
+    Study("c5-oc2-II", "Q-learning supervisor, operating condition 2, scenario II", "5",
+          "Figs 5.12-5.13", "the fixed PSS is unstable; RL-synergetic outperforms fixed "
+          "synergetic", "synergrid.studies.chapter5", args=("oc2-II",)),
+    Study("smallsignal-smib", "Beyond: modes and critical clearing times, SMIB", "beyond",
+          "modal and CCT tables", "new result", "synergrid.studies.smallsignal",
+          args=("smib",)),
+    Study("smallsignal-wscc9", "Beyond: modes and critical clearing times, WSCC 9-bus",
+          "beyond", "modal and CCT tables", "new result", "synergrid.studies.smallsignal",
+          args=("wscc9",)),
+    Study("smallsignal-kundur", "Beyond: modes and critical clearing times, two-area",
+          "beyond", "modal and CCT tables", "new result", "synergrid.studies.smallsignal",
+          args=("kundur",)),
+    Study("robust-tuning", "Beyond: the two-area synergetic gains tuned on three scenarios at "
+          "once", "beyond", "J tables", "new result", "synergrid.studies.beyond",
+          args=("robust-tuning",)),
+    Study("sensitivity", "Beyond: J over a grid of alpha and K around the tuned gains",
+          "beyond", "heat map", "new result", "synergrid.studies.beyond",
+          args=("sensitivity",)),
+)
+
+
+def names() -> list[str]:
+    """The study names, in report order."""
+    return [s.name for s in STUDIES]
+
+
+def get(name: str) -> Study:
+    """The study called ``name``; a clear error naming the known ones otherwise."""
+    for s in STUDIES:
+        if s.name == name:
+            return s
+    raise SynergridError(f"there is no study {name!r}; the studies are {', '.join(names())}")

@@ -1,0 +1,153 @@
+"""The report of all studies: ``report.md`` and a self-contained ``report.html``.
+
+Both are rendered from one list of blocks (headings, paragraphs, tables, figures) built
+from the ``result.json`` files alone, so every number in the report is one a study wrote
+(formatted by :func:`fmt`).  The HTML embeds every figure (SVG inline as base64, PNG where
+there is no SVG); the Markdown links the files.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from synergrid.studies.reproduce.registry import STUDIES
+from synergrid.studies.reproduce.result import (NOT_RUN, StudyResult, read_result,
+                                                write_atomic)
+
+
+@dataclass
+class Block:
+    """One element of the report: ``kind`` is "h1", "h2", "p", "table" or "figure"."""
+
+    kind: str
+    text: str = ""
+    rows: Sequence[Sequence[str]] = ()
+    path: Path | None = None
+
+
+def fmt(value) -> str:
+    """A claim value as text: numbers to 4 significant digits, None as "n/a"."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict):
+        return "; ".join(f"{k}: {fmt(v)}" for k, v in value.items())
+    if isinstance(value, list):
+        return ", ".join(fmt(v) for v in value)
+    return str(value)
+
+
+def collect(out_dir: str | Path) -> list[StudyResult]:
+    """The result of every registered study under ``out_dir``, in inventory order; a study
+    without a result.json is "not run"."""
+    out = []
+    for study in STUDIES:
+        path = Path(out_dir) / study.name / "result.json"
+        if path.is_file():
+            out.append(read_result(path))
+        else:
+            out.append(StudyResult(study=study.name, title=study.title, chapter=study.chapter,
+                                   status=NOT_RUN, error="not run in this output folder"))
+    return out
+
+
+def blocks(results: Sequence[StudyResult]) -> list[Block]:
+    """The report as blocks: a front table of every verdict, then one section per study."""
+    doc = [Block("h1", "Reproduction of the dissertation: claims, our numbers, verdicts"),
+           Block("p", "Every number below comes from the studies' result.json files; "
+                      "the verdicts are: reproduced (the value within 25 % and the order "
+                      "as reported), reproduced in order only, differs, new result (beyond "
+                      "the dissertation), not run.")]
+    front = [("study", "chapter", "claim", "verdict")]
+    for r in results:
+        if r.status != "ok":
+            front.append((r.study, r.chapter, "", NOT_RUN))
+        for c in r.claims:
+            front.append((r.study, r.chapter, c["id"], c["verdict"]))
+    doc.append(Block("table", rows=front))
+    for r in results:
+        doc.append(Block("h2", f"{r.study}: {r.title} (chapter {r.chapter})"))
+        if r.status != "ok":
+            doc.append(Block("p", f"Not run: {r.error}"))
+            continue
+        mode = "quick settings" if r.quick else "full settings"
+        doc.append(Block("p", f"System: {r.system}. Scenario: {r.scenario}. "
+                              f"Controllers: {r.controllers}. Run at {mode} in "
+                              f"{r.seconds:g} s."))
+        rows = [("claim", "dissertation", "ours", "verdict", "reason", "readings")]
+        for c in r.claims:
+            rows.append((f"{c['id']}: {c['claim']}", fmt(c["dissertation"]), fmt(c["ours"]),
+                         c["verdict"], c["reason"], "; ".join(c["readings"])))
+        doc.append(Block("table", rows=rows))
+        if r.tables:
+            doc.append(Block("p", "Tables: " + ", ".join(f"{r.study}/{t}" for t in r.tables)))
+        for f in r.figures:
+            if f.endswith(".svg"):
+                doc.append(Block("figure", text=Path(f).stem, path=Path(r.study) / f))
+    return doc
+
+
+def write_report(out_dir: str | Path) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` into ``out_dir`` (atomically); returns both."""
+    out_dir = Path(out_dir)
+    doc = blocks(collect(out_dir))
+    return (write_atomic(out_dir / "report.md", to_markdown(doc)),
+            write_atomic(out_dir / "report.html", to_html(doc, out_dir)))
+
+
+def to_markdown(doc: Sequence[Block]) -> str:
+    lines = []
+    for b in doc:
+        if b.kind == "h1":
+            lines += [f"# {b.text}", ""]
+        elif b.kind == "h2":
+            lines += [f"## {b.text}", ""]
+        elif b.kind == "p":
+            lines += [b.text, ""]
+        elif b.kind == "table":
+            cells = [[_md_cell(c) for c in row] for row in b.rows]
+            lines.append("| " + " | ".join(cells[0]) + " |")
+            lines.append("|" + "---|" * len(cells[0]))
+            lines += ["| " + " | ".join(row) + " |" for row in cells[1:]]
+            lines.append("")
+        elif b.kind == "figure":
+            png = b.path.with_suffix(".png")
+            lines += [f"![{b.text}]({png.as_posix()})", ""]
+    return "\n".join(lines)
+
+
+def to_html(doc: Sequence[Block], root: Path) -> str:
+    parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+             "<title>synergrid: reproduction report</title>",
+             "<style>body{font-family:sans-serif;max-width:1200px;margin:auto}"
+             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
+             "padding:3px 6px;vertical-align:top;font-size:90%}img{max-width:100%}</style>",
+             "</head><body>"]
+    for b in doc:
+        e = html.escape
+        if b.kind in ("h1", "h2"):
+            parts.append(f"<{b.kind}>{e(b.text)}</{b.kind}>")
+        elif b.kind == "p":
+            parts.append(f"<p>{e(b.text)}</p>")
+        elif b.kind == "table":
+            head = "".join(f"<th>{e(c)}</th>" for c in b.rows[0])
+            body = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>"
+                           for row in b.rows[1:])
+            parts.append(f"<table><tr>{head}</tr>{body}</table>")
+        elif b.kind == "figure":
+            data = base64.b64encode((root / b.path).read_bytes()).decode("ascii")
+            parts.append(f'<figure><img alt="{e(b.text)}" src="data:image/svg+xml;base64,'
+                         f'{data}"><figcaption>{e(b.text)}</figcaption></figure>')
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def _md_cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")

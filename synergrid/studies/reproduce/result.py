@@ -1,0 +1,239 @@
+"""What a reproduction study returns and how it is written: claims with verdicts, figures
+(PNG and SVG), tables (CSV) and ``result.json``.
+
+A study's ``run(*, out_dir, quick, progress)`` returns any object with ``claims`` (a list
+of dicts), ``figures`` and ``tables`` (lists of paths); :func:`normalise` checks it and
+turns it into a :class:`StudyResult`.  A claim dict has the fields of :data:`CLAIM_FIELDS`:
+
+- ``id``: short and unique within the study;
+- ``claim``: what the dissertation says, in words;
+- ``dissertation``: its number(s) (a float, a list or a dict; None where it gives none);
+- ``ours``: our number(s), same shape;
+- ``verdict``: one of :data:`VERDICTS`;
+- ``reason``: why the verdict, and what explains a difference;
+- ``readings``: the open points (M-, R-, N-points of docs/theory.md §10) and the
+  assumptions the numbers depend on.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from synergrid.errors import SynergridError
+
+#: The verdicts a claim can have.
+VERDICTS = ("reproduced", "reproduced in order only", "differs", "new result")
+#: The verdict of a study that could not run (its module is missing, or it failed).
+NOT_RUN = "not run"
+#: The fields of a claim.
+CLAIM_FIELDS = ("id", "claim", "dissertation", "ours", "verdict", "reason", "readings")
+#: A ratio ours/dissertation within [1/x, x] counts as "reproduced" for a number.
+RATIO_TOLERANCE = 1.25
+
+
+@dataclass
+class StudyResult:
+    """One study's outcome, as written to ``result.json``.
+
+    ``status`` is "ok" or :data:`NOT_RUN` (then ``error`` says why and there are no
+    claims).  ``system``, ``scenario`` and ``controllers`` describe the study for the
+    report; ``seconds`` is its wall time.
+    """
+
+    study: str
+    title: str
+    chapter: str
+    status: str = "ok"
+    claims: list[dict] = field(default_factory=list)
+    figures: list[str] = field(default_factory=list)
+    tables: list[str] = field(default_factory=list)
+    system: str = ""
+    scenario: str = ""
+    controllers: str = ""
+    quick: bool = False
+    seconds: float = 0.0
+    error: str = ""
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> "StudyResult":
+        return cls(**{k: data[k] for k in cls.__dataclass_fields__ if k in data})
+
+    def to_pandas(self):
+        """The claims as a DataFrame, one row per claim."""
+        import pandas as pd
+
+        return pd.DataFrame(self.claims, columns=list(CLAIM_FIELDS))
+
+
+@dataclass
+class StudyOutput:
+    """What a study of this package returns to the framework (the protocol's object)."""
+
+    claims: list[dict] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+    tables: list[Path] = field(default_factory=list)
+    system: str = ""
+    scenario: str = ""
+    controllers: str = ""
+
+
+def claim(id: str, claim: str, dissertation, ours, verdict: str, reason: str,
+          readings: Sequence[str] | str) -> dict:
+    """A claim dict, checked."""
+    if verdict not in VERDICTS:
+        raise SynergridError(f"claim {id}: verdict {verdict!r} is not one of {VERDICTS}")
+    readings = [readings] if isinstance(readings, str) else list(readings)
+    return {"id": id, "claim": claim, "dissertation": _plain(dissertation), "ours": _plain(ours),
+            "verdict": verdict, "reason": reason, "readings": readings}
+
+
+def value_verdict(dissertation: Sequence[float], ours: Sequence[float]) -> str:
+    """The verdict of numbers against the dissertation's: "reproduced" if every ratio is
+    within :data:`RATIO_TOLERANCE` and their order (ascending) is the same; "reproduced in
+    order only" if only the order is; else "differs".  A non-finite value differs."""
+    d = np.asarray(dissertation, dtype=float)
+    o = np.asarray(ours, dtype=float)
+    if not np.all(np.isfinite(o)):
+        return "differs"
+    if d.size > 1 and not np.array_equal(np.argsort(d, kind="stable"), np.argsort(o, kind="stable")):
+        return "differs"
+    ratio = o / d
+    if np.all((ratio <= RATIO_TOLERANCE) & (ratio >= 1.0 / RATIO_TOLERANCE)):
+        return "reproduced"
+    return "reproduced in order only" if d.size > 1 else "differs"
+
+
+def normalise(study: str, title: str, chapter: str, out, *, quick: bool,
+              seconds: float) -> StudyResult:
+    """A study's returned object as a checked :class:`StudyResult`."""
+    try:
+        claims = [dict(c) for c in out.claims]
+        figures = [str(p) for p in out.figures]
+        tables = [str(p) for p in out.tables]
+    except (AttributeError, TypeError):
+        raise SynergridError(f"study {study}: run() must return an object with claims, "
+                             "figures and tables") from None
+    seen = set()
+    for c in claims:
+        missing = [f for f in CLAIM_FIELDS if f not in c]
+        if missing:
+            raise SynergridError(f"study {study}: claim {c.get('id', '?')} lacks "
+                                 f"{', '.join(missing)}")
+        if c["verdict"] not in VERDICTS:
+            raise SynergridError(f"study {study}: claim {c['id']} has verdict "
+                                 f"{c['verdict']!r}, not one of {VERDICTS}")
+        if c["id"] in seen:
+            raise SynergridError(f"study {study}: claim id {c['id']} appears twice")
+        seen.add(c["id"])
+        c["dissertation"], c["ours"] = _plain(c["dissertation"]), _plain(c["ours"])
+    return StudyResult(study=study, title=title, chapter=chapter, claims=claims,
+                       figures=figures, tables=tables,
+                       system=str(getattr(out, "system", "")),
+                       scenario=str(getattr(out, "scenario", "")),
+                       controllers=str(getattr(out, "controllers", "")),
+                       quick=quick, seconds=round(seconds, 1))
+
+
+def write_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and
+    os.replace, so a reader never sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_result(result: StudyResult, directory: str | Path) -> Path:
+    """``result.json`` of a study, written atomically."""
+    return write_atomic(Path(directory) / "result.json",
+                        json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")
+
+
+def read_result(path: str | Path) -> StudyResult:
+    path = Path(path)
+    try:
+        return StudyResult.from_dict(json.loads(path.read_text()))
+    except (OSError, ValueError, TypeError) as exc:
+        raise SynergridError(f"{path}: not a study result ({exc})") from None
+
+
+def write_csv(path: str | Path, rows: Sequence[Mapping], columns: Sequence[str] | None = None) -> Path:
+    """Rows of dicts as a CSV file (atomically); floats with 8 significant digits."""
+    if not rows:
+        raise SynergridError(f"{path}: no rows to write")
+    columns = list(columns or rows[0])
+    lines = []
+
+    class _Sink:
+        def write(self, s):
+            lines.append(s)
+
+    writer = csv.DictWriter(_Sink(), fieldnames=columns, extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
+                         for k, v in row.items()})
+    return write_atomic(path, "".join(lines))
+
+
+def write_traces(path: str | Path, t: np.ndarray, series: Mapping[str, np.ndarray]) -> Path:
+    """Every plotted trace as one CSV: a time column and one column per trace (all on the
+    same time points)."""
+    names = list(series)
+    rows = [{"t_s": float(t[k]), **{n: float(series[n][k]) for n in names}}
+            for k in range(len(t))]
+    return write_csv(path, rows, ["t_s"] + names)
+
+
+def save_both(fig, stem: str | Path) -> list[Path]:
+    """Save a figure as ``stem.png`` and ``stem.svg``."""
+    from synergrid.studies.figures import save_figure
+
+    stem = Path(stem)
+    return [save_figure(fig, stem.with_suffix(".png")), save_figure(fig, stem.with_suffix(".svg"))]
+
+
+def _plain(value):
+    """JSON-able numbers: numpy scalars and arrays to floats and lists; NaN/inf to None."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
+def iter_numbers(value) -> Iterable[float]:
+    """Every number inside a claim value (for the report's consistency check)."""
+    if isinstance(value, Mapping):
+        for v in value.values():
+            yield from iter_numbers(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from iter_numbers(v)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield float(value)
