@@ -298,12 +298,13 @@ def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOut
 
 
 def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
+    J = _smib_values(runs, w)
     lost = [r.controller for r in runs if not r.ok]
     if lost:
-        return (f"{', '.join(lost)} lost synchronism on this plant"
-                + ("; without the SVC the exciter-only SMIB is small-signal unstable "
-                   "(docs/control.md)" if not plant.svc else ""))
-    J = _smib_values(runs, w)
+        pair = "holds" if J[2] < J[1] else "does not hold"
+        return (f"{', '.join(lost)} lost synchronism on this plant; synergetic < PSS "
+                f"{pair}" + ("; without the SVC the exciter-only SMIB is small-signal "
+                             "unstable (docs/control.md)" if not plant.svc else ""))
     volt = np.array([r.terms[0, 2] * w[2] for r in runs]) / J
     ratio = J[2] / J[1]
     return (f"synergetic/PSS ratio {ratio:.3g} (dissertation 0.622); the terminal-voltage "
@@ -381,7 +382,7 @@ def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutp
                                               "synergetic control")):
             fig.suptitle(title, fontsize="medium")
             figures += save_both(fig, out_dir / stem)
-        traces = _toy_traces(toy, out_dir)
+        traces = _figure_traces((fig2, fig3), out_dir)
         bar.update(1)
     claims = [
         claim("K", "example 2: a smaller K settles faster (lambda = 5)", None,
@@ -409,19 +410,16 @@ def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutp
                        controllers="synergetic (K, lambda); sliding mode (eta)")
 
 
-def _toy_traces(toy, out_dir: Path) -> Path:
-    """The traces of both toy figures, on the common 1 ms grid."""
-    series = {}
-    for K in (0.05, 0.1, 0.5, 1.0):
-        series[f"ex2_x2_lambda5_K{K:g}"] = toy.example2(5.0, K).x[:, 1]
-    for lam in (2.0, 5.0, 10.0):
-        series[f"ex2_x2_K0.1_lambda{lam:g}"] = toy.example2(lam, 0.1).x[:, 1]
-    for run in [toy.example3(eta=e) for e in (0.0, 2.0, 5.0)] + \
-            [toy.example3(K=K) for K in (1.0, 0.1)]:
-        tag = run.label.replace(" ", "").replace(",", "_")
-        series[f"ex3_x1_{tag}"], series[f"ex3_phi_{tag}"], series[f"ex3_u_{tag}"] = \
-            run.x[:, 0], run.phi, run.u
-    return write_traces(out_dir / "traces.csv", toy.example3(K=1.0).t, series)
+def _figure_traces(figures: Sequence, out_dir: Path) -> Path:
+    """Every line drawn in ``figures`` (sharing one time grid) as one CSV, read back from
+    the figures themselves, so the file holds exactly what was plotted."""
+    series, t = {}, None
+    for fig in figures:
+        for ax in fig.axes:
+            for line in ax.get_lines():
+                t = line.get_xdata() if t is None else t
+                series[f"{ax.get_ylabel()} [{line.get_label()}]"] = line.get_ydata()
+    return write_traces(out_dir / "traces.csv", t, series)
 
 
 # ---------------------------------------------------------------------- figures and tables

@@ -31,20 +31,20 @@ def reproduce(name: str, *, out_dir: str | Path = OUT_DIR, quick: bool = False,
     """Run study ``name`` and write ``<out_dir>/<name>/result.json``.
 
     ``quick`` uses the study's coarser settings (each keeps every verdict).  A study whose
-    module is not installed raises :class:`StudyUnavailable`; its result.json then says
-    "not run" with the reason, so the report never shows a verdict for it.
+    module is not installed raises :class:`StudyUnavailable` (a study that fails raises
+    its :class:`~synergrid.errors.SynergridError`); its result.json then says "not run"
+    with the reason, so the report never shows a verdict for it.
     """
     study = get(name)
     folder = Path(out_dir) / study.name
     folder.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     try:
-        run = study.load()
-    except StudyUnavailable as exc:
+        out = study.load()(out_dir=folder, quick=quick, progress=progress)
+    except SynergridError as exc:
         write_result(StudyResult(study=study.name, title=study.title, chapter=study.chapter,
                                  status=NOT_RUN, quick=quick, error=str(exc)), folder)
         raise
-    out = run(out_dir=folder, quick=quick, progress=progress)
     result = normalise(study.name, study.title, study.chapter, out, quick=quick,
                        seconds=time.perf_counter() - started)
     result.figures = [_relative(p, folder) for p in result.figures]

@@ -46,23 +46,25 @@ def fmt(value) -> str:
 
 def collect(out_dir: str | Path) -> list[StudyResult]:
     """The result of every registered study under ``out_dir``, in inventory order; a study
-    without a result.json is "not run"."""
+    without a result.json is "not run" (and has nothing else in the report: every word and
+    number of a study's section comes from its result.json)."""
     out = []
     for study in STUDIES:
         path = Path(out_dir) / study.name / "result.json"
         if path.is_file():
             out.append(read_result(path))
         else:
-            out.append(StudyResult(study=study.name, title=study.title, chapter=study.chapter,
-                                   status=NOT_RUN, error="not run in this output folder"))
+            out.append(StudyResult(study=study.name, title="", chapter="", status=NOT_RUN,
+                                   error="not run in this output folder"))
     return out
 
 
 def blocks(results: Sequence[StudyResult]) -> list[Block]:
     """The report as blocks: a front table of every verdict, then one section per study."""
     doc = [Block("h1", "Reproduction of the dissertation: claims, our numbers, verdicts"),
-           Block("p", "Every number below comes from the studies' result.json files; "
-                      "the verdicts are: reproduced (the value within 25 % and the order "
+           Block("p", "Every number below comes from the studies' result.json files. "
+                      "The verdicts: reproduced (every value within the tolerance "
+                      "RATIO_TOLERANCE of synergrid.studies.reproduce.result and the order "
                       "as reported), reproduced in order only, differs, new result (beyond "
                       "the dissertation), not run.")]
     front = [("study", "chapter", "claim", "verdict")]
@@ -73,7 +75,8 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
             front.append((r.study, r.chapter, c["id"], c["verdict"]))
     doc.append(Block("table", rows=front))
     for r in results:
-        doc.append(Block("h2", f"{r.study}: {r.title} (chapter {r.chapter})"))
+        doc.append(Block("h2", f"{r.study}: {r.title} (chapter {r.chapter})" if r.title
+                         else r.study))
         if r.status != "ok":
             doc.append(Block("p", f"Not run: {r.error}"))
             continue

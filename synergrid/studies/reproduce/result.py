@@ -24,7 +24,7 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -165,7 +165,8 @@ def write_atomic(path: str | Path, text: str) -> Path:
 def write_result(result: StudyResult, directory: str | Path) -> Path:
     """``result.json`` of a study, written atomically."""
     return write_atomic(Path(directory) / "result.json",
-                        json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")
+                        json.dumps(result.to_dict(), indent=1, allow_nan=False,
+                                   ensure_ascii=False) + "\n")
 
 
 def read_result(path: str | Path) -> StudyResult:
@@ -225,15 +226,3 @@ def _plain(value):
     if isinstance(value, (float, np.floating)):
         return float(value) if math.isfinite(value) else None
     return value
-
-
-def iter_numbers(value) -> Iterable[float]:
-    """Every number inside a claim value (for the report's consistency check)."""
-    if isinstance(value, Mapping):
-        for v in value.values():
-            yield from iter_numbers(v)
-    elif isinstance(value, list):
-        for v in value:
-            yield from iter_numbers(v)
-    elif isinstance(value, (int, float)) and not isinstance(value, bool):
-        yield float(value)

@@ -1,0 +1,59 @@
+"""``synergrid reproduce``: run the dissertation's case studies and write the report.
+
+``synergrid reproduce c3-smib c3-9bus`` runs two studies, ``--all`` every study of the
+inventory (``--list`` prints it), ``--quick`` the coarser settings that keep every
+verdict.  Each study writes ``<out>/<study>/`` (figures, CSV tables and traces,
+result.json); the report (``report.md``, ``report.html``) is then rebuilt from every
+result.json in ``<out>``.  A study whose module is not installed, or that fails, is
+reported in one line and marked "not run"; the exit status is then 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("reproduce", help="run the dissertation's case studies and write "
+                                         "the report of claims, our numbers and verdicts")
+    p.add_argument("studies", nargs="*", metavar="STUDY", help="study names (see --list)")
+    p.add_argument("--all", action="store_true", help="every study of the inventory")
+    p.add_argument("--quick", action="store_true",
+                   help="coarser settings that keep every verdict")
+    p.add_argument("--out", default="out/reproduce", help="output folder (default: "
+                                                          "out/reproduce)")
+    p.add_argument("--list", action="store_true", help="print the inventory and exit")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synergrid.errors import SynergridError
+    from synergrid.studies.reproduce import STUDIES, get, reproduce, write_report
+
+    if args.list:
+        for s in STUDIES:
+            print(f"{s.name:<20} chapter {s.chapter:<7} {s.figures:<28} {s.title}")
+        return 0
+    if args.all and args.studies:
+        raise SynergridError("give study names or --all, not both")
+    if not args.all and not args.studies:
+        raise SynergridError("name the studies to run (see --list) or give --all")
+    chosen = [s.name for s in STUDIES] if args.all else [get(n).name for n in args.studies]
+    failed = 0
+    for name in chosen:
+        started = time.perf_counter()
+        try:
+            r = reproduce(name, out_dir=args.out, quick=args.quick,
+                          progress=not args.no_progress)
+        except SynergridError as exc:                 # StudyUnavailable included
+            print(f"synergrid reproduce: {name}: {exc}", file=sys.stderr)
+            failed += 1
+            continue
+        verdicts = ", ".join(f"{c['id']}: {c['verdict']}" for c in r.claims)
+        print(f"{name} ({time.perf_counter() - started:.1f} s): {verdicts}")
+    md, html = write_report(args.out)
+    print(f"report: {md} and {html}")
+    return 1 if failed else 0

@@ -1,0 +1,136 @@
+"""``synergrid reproduce``: the inventory, the files a study writes, the report.
+
+Two of the chapter-3 studies run at their quick settings (toy through the CLI, c3-9bus
+through the API); the claims' verdict fields, the figures (PNG and SVG, produced by the
+run), the traces and result.json are checked, and every number of report.md is traced
+back to a result.json.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from synergrid.cli import main
+from synergrid.errors import SynergridError
+from synergrid.studies.reproduce import (NOT_RUN, VERDICTS, StudyUnavailable, get, names,
+                                         read_result, reproduce, write_report)
+from synergrid.studies.reproduce.registry import Study
+from synergrid.studies.reproduce.report import fmt
+from synergrid.studies.reproduce.result import CLAIM_FIELDS, value_verdict
+
+#: The inventory of issue 13, with the toy examples as one study and the small-signal
+#: tables per case.
+INVENTORY = ("toy", "c3-smib", "c3-9bus", "c3-tas-I", "c3-tas-II", "c3-50m", "c4-smib-fault",
+             "c4-smib-pgen", "c4-tas-svc", "c5-oc1", "c5-oc2-I", "c5-oc2-II",
+             "smallsignal-smib", "smallsignal-wscc9", "smallsignal-kundur", "robust-tuning",
+             "sensitivity")
+#: Each wrapped study's module and its leading arguments (what the other parts provide).
+WRAPPED = {"c3-tas-I": ("synergrid.studies.chapter3_tas", ("c3-tas-I",)),
+           "c3-tas-II": ("synergrid.studies.chapter3_tas", ("c3-tas-II",)),
+           "c3-50m": ("synergrid.studies.chapter3_50m", ()),
+           "c4-smib-fault": ("synergrid.studies.chapter4", ("c4-smib-fault",)),
+           "c4-smib-pgen": ("synergrid.studies.chapter4", ("c4-smib-pgen",)),
+           "c4-tas-svc": ("synergrid.studies.chapter4", ("c4-tas-svc",)),
+           "c5-oc1": ("synergrid.studies.chapter5", ("oc1",)),
+           "c5-oc2-I": ("synergrid.studies.chapter5", ("oc2-I",)),
+           "c5-oc2-II": ("synergrid.studies.chapter5", ("oc2-II",)),
+           "smallsignal-smib": ("synergrid.studies.smallsignal", ("smib",)),
+           "smallsignal-wscc9": ("synergrid.studies.smallsignal", ("wscc9",)),
+           "smallsignal-kundur": ("synergrid.studies.smallsignal", ("kundur",)),
+           "robust-tuning": ("synergrid.studies.beyond", ("robust-tuning",)),
+           "sensitivity": ("synergrid.studies.beyond", ("sensitivity",))}
+
+
+def test_every_inventory_entry_is_registered_once():
+    assert sorted(names()) == sorted(INVENTORY)
+    for name in INVENTORY:
+        s = get(name)
+        assert s.title and s.chapter and s.figures and s.claims
+    for name, (module, args) in WRAPPED.items():
+        assert (get(name).module, get(name).args) == (module, args)
+    with pytest.raises(SynergridError, match="there is no study 'c9'"):
+        get("c9")
+
+
+def test_a_study_whose_module_is_missing_fails_in_one_line_and_is_not_run(tmp_path):
+    absent = Study("c5-oc1", "t", "5", "f", "c", "synergrid.studies.no_such_module")
+    with pytest.raises(StudyUnavailable) as info:
+        absent.load()
+    assert str(info.value) == ("study c5-oc1 needs synergrid.studies.no_such_module, "
+                               "not installed")
+    md, _ = write_report(tmp_path)                # nothing run: every study "not run"
+    text = md.read_text()
+    assert text.count(f"| {NOT_RUN} |") == len(INVENTORY)
+    assert not any(f"| {v} |" in text for v in VERDICTS)
+
+
+def test_value_verdicts():
+    assert value_verdict([2.0, 1.0], [2.2, 0.9]) == "reproduced"
+    assert value_verdict([2.0, 1.0], [5.0, 0.3]) == "reproduced in order only"
+    assert value_verdict([2.0, 1.0], [1.0, 2.0]) == "differs"
+    assert value_verdict([2.0, 1.0], [float("nan"), 1.0]) == "differs"
+    assert value_verdict([1.0], [1.3]) == "differs"
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    assert main(["reproduce", "toy", "--quick", "--out", str(out), "--no-progress"]) == 0
+    reproduce("c3-9bus", out_dir=out, quick=True, progress=False)
+    return out
+
+
+@pytest.mark.parametrize("name, figures", [
+    ("toy", ["fig3_1-3_3_example2", "fig3_4-3_7_example3"]),
+    ("c3-9bus", ["fig3_13_delta21", "fig3_14_delta31", "fig3_15_speed1", "fig3_16_speed2",
+                 "fig3_17_speed3"])])
+def test_a_quick_study_writes_its_files_and_verdicts(studies, name, figures):
+    folder = studies / name
+    r = read_result(folder / "result.json")
+    assert r.status == "ok" and r.quick and r.claims
+    for c in r.claims:
+        assert set(CLAIM_FIELDS) <= set(c) and c["verdict"] in VERDICTS
+        assert c["reason"] and c["readings"]
+    assert sorted(r.figures) == sorted(f"{s}.{e}" for s in figures for e in ("png", "svg"))
+    for f in r.figures:
+        assert (folder / f).stat().st_size > 5000
+        assert (folder / f).stat().st_mtime >= (folder / "result.json").stat().st_mtime - 600
+    assert "traces.csv" in r.tables
+    header = (folder / "traces.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "t_s" and len(header) > len(figures)
+    assert not list(folder.glob(".*.tmp"))           # atomic writes leave no temporary
+
+
+def test_table_3_2_keeps_the_synergetic_below_the_pss(studies):
+    r = read_result(studies / "c3-9bus" / "result.json")
+    main_claim = next(c for c in r.claims if c["id"] == "Table 3.2")
+    assert all(s < p for s, p in zip(main_claim["ours"]["synergetic"], main_claim["ours"]["PSS"]))
+    assert main_claim["dissertation"]["PSS"] == [0.3238, 0.3231, 0.3269]
+
+
+def test_every_number_in_the_report_comes_from_a_result_file(studies):
+    md, html = write_report(studies)
+    text = md.read_text()
+    allowed = {d for n in names() for d in re.findall(r"\d+", n)}      # "c3-50m"
+    for path in studies.glob("*/result.json"):
+        raw = path.read_text()
+        allowed |= set(re.findall(r"\d+(?:\.\d+)?", raw))
+        for c in json.loads(raw)["claims"]:
+            for key in ("dissertation", "ours"):
+                allowed |= set(re.findall(r"\d+(?:\.\d+)?", fmt(c[key])))
+    found = set(re.findall(r"\d+(?:\.\d+)?", text))
+    assert found and found <= allowed, sorted(found - allowed)
+    page = html.read_text()
+    assert page.count("data:image/svg+xml;base64,") == 7      # 2 toy + 5 nine-bus figures
+    assert "| toy | 3 | chattering | reproduced |" in text
+
+
+def test_cli_errors(capsys, tmp_path):
+    assert main(["reproduce", "--out", str(tmp_path)]) == 2
+    assert "name the studies" in capsys.readouterr().err
+    assert main(["reproduce", "nope", "--out", str(tmp_path)]) == 2
+    assert main(["reproduce", "--list"]) == 0
+    assert "c5-oc2-II" in capsys.readouterr().out
