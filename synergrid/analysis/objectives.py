@@ -32,8 +32,8 @@ from synergrid.errors import SynergridError
 #: 10}, k2 in {1, 10, 100} (``synergrid reproduce c3-smib``, weights.csv), the RMS log10
 #: ratio of our J to those numbers, averaged over every plant and fault reading that
 #: completes, is 0.25 for k3 = 3, 0.30 for k3 = 1, 0.47 for k3 = 10 (the former
-#: assumption) and 0.84 for k3 = 0.  k2 is not decided by the evidence: the speed term is
-#: below 1 % of every J; 100 is kept.
+#: assumption) and 0.84 for k3 = 0.  k2 is not decided by the evidence: with k2 = 100 the
+#: speed term is at most 4 % of any J, and k2 = 1, 10, 100 score within 1 %; 100 is kept.
 ISE_WEIGHTS = (1.0, 100.0, 3.0)
 #: k4 of eq. 4.26 (SVC-bus voltage deviation, pu); not given in the dissertation [A]: the
 #: weight of the terminal voltage.
