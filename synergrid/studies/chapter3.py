@@ -273,13 +273,20 @@ def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOut
     plant = SMIB_PLANTS[0]
     per_fault = {f.label: _smib_values(_pick(smib, plant, f), w) for f in SMIB_FAULTS}
     verdicts = [value_verdict(SMIB_REPORTED, v) for v in per_fault.values()]
+    fit = [float(np.sqrt(np.mean(np.log10(v / np.array(SMIB_REPORTED)) ** 2)))
+           for v in per_fault.values()]
+    lost = [k for k, v in per_fault.items() if not np.isfinite(v[0])]
+    best = min((k for k, e in zip(per_fault, fit) if np.isfinite(e)),
+               key=lambda k: fit[list(per_fault).index(k)], default="none")
     claims.append(claim(
-        "fault readings", "the fault is on 'the first transmission line'; its end is not "
-        "stated", dict(zip(SMIB_CONTROLLERS, SMIB_REPORTED)),
-        {k: dict(zip(SMIB_CONTROLLERS, v)) for k, v in per_fault.items()},
-        _worst(verdicts),
-        "the verdict of the worst reading; per reading: " + "; ".join(
-            f"{k}: {v}" for k, v in zip(per_fault, verdicts)),
+        "fault readings", "the fault is on 'the first transmission line' (circuit and end "
+        "not stated): which reading the reported J support",
+        dict(zip(SMIB_CONTROLLERS, SMIB_REPORTED)),
+        {k: dict(zip(SMIB_CONTROLLERS, v)) for k, v in per_fault.items()}, "new result",
+        "per reading, verdict and RMS log10 ratio to the reported triple: " + "; ".join(
+            f"{k}: {v}, {e:.3f}" for k, v, e in zip(per_fault, verdicts, fit))
+        + f". The exciter-only run loses synchronism on {', '.join(lost) or 'none'} "
+          f"(the dissertation reports a finite J); the reading that fits best is {best}",
         [f"plant: {plant.label}", f"M9: {weights_txt}"]))
     table = weight_table(smib, wscc9)
     claims.append(_weights_claim(table))
