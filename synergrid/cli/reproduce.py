@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
             r = reproduce(name, out_dir=args.out, quick=args.quick,
                           progress=not args.no_progress)
         except SynergridError as exc:                 # StudyUnavailable included
-            print(f"synergrid reproduce: {name}: {exc}", file=sys.stderr)
+            where = "" if str(exc).startswith(f"study {name} ") else f"{name}: "
+            print(f"synergrid reproduce: {where}{exc}", file=sys.stderr)
             failed += 1
             continue
         verdicts = ", ".join(f"{c['id']}: {c['verdict']}" for c in r.claims)
