@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from synergrid import cases
-from synergrid.analysis import (PENALTY, angle_deviation, integrate, ise, itae, penalise,
-                                tie_line_ise, tie_line_power)
+from synergrid.analysis import (ISE_WEIGHTS, PENALTY, angle_deviation, integrate, ise, itae,
+                                penalise, tie_line_ise, tie_line_power)
 from synergrid.errors import SynergridError
 from synergrid.simulate import Result, Scenario, Status, load_scenario, simulate
 
@@ -52,7 +52,8 @@ def test_ise_matches_closed_form_eq_3_70():
     r = synthetic(t, np.stack([delta, inf], -1)[:, None], np.stack([omega, 1 + inf], -1)[:, None],
                   np.stack([vt, 1 + inf], -1)[:, None])
     base = int_sq_decaying(a, w, 10.0)
-    expected = (1.0 * 0.3 ** 2 + 100.0 * 0.01 ** 2 + 10.0 * 0.05 ** 2) * base
+    k1, k2, k3 = ISE_WEIGHTS
+    expected = (k1 * 0.3 ** 2 + k2 * 0.01 ** 2 + k3 * 0.05 ** 2) * base
     J = ise(r)                                   # machine 2 is held: an infinite bus, not scored
     assert J.shape == (1,)
     assert J[0] == pytest.approx(expected, rel=1e-6)
@@ -61,7 +62,7 @@ def test_ise_matches_closed_form_eq_3_70():
     assert ise(r, weights=k)[0] == pytest.approx(expected, rel=1e-6)
     # a shorter horizon integrates only the window
     assert ise(r, t_final=3.3)[0] == pytest.approx(
-        (0.09 + 1e-2 + 10 * 0.0025) * int_sq_decaying(a, w, 3.3), rel=1e-6)
+        (k1 * 0.09 + k2 * 1e-4 + k3 * 0.0025) * int_sq_decaying(a, w, 3.3), rel=1e-6)
 
 
 def test_ise_sums_generators_eq_3_76_and_reports_each():

@@ -23,6 +23,10 @@ from synergrid.tuning.objective import ParameterSpace, SimulationObjective
 
 SCENARIO = Path(__file__).resolve().parents[1] / "examples" / "scenarios" / "smib.toml"
 MODELS = {1: "one_axis"}
+#: PST's method at the scenario's 10 ms step, 20 times cheaper than the objective's
+#: converged default (tests/test_tuning_objective.py checks that one); this test is about
+#: what PSO finds, not about the value of J.
+FAST = dict(method="pst", dt=None)
 BUDGET = dict(particles=20, tmax=40, seed=0)
 
 
@@ -35,11 +39,12 @@ def test_tuned_synergetic_beats_untuned_and_tuned_pss():
                                            variant="B", output="B")
     syn_space = ParameterSpace.for_controllers(
         ["syn1"], {"syn.alpha": (1.0, 70.0), "syn.K": (0.01, 2.0), "syn.kc": (0.5, 10.0)})
-    syn = SimulationObjective(bare, scenario, syn_space, controllers=(chapter3,), models=MODELS)
+    syn = SimulationObjective(bare, scenario, syn_space, controllers=(chapter3,), models=MODELS,
+                              **FAST)
     pss_space = ParameterSpace({"pss1.K": (0.1, 100.0), "pss1.Tw": (0.5, 20.0),
                                 "pss1.T1": (0.01, 1.5), "pss1.T2": (0.01, 1.5)},
                                ties={"pss1.T3": "pss1.T1", "pss1.T4": "pss1.T2"})
-    pss = SimulationObjective(case, scenario, pss_space, models=MODELS)
+    pss = SimulationObjective(case, scenario, pss_space, models=MODELS, **FAST)
 
     untuned = syn.score_case()
     tuned = pso(syn, syn_space.bounds, **BUDGET)
