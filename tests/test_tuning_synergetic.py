@@ -8,7 +8,8 @@ on the one-axis flux-decay model (M6), the SMIB law in variant B (M1) and output
 over the whole math.md section 6 box.  (Measured: chapter-3 gains 0.414, tuned synergetic
 0.337; the case's PSS 0.533, tuned PSS 0.342.  About 0.25 of every J is the
 terminal-voltage dip while the fault is on (0.2-0.27 s), which no excitation controller
-removes, so the two tuned controllers end close together.)
+removes, so the two tuned controllers end close together.  Measured with k3 = 10, before
+issue 13 decided k3 = 3.)
 """
 
 from __future__ import annotations
