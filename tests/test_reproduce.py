@@ -84,7 +84,7 @@ def studies(tmp_path_factory):
 
 
 @pytest.mark.parametrize("name, figures", [
-    ("toy", ["fig3_1-3_3_example2", "fig3_4-3_7_example3"]),
+    ("toy", [f"fig3_{k}" for k in range(1, 8)]),
     ("c3-9bus", ["fig3_13_delta21", "fig3_14_delta31", "fig3_15_speed1", "fig3_16_speed2",
                  "fig3_17_speed3"])])
 def test_a_quick_study_writes_its_files_and_verdicts(studies, name, figures):
@@ -124,7 +124,7 @@ def test_every_number_in_the_report_comes_from_a_result_file(studies):
     found = set(re.findall(r"\d+(?:\.\d+)?", text))
     assert found and found <= allowed, sorted(found - allowed)
     page = html.read_text()
-    assert page.count("data:image/svg+xml;base64,") == 7      # 2 toy + 5 nine-bus figures
+    assert page.count("data:image/svg+xml;base64,") == 12     # 7 toy + 5 nine-bus figures
     assert "| toy | 3 | chattering | reproduced |" in text
 
 

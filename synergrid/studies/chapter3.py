@@ -12,9 +12,10 @@ WSCC 9-bus system with its induction machine (docs/theory.md §4, §7, §9).
 The seed leaves open which plant (appendix A's SVC at bus 2 or not; one-axis or two-axis
 machines), which circuit and which end of the SMIB's faulted line, and the weights
 k1, k2, k3 of J.  Every plant is reported (none is chosen).  J is linear in the weights, so
-each run keeps the three unweighted integrals (:func:`~synergrid.analysis.objectives.ise_terms`)
-and the weights are one decision for all studies, :data:`~synergrid.analysis.objectives.ISE_WEIGHTS`,
-taken on the evidence of the sensitivity table both studies write (``weights.csv``): the
+each run keeps the three unweighted integrals
+(:func:`~synergrid.analysis.objectives.ise_terms`), and the weights are one decision for all
+studies, :data:`~synergrid.analysis.objectives.ISE_WEIGHTS`, taken on the evidence of the
+sensitivity table c3-smib writes (``weights.csv``, over the runs of both systems): the
 root-mean-square log10 ratio of our J to every reported number, per candidate weighting.
 All runs use the objectives' integrator and step (:data:`synergrid.tuning.objective.DT`).
 """
@@ -371,42 +372,59 @@ def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutp
     from synergrid.studies import toy
 
     out_dir = Path(out_dir)
-    with _bar(5, "toy", progress) as bar:
-        by_K = [toy.settling(toy.example2(5.0, K, t_end=8.0)) for K in (0.05, 1.0)]
+    with _bar(3, "toy", progress) as bar:
+        by_lam = [toy.example2(lam, 0.1) for lam in (2.0, 5.0, 10.0)]
+        by_K = [toy.example2(5.0, K) for K in (0.05, 0.1, 0.5, 1.0)]
         bar.update(1)
-        by_lam = [toy.settling(toy.example2(lam, 0.1, t_end=8.0)) for lam in (2.0, 10.0)]
+        smc = {eta: toy.example3(eta=eta) for eta in (0.0, 2.0, 5.0)}
+        syn = {K: toy.example3(K=K) for K in (1.0, 0.1)}
         bar.update(1)
-        smc = [toy.chattering(toy.example3(eta=e)) for e in (2.0, 5.0)]
-        syn = [toy.chattering(toy.example3(K=K)) for K in (1.0, 0.1)]
+        x = [(f"x{i + 1}", i) for i in range(3)]
+        specs = [
+            ("fig3_1", "Fig 3.1: example 2, x2 for several lambda (K = 0.1)",
+             [("x2", by_lam, lambda r: r.x[:, 1])]),
+            ("fig3_2", "Fig 3.2: example 2, x2 for several K (lambda = 5)",
+             [("x2", by_K, lambda r: r.x[:, 1])]),
+            ("fig3_3", "Fig 3.3: example 2, the states for lambda = 5, K = 1",
+             [(n, [by_K[-1]], lambda r, i=i: r.x[:, i]) for n, i in x]),
+            ("fig3_4", "Fig 3.4: example 3, sliding mode with eta = 0",
+             _example3_panels([smc[0.0]])),
+            ("fig3_5", "Fig 3.5: example 3, sliding mode with eta = 2 and 5",
+             _example3_panels([smc[2.0], smc[5.0]])),
+            ("fig3_6", "Fig 3.6: example 3, synergetic control with K = 1",
+             _example3_panels([syn[1.0]])),
+            ("fig3_7", "Fig 3.7: example 3, synergetic control with K = 0.1",
+             _example3_panels([syn[0.1]]))]
+        figs, figures = [], []
+        for stem, title, panels in specs:
+            figs.append(toy.figure(panels, title))
+            figures += save_both(figs[-1], out_dir / stem)
+        traces = _figure_traces(figs, out_dir)
         bar.update(1)
-        fig2 = toy.figure_example2()
-        fig3 = toy.figure_example3()
-        bar.update(1)
-        figures = []
-        for fig, stem, title in (
-                (fig2, "fig3_1-3_3_example2", "Figs 3.1-3.3: example 2, effect of K and lambda"),
-                (fig3, "fig3_4-3_7_example3", "Figs 3.4-3.7: example 3, sliding mode against "
-                                              "synergetic control")):
-            fig.suptitle(title, fontsize="medium")
-            figures += save_both(fig, out_dir / stem)
-        traces = _figure_traces((fig2, fig3), out_dir)
-        bar.update(1)
+    settle_K = [toy.settling(r)[0] for r in (by_K[0], by_K[-1])]
+    settle_lam = [toy.settling(r)[0] for r in (by_lam[0], by_lam[-1])]
+    stats_smc = [toy.chattering(smc[e]) for e in (2.0, 5.0)]
+    stats_syn = [toy.chattering(syn[K]) for K in (1.0, 0.1)]
     claims = [
         claim("K", "example 2: a smaller K settles faster (lambda = 5)", None,
-              {"settling K = 0.05 (s)": by_K[0][0], "settling K = 1 (s)": by_K[1][0]},
-              "reproduced" if by_K[0][0] < by_K[1][0] else "differs",
-              "2 % settling time of x2", ["M7: initial condition {-5, 3, -2}"]),
+              {"settling K = 0.05 (s)": settle_K[0], "settling K = 1 (s)": settle_K[1]},
+              "reproduced" if settle_K[0] < settle_K[1] else "differs",
+              "2 % settling time of x2 (the dissertation shows the curves, no number)",
+              ["M7: initial condition {-5, 3, -2}"]),
         claim("lambda", "example 2: a larger lambda settles faster (K = 0.1)", None,
-              {"settling lambda = 2 (s)": by_lam[0][0], "settling lambda = 10 (s)": by_lam[1][0]},
-              "reproduced" if by_lam[1][0] < by_lam[0][0] else "differs",
-              "2 % settling time of x2", ["M7: initial condition {-5, 3, -2}"]),
+              {"settling lambda = 2 (s)": settle_lam[0],
+               "settling lambda = 10 (s)": settle_lam[1]},
+              "reproduced" if settle_lam[1] < settle_lam[0] else "differs",
+              "2 % settling time of x2 (the dissertation shows the curves, no number)",
+              ["M7: initial condition {-5, 3, -2}"]),
         claim("chattering", "example 3: sliding mode chatters, the synergetic law does not",
-              None, {"sign changes of phi in [5, 6] s, eta = 2, 5": [s.sign_changes for s in smc],
-                     "same, synergetic K = 1, 0.1": [s.sign_changes for s in syn],
-                     "TV(u), eta = 2, 5": [s.total_variation for s in smc],
-                     "TV(u), K = 1, 0.1": [s.total_variation for s in syn]},
-              "reproduced" if min(s.sign_changes for s in smc) > 100 and
-              max(s.sign_changes for s in syn) == 0 else "differs",
+              None,
+              {"sign changes of phi in [5, 6] s, eta = 2, 5": [s.sign_changes for s in stats_smc],
+               "same, synergetic K = 1, 0.1": [s.sign_changes for s in stats_syn],
+               "TV(u), eta = 2, 5": [s.total_variation for s in stats_smc],
+               "TV(u), K = 1, 0.1": [s.total_variation for s in stats_syn]},
+              "reproduced" if min(s.sign_changes for s in stats_smc) > 100 and
+              max(s.sign_changes for s in stats_syn) == 0 else "differs",
               "RK4 at 1 ms with the control held over each step (a sampled controller)",
               ["docs/theory.md §4.3: example 3 as decoded"]),
     ]
@@ -415,6 +433,12 @@ def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutp
                               "second-order plant of Haddad and Chellaboina",
                        scenario="initial conditions {-5, 3, -2} and {2, -3}, 6 s",
                        controllers="synergetic (K, lambda); sliding mode (eta)")
+
+
+def _example3_panels(runs) -> list:
+    """x1, x2, phi (the distance from the hyperplane phi = 0) and u of example-3 runs."""
+    return [("x1", runs, lambda r: r.x[:, 0]), ("x2", runs, lambda r: r.x[:, 1]),
+            ("phi", runs, lambda r: r.phi), ("u", runs, lambda r: r.u)]
 
 
 def _figure_traces(figures: Sequence, out_dir: Path) -> Path:
@@ -484,7 +508,8 @@ def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
     files = []
 
     def rel(i):
-        return lambda r: np.degrees(r.delta[:, 0, r.machine_index(i)] - r.delta[:, 0, r.machine_index(1)])
+        return lambda r: np.degrees(r.delta[:, 0, r.machine_index(i)]
+                                    - r.delta[:, 0, r.machine_index(1)])
 
     def speed(i):
         return lambda r: r.omega[:, 0, r.machine_index(i)]

@@ -133,8 +133,10 @@ def settling(run: ToyRun, state: int = 1, band: float = 0.02) -> tuple[float, fl
     return float(run.t[outside[-1]]) if outside.size else 0.0, peak
 
 
-def _figure(panels: Sequence[tuple[str, Sequence[ToyRun], Callable]], title: str,
-            path: str | Path | None):
+def figure(panels: Sequence[tuple[str, Sequence[ToyRun], Callable]], title: str,
+           path: str | Path | None = None):
+    """A figure of stacked panels, each (ylabel, runs, pick(run) -> values), every run a
+    labelled line over time; written to ``path`` if given."""
     from synergrid.studies.figures import new_figure, save_figure
 
     fig = new_figure(len(panels), title)
@@ -155,7 +157,7 @@ def figure_example2(path: str | Path | None = None, Ks: Sequence[float] = (0.05,
     """Fig 3.1/3.2: x2 = x' for lambda = 5 and several K, and for K = 0.1 and several lambda."""
     by_K = [example2(5.0, K) for K in Ks]
     by_lam = [example2(lam, 0.1) for lam in lams]
-    return _figure([("x2 (lambda = 5)", by_K, lambda r: r.x[:, 1]),
+    return figure([("x2 (lambda = 5)", by_K, lambda r: r.x[:, 1]),
                     ("x2 (K = 0.1)", by_lam, lambda r: r.x[:, 1])],
                    "Example 2: effect of K and lambda", path)
 
@@ -164,10 +166,10 @@ def figure_example3(path: str | Path | None = None, etas: Sequence[float] = (0.0
                     Ks: Sequence[float] = (1.0, 0.1)):
     """Fig 3.4-3.7: phi and u under sliding mode (eta) and the synergetic law (K)."""
     runs = [example3(eta=e) for e in etas] + [example3(K=K) for K in Ks]
-    return _figure([("x1", runs, lambda r: r.x[:, 0]), ("phi", runs, lambda r: r.phi),
+    return figure([("x1", runs, lambda r: r.x[:, 0]), ("phi", runs, lambda r: r.phi),
                     ("u", runs, lambda r: r.u)],
                    "Example 3: sliding mode against synergetic control", path)
 
 
-__all__ = ["example2", "example3", "chattering", "settling", "figure_example2",
+__all__ = ["example2", "example3", "chattering", "settling", "figure", "figure_example2",
            "figure_example3", "ToyRun", "Chattering"]

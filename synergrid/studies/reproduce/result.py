@@ -18,6 +18,7 @@ turns it into a :class:`StudyResult`.  A claim dict has the fields of :data:`CLA
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -107,7 +108,8 @@ def value_verdict(dissertation: Sequence[float], ours: Sequence[float]) -> str:
     o = np.asarray(ours, dtype=float)
     if not np.all(np.isfinite(o)):
         return "differs"
-    if d.size > 1 and not np.array_equal(np.argsort(d, kind="stable"), np.argsort(o, kind="stable")):
+    if d.size > 1 and not np.array_equal(np.argsort(d, kind="stable"),
+                                         np.argsort(o, kind="stable")):
         return "differs"
     ratio = o / d
     if np.all((ratio <= RATIO_TOLERANCE) & (ratio >= 1.0 / RATIO_TOLERANCE)):
@@ -177,23 +179,19 @@ def read_result(path: str | Path) -> StudyResult:
         raise SynergridError(f"{path}: not a study result ({exc})") from None
 
 
-def write_csv(path: str | Path, rows: Sequence[Mapping], columns: Sequence[str] | None = None) -> Path:
+def write_csv(path: str | Path, rows: Sequence[Mapping],
+              columns: Sequence[str] | None = None) -> Path:
     """Rows of dicts as a CSV file (atomically); floats with 8 significant digits."""
     if not rows:
         raise SynergridError(f"{path}: no rows to write")
     columns = list(columns or rows[0])
-    lines = []
-
-    class _Sink:
-        def write(self, s):
-            lines.append(s)
-
-    writer = csv.DictWriter(_Sink(), fieldnames=columns, extrasaction="ignore")
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
                          for k, v in row.items()})
-    return write_atomic(path, "".join(lines))
+    return write_atomic(path, text.getvalue())
 
 
 def write_traces(path: str | Path, t: np.ndarray, series: Mapping[str, np.ndarray]) -> Path:
