@@ -91,3 +91,18 @@ def test_kundur_svc_matches_the_design_network_with_the_svc_as_a_shunt():
     design = DesignNetwork.from_case(plain)
     rows = [int(np.flatnonzero(design.numbers == m)[0]) for m in (2, 3)]
     np.testing.assert_allclose(bii, np.diag(design.Y0)[rows].imag, rtol=1e-6)
+
+
+def test_non_conforming_loads_enter_with_their_initial_admittance():
+    """WSCC 9-bus with constant-power and constant-current loads at buses 5 and 8 (both
+    retained): at the operating point each draws what the admittance conj(S)/|V_0|^2
+    draws, the constant impedance the design model gives every load."""
+    case = cases.load("wscc9")
+    for name in ("ind_con", "mld_con"):               # the design model has no motor
+        case.tables.pop(name, None)
+    case = case.with_table("load_con", np.array([[5, 1.0, 1.0, 0.0, 0.0],
+                                                 [8, 0.3, 0.2, 0.5, 0.6]]))
+    system, bii = _bii(case, [1, 2, 3])
+    assert system.retained.size == 2
+    design = DesignNetwork.from_case(case)
+    np.testing.assert_allclose(bii, np.diag(design.Y0).imag, rtol=1e-9)

@@ -91,6 +91,7 @@ class Run:
     ok: bool
     terms: np.ndarray
     result: object = None
+    terms_rel1: np.ndarray | None = None
 
     def J(self, weights: Sequence[float] = objectives.ISE_WEIGHTS) -> np.ndarray:
         """J_i per machine (NaN where the run lost synchronism)."""
@@ -127,7 +128,9 @@ def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Faul
     terms = objectives.ise_terms(r, t_final=T_FINAL)[0] if ok else \
         np.full((int((~objectives.infinite_buses(r)).sum()), 3), np.nan)
     text = "completed" if ok else f"lost synchronism at {status.t:.2f} s"
-    return Run(plant, fault, label, text, ok, terms, r if keep else None)
+    rel1 = objectives.ise_terms(r, t_final=T_FINAL, reference=int(r.machine_numbers[0])) \
+        if ok and not objectives.infinite_buses(r).any() else None
+    return Run(plant, fault, label, text, ok, terms, r if keep else None, rel1)
 
 
 def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = SMIB_PLANTS,
@@ -353,6 +356,7 @@ def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOu
                  f"M9: {weights_txt}, own-angle deviations", "M1: variant A",
                  "M5: output mode B", "M3: sigma = +1, literal adaptation"]))
     main = _pick(runs, WSCC9_PLANTS[0], WSCC9_FAULTS[0])
+    claims.append(_reference_claim(next(r for r in main if r.controller == "PSS"), w))
     files = _wscc9_figures(main, out_dir)
     tables = [write_csv(out_dir / "J.csv", _run_rows(runs, "wscc9"))]
     return StudyOutput(claims=claims, figures=files[:-1], tables=tables + files[-1:],
@@ -365,6 +369,24 @@ def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOu
                        controllers="the case's PSO-tuned PSSs; adaptive synergetic "
                                    "controllers on generators 1-3 (gains of §9.2), variant A, "
                                    "output mode B")
+
+
+def _reference_claim(pss: Run, w) -> dict:
+    """Own angles or angles relative to machine 1 in J: which fits Table 3.2's PSS row."""
+    reported = np.array(TABLE_3_2["PSS"])
+    own, rel1 = pss.terms @ np.asarray(w), pss.terms_rel1[0] @ np.asarray(w)
+    fit = {k: float(np.sqrt(np.mean(np.log10(v / reported) ** 2)))
+           for k, v in (("own", own), ("rel1", rel1))}
+    return claim(
+        "angle reference", "Table 3.2: the PSS's J_i are nearly equal on all three generators "
+        "(generator 1 included)", {"PSS": list(reported)},
+        {"PSS, own angles": own, "PSS, relative to machine 1": rel1}, "new result",
+        f"spread of the three J_i {_spread(own):.1%} with own angles, {_spread(rel1):.0%} "
+        f"relative to machine 1 (dissertation {_spread(reported):.1%}); RMS log10 ratio to "
+        f"the row {fit['own']:.3f} against {fit['rel1']:.3f}.  Relative to itself generator 1 "
+        "has no angle term, so only own angles can give it a J_1 like the others: the "
+        "default of every J (objectives.ANGLE_REFERENCE)",
+        [f"plant: {pss.plant.label}", f"fault: {pss.fault.label}", "M9"])
 
 
 def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
