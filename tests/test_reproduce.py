@@ -118,14 +118,33 @@ def test_every_number_in_the_report_comes_from_a_result_file(studies):
     for path in studies.glob("*/result.json"):
         raw = path.read_text()
         allowed |= set(re.findall(r"\d+(?:\.\d+)?", raw))
-        for c in json.loads(raw)["claims"]:
-            for key in ("dissertation", "ours"):
-                allowed |= set(re.findall(r"\d+(?:\.\d+)?", fmt(c[key])))
+        for value in _leaves(json.loads(raw)):          # numbers as the report prints them
+            allowed |= set(re.findall(r"\d+(?:\.\d+)?", fmt(value)))
     found = set(re.findall(r"\d+(?:\.\d+)?", text))
     assert found and found <= allowed, sorted(found - allowed)
     page = html.read_text()
     assert page.count("data:image/svg+xml;base64,") == 12     # 7 toy + 5 nine-bus figures
     assert "| toy | 3 | chattering | reproduced |" in text
+
+
+def test_resume_keeps_a_completed_study(studies, capsys):
+    path = studies / "toy" / "result.json"
+    before = (path.stat().st_mtime_ns, path.read_text())
+    assert main(["reproduce", "toy", "--quick", "--resume", "--out", str(studies),
+                 "--no-progress"]) == 0
+    assert (path.stat().st_mtime_ns, path.read_text()) == before
+    assert "chattering: reproduced" in capsys.readouterr().out
+
+
+def _leaves(value):
+    if isinstance(value, dict):
+        for v in value.values():
+            yield from _leaves(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _leaves(v)
+    else:
+        yield value
 
 
 def test_cli_errors(capsys, tmp_path):

@@ -2,7 +2,7 @@
 
 ``synergrid reproduce c3-smib c3-9bus`` runs two studies, ``--all`` every study of the
 inventory (``--list`` prints it), ``--quick`` the coarser settings that keep every
-verdict.  Each study writes ``<out>/<study>/`` (figures, CSV tables and traces,
+verdict, ``--resume`` keeps the studies an earlier (interrupted) run completed.  Each study writes ``<out>/<study>/`` (figures, CSV tables and traces,
 result.json); the report (``report.md``, ``report.html``) is then rebuilt from every
 result.json in ``<out>``.  A study whose module is not installed, or that fails, is
 reported in one line and marked "not run"; the exit status is then 1.
@@ -24,6 +24,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="coarser settings that keep every verdict")
     p.add_argument("--out", default="out/reproduce", help="output folder (default: "
                                                           "out/reproduce)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the studies that already ran to the end at these settings")
     p.add_argument("--list", action="store_true", help="print the inventory and exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         started = time.perf_counter()
         try:
             r = reproduce(name, out_dir=args.out, quick=args.quick,
-                          progress=not args.no_progress)
+                          progress=not args.no_progress, resume=args.resume)
         except SynergridError as exc:                 # StudyUnavailable included
             where = "" if str(exc).startswith(f"study {name} ") else f"{name}: "
             print(f"synergrid reproduce: {where}{exc}", file=sys.stderr)

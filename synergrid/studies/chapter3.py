@@ -135,8 +135,8 @@ def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Faul
 
 def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = SMIB_PLANTS,
               progress=None) -> list[Run]:
-    """Every SMIB plant x fault reading x controller; the results of the first plant and
-    fault (the plotted ones) are kept."""
+    """Every SMIB plant x fault reading x controller; the results of the first fault
+    reading (the plotted ones) are kept."""
     from synergrid.control import SynergeticExciterController
     from synergrid.studies.demo import SMIB_GAINS, smib_case
 
@@ -149,7 +149,7 @@ def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = S
         for f, fault in enumerate(faults):
             sc = _scenario("smib", fault)
             for label, c, ctl in zip(SMIB_CONTROLLERS, (bare, case, bare), ((), (), (syn,))):
-                runs.append(_simulate(c, ctl, plant, sc, label, fault, p == f == 0))
+                runs.append(_simulate(c, ctl, plant, sc, label, fault, f == 0))
                 _tick(progress)
     return runs
 
@@ -294,7 +294,7 @@ def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOut
         [f"plant: {plant.label}", f"M9: {weights_txt}"]))
     table = weight_table(smib, wscc9)
     claims.append(_weights_claim(table))
-    files = _smib_figures(_pick(smib, plant, main_fault), out_dir)
+    files = _smib_figures([r for r in smib if r.fault == main_fault], out_dir)
     tables = [write_csv(out_dir / "J.csv", _run_rows(smib, "smib")),
               write_csv(out_dir / "weights.csv", table)]
     return StudyOutput(claims=claims, figures=files[:-1], tables=tables + files[-1:],
@@ -318,7 +318,10 @@ def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
                              "unstable (docs/control.md)" if not plant.svc else ""))
     volt = np.array([r.terms[0, 2] * w[2] for r in runs]) / J
     ratio = J[2] / J[1]
-    return (f"synergetic/PSS ratio {ratio:.3g} (dissertation 0.622); the terminal-voltage "
+    swing = [_peak_to_peak(runs[0].result, a, a + 2.0) for a in (2.0, T_FINAL - 2.0)]
+    return (f"the exciter-only swing is not damped (peak to peak {swing[0]:.3g} rad over "
+            f"2-4 s, {swing[1]:.3g} rad over the last 2 s of t_f), so its J grows with "
+            f"t_f; synergetic/PSS ratio {ratio:.3g} (dissertation 0.622); the terminal-voltage "
             f"term is {', '.join(f'{v:.0%}' for v in volt)} of the three J, most of it the "
             "dip while the fault is on, which no excitation controller removes, so the "
             "values follow k3 (decided once on all nine reported numbers: the claim "
@@ -487,18 +490,18 @@ def _run_rows(runs: Sequence[Run], system: str) -> list[dict]:
     return rows
 
 
-def _plot(runs: Sequence[Run], panels, out_dir: Path, stem: str, title: str,
-          traces: dict) -> list[Path]:
-    """One figure of ``panels`` (ylabel, pick(result) -> (nt,) array), every run a line."""
+def _plot(panels, out_dir: Path, stem: str, title: str, traces: dict) -> list[Path]:
+    """One figure of ``panels`` (ylabel, runs, pick(result) -> (nt,) array), every run a
+    line; every line is added to ``traces``."""
     from synergrid.studies.figures import new_figure
 
-    fig = new_figure(len(panels), title)
-    for ax, (ylabel, pick) in zip(fig.axes, panels):
+    fig = new_figure(len(panels), title, height=2.2 if len(panels) > 1 else 2.6)
+    for ax, (ylabel, runs, pick) in zip(fig.axes, panels):
         for r in runs:
             t, y = _every(r.result.t), _every(pick(r.result))
             ax.plot(t, y, linewidth=1.0, label=r.controller)
-            traces[f"{ylabel} [{r.controller}]"] = y
-        ax.set_ylabel(ylabel)
+            traces[f"{ylabel} [{r.controller}]".replace("\n", ", ")] = y
+        ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(True, alpha=0.3)
     fig.axes[0].legend(fontsize=8)
     fig.axes[-1].set_xlabel("time (s)")
@@ -511,18 +514,21 @@ def _every(y: np.ndarray) -> np.ndarray:
 
 
 def _smib_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
+    """Figs 3.9-3.11, one panel per plant (the scenario file's fault reading)."""
     traces: dict = {}
     files = []
-    for stem, title, ylabel, pick in (
+    by_plant = [(p, [r for r in runs if r.plant == p]) for p in SMIB_PLANTS]
+    for stem, title, unit, pick in (
             ("fig3_9_angle", "Fig 3.9: power angle of the generator (SMIB)", "delta (deg)",
              lambda r: np.degrees(r.delta[:, 0, 0])),
             ("fig3_10_speed", "Fig 3.10: angular speed of the generator (SMIB)", "omega (pu)",
              lambda r: r.omega[:, 0, 0]),
             ("fig3_11_voltage", "Fig 3.11: terminal voltage of the generator (SMIB)",
              "V_T (pu)", lambda r: r.Vt[:, 0, 0])):
-        files += _plot(runs, [(ylabel, pick)], out_dir, stem,
-                       f"{title}; plant {runs[0].plant.label}", traces)
-    return files + [write_traces(out_dir / "traces.csv", _every(runs[0].result.t), traces)]
+        panels = [(f"{unit}\n{p.label}", sel, pick) for p, sel in by_plant]
+        files += _plot(panels, out_dir, stem, title, traces)
+    t = _every(by_plant[0][1][0].result.t)
+    return files + [write_traces(out_dir / "traces.csv", t, traces)]
 
 
 def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
@@ -542,9 +548,16 @@ def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
             ("fig3_15_speed1", "Fig 3.15: speed of generator 1", "omega1 (pu)", speed(1)),
             ("fig3_16_speed2", "Fig 3.16: speed of generator 2", "omega2 (pu)", speed(2)),
             ("fig3_17_speed3", "Fig 3.17: speed of generator 3", "omega3 (pu)", speed(3))):
-        files += _plot(runs, [(ylabel, pick)], out_dir, stem,
+        files += _plot([(ylabel, runs, pick)], out_dir, stem,
                        f"{title} (WSCC 9-bus, {runs[0].plant.label})", traces)
     return files + [write_traces(out_dir / "traces.csv", _every(runs[0].result.t), traces)]
+
+
+def _peak_to_peak(result, t0: float, t1: float) -> float:
+    """Peak-to-peak rotor angle (rad) of machine 1 over [t0, t1]."""
+    sel = (result.t >= t0) & (result.t <= t1)
+    d = result.delta[sel, 0, 0]
+    return float(d.max() - d.min())
 
 
 def _spread(v: np.ndarray) -> float:

@@ -27,16 +27,23 @@ OUT_DIR = Path("out/reproduce")
 
 
 def reproduce(name: str, *, out_dir: str | Path = OUT_DIR, quick: bool = False,
-              progress: bool = True) -> StudyResult:
+              progress: bool = True, resume: bool = False) -> StudyResult:
     """Run study ``name`` and write ``<out_dir>/<name>/result.json``.
 
-    ``quick`` uses the study's coarser settings (each keeps every verdict).  A study whose
+    ``quick`` uses the study's coarser settings (each keeps every verdict).  ``resume``
+    returns the study's existing result instead, if it ran to the end at the same
+    settings (so an interrupted ``--all`` run goes on where it stopped).  A study whose
     module is not installed raises :class:`StudyUnavailable` (a study that fails raises
     its :class:`~synergrid.errors.SynergridError`); its result.json then says "not run"
     with the reason, so the report never shows a verdict for it.
     """
     study = get(name)
     folder = Path(out_dir) / study.name
+    done = folder / "result.json"
+    if resume and done.is_file():
+        previous = read_result(done)
+        if previous.status == "ok" and previous.quick == quick:
+            return previous
     folder.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     try:

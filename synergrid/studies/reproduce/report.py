@@ -83,7 +83,7 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
         mode = "quick settings" if r.quick else "full settings"
         doc.append(Block("p", f"System: {r.system}. Scenario: {r.scenario}. "
                               f"Controllers: {r.controllers}. Run at {mode} in "
-                              f"{r.seconds:g} s."))
+                              f"{fmt(r.seconds)} s."))
         rows = [("claim", "dissertation", "ours", "verdict", "reason", "readings")]
         for c in r.claims:
             rows.append((f"{c['id']}: {c['claim']}", fmt(c["dissertation"]), fmt(c["ours"]),
