@@ -142,7 +142,7 @@ def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = S
 
     syn = SynergeticExciterController(machine=1, variant="B", output="B", **SMIB_GAINS)
     runs = []
-    for p, plant in enumerate(plants):
+    for plant in plants:
         case = smib_case(svc=plant.svc)
         bare = case.copy()
         bare.tables.pop("pss_con")
@@ -166,11 +166,11 @@ def wscc9_runs(faults: Sequence[Fault] = WSCC9_FAULTS, plants: Sequence[Plant] =
     syn = tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
                 for m, g in WSCC9_GAINS.items())
     runs = []
-    for p, plant in enumerate(plants):
+    for plant in plants:
         for f, fault in enumerate(faults):
             sc = _scenario("wscc9", fault)
             for label, c, ctl in (("PSS", case, ()), ("synergetic", bare, syn)):
-                runs.append(_simulate(c, ctl, plant, sc, label, fault, p == f == 0))
+                runs.append(_simulate(c, ctl, plant, sc, label, fault, f == 0))
                 _tick(progress)
     return runs
 
@@ -360,7 +360,7 @@ def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOu
                  "M5: output mode B", "M3: sigma = +1, literal adaptation"]))
     main = _pick(runs, WSCC9_PLANTS[0], WSCC9_FAULTS[0])
     claims.append(_reference_claim(next(r for r in main if r.controller == "PSS"), w))
-    files = _wscc9_figures(main, out_dir)
+    files = _wscc9_figures([r for r in runs if r.fault == WSCC9_FAULTS[0]], out_dir)
     tables = [write_csv(out_dir / "J.csv", _run_rows(runs, "wscc9"))]
     return StudyOutput(claims=claims, figures=files[:-1], tables=tables + files[-1:],
                        system="WSCC 9-bus (appendix B), three machines, the induction "
@@ -513,28 +513,33 @@ def _every(y: np.ndarray) -> np.ndarray:
     return y[::10]
 
 
-def _smib_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
-    """Figs 3.9-3.11, one panel per plant (the scenario file's fault reading)."""
+def _figures(runs: Sequence[Run], plants: Sequence[Plant], specs, out_dir: Path,
+             system: str) -> list[Path]:
+    """One figure per spec (stem, title, ylabel, pick), a panel per plant, and the CSV of
+    every trace drawn."""
     traces: dict = {}
     files = []
-    by_plant = [(p, [r for r in runs if r.plant == p]) for p in SMIB_PLANTS]
-    for stem, title, unit, pick in (
-            ("fig3_9_angle", "Fig 3.9: power angle of the generator (SMIB)", "delta (deg)",
-             lambda r: np.degrees(r.delta[:, 0, 0])),
-            ("fig3_10_speed", "Fig 3.10: angular speed of the generator (SMIB)", "omega (pu)",
-             lambda r: r.omega[:, 0, 0]),
-            ("fig3_11_voltage", "Fig 3.11: terminal voltage of the generator (SMIB)",
-             "V_T (pu)", lambda r: r.Vt[:, 0, 0])):
-        panels = [(f"{unit}\n{p.label}", sel, pick) for p, sel in by_plant]
-        files += _plot(panels, out_dir, stem, title, traces)
+    by_plant = [(p, [r for r in runs if r.plant == p]) for p in plants]
+    for stem, title, ylabel, pick in specs:
+        panels = [(f"{ylabel}\n{p.label}", sel, pick) for p, sel in by_plant]
+        files += _plot(panels, out_dir, stem, f"{title} ({system})", traces)
     t = _every(by_plant[0][1][0].result.t)
     return files + [write_traces(out_dir / "traces.csv", t, traces)]
 
 
-def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
-    traces: dict = {}
-    files = []
+def _smib_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
+    """Figs 3.9-3.11, one panel per plant (the scenario file's fault reading)."""
+    return _figures(runs, SMIB_PLANTS, (
+        ("fig3_9_angle", "Fig 3.9: power angle of the generator", "delta (deg)",
+         lambda r: np.degrees(r.delta[:, 0, 0])),
+        ("fig3_10_speed", "Fig 3.10: angular speed of the generator", "omega (pu)",
+         lambda r: r.omega[:, 0, 0]),
+        ("fig3_11_voltage", "Fig 3.11: terminal voltage of the generator", "V_T (pu)",
+         lambda r: r.Vt[:, 0, 0])), out_dir, "SMIB")
 
+
+def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
+    """Figs 3.13-3.17, one panel per plant (the bus-6 end fault)."""
     def rel(i):
         return lambda r: np.degrees(r.delta[:, 0, r.machine_index(i)]
                                     - r.delta[:, 0, r.machine_index(1)])
@@ -542,15 +547,13 @@ def _wscc9_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
     def speed(i):
         return lambda r: r.omega[:, 0, r.machine_index(i)]
 
-    for stem, title, ylabel, pick in (
-            ("fig3_13_delta21", "Fig 3.13: relative rotor angle 2-1", "delta21 (deg)", rel(2)),
-            ("fig3_14_delta31", "Fig 3.14: relative rotor angle 3-1", "delta31 (deg)", rel(3)),
-            ("fig3_15_speed1", "Fig 3.15: speed of generator 1", "omega1 (pu)", speed(1)),
-            ("fig3_16_speed2", "Fig 3.16: speed of generator 2", "omega2 (pu)", speed(2)),
-            ("fig3_17_speed3", "Fig 3.17: speed of generator 3", "omega3 (pu)", speed(3))):
-        files += _plot([(ylabel, runs, pick)], out_dir, stem,
-                       f"{title} (WSCC 9-bus, {runs[0].plant.label})", traces)
-    return files + [write_traces(out_dir / "traces.csv", _every(runs[0].result.t), traces)]
+    return _figures(runs, WSCC9_PLANTS, (
+        ("fig3_13_delta21", "Fig 3.13: relative rotor angle 2-1", "delta21 (deg)", rel(2)),
+        ("fig3_14_delta31", "Fig 3.14: relative rotor angle 3-1", "delta31 (deg)", rel(3)),
+        ("fig3_15_speed1", "Fig 3.15: speed of generator 1", "omega1 (pu)", speed(1)),
+        ("fig3_16_speed2", "Fig 3.16: speed of generator 2", "omega2 (pu)", speed(2)),
+        ("fig3_17_speed3", "Fig 3.17: speed of generator 3", "omega3 (pu)", speed(3))),
+        out_dir, "WSCC 9-bus")
 
 
 def _peak_to_peak(result, t0: float, t1: float) -> float:
