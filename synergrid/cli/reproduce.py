@@ -2,10 +2,11 @@
 
 ``synergrid reproduce c3-smib c3-9bus`` runs two studies, ``--all`` every study of the
 inventory (``--list`` prints it), ``--quick`` the coarser settings that keep every
-verdict, ``--resume`` keeps the studies an earlier (interrupted) run completed.  Each study writes ``<out>/<study>/`` (figures, CSV tables and traces,
-result.json); the report (``report.md``, ``report.html``) is then rebuilt from every
-result.json in ``<out>``.  A study whose module is not installed, or that fails, is
-reported in one line and marked "not run"; the exit status is then 1.
+verdict, ``--resume`` keeps the studies an earlier (interrupted) run completed.  Each
+study writes ``<out>/<study>/`` (figures, CSV tables and traces, result.json); the report
+(``report.md``, ``report.html``) is then rebuilt from every result.json in ``<out>``.  A
+study whose module is not installed, or that fails, is reported in one line and marked
+"not run"; the exit status is then 1.
 """
 
 from __future__ import annotations

@@ -216,8 +216,8 @@ def weight_table(smib: Sequence[Run], wscc9: Sequence[Run]) -> list[dict]:
                     if not a or not b:
                         continue
                     for w in WEIGHT_CANDIDATES:
-                        ours = np.log10(np.concatenate([_smib_values(a, w), _wscc9_values(b, w)]))
-                        err = ours - reported
+                        ours = np.concatenate([_smib_values(a, w), _wscc9_values(b, w)])
+                        err = np.log10(ours) - reported
                         rows.append({"k1": w[0], "k2": w[1], "k3": w[2],
                                      "smib_plant": plant_s.label, "smib_fault": fault_s.label,
                                      "wscc9_plant": plant_w.label, "wscc9_fault": fault_w.label,
@@ -252,9 +252,11 @@ def _weights_claim(table: Sequence[dict]) -> dict:
 
 # ---------------------------------------------------------------------- studies
 def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
-    """c3-smib: every plant and fault reading; claims at the decided weights."""
+    """c3-smib: every plant and fault reading; claims at the decided weights.  ``quick``
+    changes nothing: the 56 runs (the 9-bus ones for the weights table) take seconds."""
     out_dir = Path(out_dir)
-    with _bar(len(SMIB_PLANTS) * len(SMIB_FAULTS) * 3 + 2 * 2 * 2, "c3-smib", progress) as bar:
+    total = len(SMIB_PLANTS) * len(SMIB_FAULTS) * 3 + len(WSCC9_PLANTS) * len(WSCC9_FAULTS) * 2
+    with _bar(total, "c3-smib", progress) as bar:
         smib = smib_runs(progress=bar)
         wscc9 = wscc9_runs(progress=bar)
     w = objectives.ISE_WEIGHTS
@@ -329,7 +331,8 @@ def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
 
 
 def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
-    """c3-9bus: PSS against synergetic, both plants and fault ends; Table 3.2."""
+    """c3-9bus: PSS against synergetic, both plants and fault ends; Table 3.2.  ``quick``
+    changes nothing (8 runs)."""
     out_dir = Path(out_dir)
     with _bar(len(WSCC9_PLANTS) * len(WSCC9_FAULTS) * 2, "c3-9bus", progress) as bar:
         runs = wscc9_runs(progress=bar)
@@ -393,7 +396,8 @@ def _reference_claim(pss: Run, w) -> dict:
 
 
 def run_toy(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
-    """toy: examples 2 and 3 (Figs 3.1-3.7) and the chattering table (docs/theory.md §4)."""
+    """toy: examples 2 and 3 (Figs 3.1-3.7) and the chattering table (docs/theory.md §4).
+    ``quick`` changes nothing."""
     from synergrid.studies import toy
 
     out_dir = Path(out_dir)
