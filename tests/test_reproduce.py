@@ -91,6 +91,7 @@ def test_a_quick_study_writes_its_files_and_verdicts(studies, name, figures):
     folder = studies / name
     r = read_result(folder / "result.json")
     assert r.status == "ok" and r.quick and r.claims
+    assert list(r.to_pandas().columns) == list(CLAIM_FIELDS)
     for c in r.claims:
         assert set(CLAIM_FIELDS) <= set(c) and c["verdict"] in VERDICTS
         assert c["reason"] and c["readings"]

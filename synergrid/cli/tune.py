@@ -46,7 +46,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario TOML file (docs/scenarios.md); default: the file's sw_con")
     p.add_argument("--t-end", type=float, metavar="T", help="cut the scenario at T s")
-    p.add_argument("--dt", type=float, metavar="DT", help="time step in s")
+    p.add_argument("--dt", type=float, metavar="DT",
+                   help="time step in s (default: 0.0005, synergrid.tuning.objective.DT, "
+                        "where J has converged)")
     p.add_argument("--method", choices=("pst", "rk4", "heun"), default="rk4",
                    help="integrator (default: rk4, the comparisons' own, "
                         "synergrid.tuning.objective.METHOD)")
