@@ -67,6 +67,23 @@ def test_a_study_whose_module_is_missing_fails_in_one_line_and_is_not_run(tmp_pa
     assert not any(f"| {v} |" in text for v in VERDICTS)
 
 
+def test_a_study_that_fails_is_not_run_with_its_error(tmp_path, monkeypatch, capsys):
+    from synergrid.studies.reproduce import registry
+
+    (tmp_path / "failing_study.py").write_text(
+        "from synergrid.errors import SynergridError\n"
+        "def run(*, out_dir, quick, progress):\n"
+        "    raise SynergridError('case file x.m, line 3: no data')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry, "STUDIES", registry.STUDIES + (
+        Study("failing", "t", "3", "f", "c", "failing_study"),))
+    out = tmp_path / "out"
+    assert main(["reproduce", "failing", "--out", str(out), "--no-progress"]) == 1
+    assert "failing: case file x.m, line 3: no data" in capsys.readouterr().err
+    r = read_result(out / "failing" / "result.json")
+    assert r.status == NOT_RUN and "line 3" in r.error and not r.claims
+
+
 def test_value_verdicts():
     assert value_verdict([2.0, 1.0], [2.2, 0.9]) == "reproduced"
     assert value_verdict([2.0, 1.0], [5.0, 0.3]) == "reproduced in order only"
