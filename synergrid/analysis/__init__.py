@@ -1,13 +1,14 @@
 """Performance indices and metrics computed from simulation Results.
 
 :mod:`synergrid.analysis.objectives` holds the dissertation's objective functions J
-(math.md section 7), each scoring every batch element of a Result at once.
+(docs/theory.md §7), each scoring every batch element of a Result at once.
 """
 
-from synergrid.analysis.objectives import (ISE_WEIGHTS, ITAE_WEIGHTS, PENALTY, SVC_WEIGHT, T_FINAL,
-                                           angle_deviation, infinite_buses, integrate, ise, itae,
-                                           penalise, tie_line_ise, tie_line_power)
+from synergrid.analysis.objectives import (ANGLE_REFERENCE, ISE_WEIGHTS, ITAE_WEIGHTS, PENALTY,
+                                           SVC_WEIGHT, T_FINAL, angle_deviation, infinite_buses,
+                                           integrate, ise, ise_terms, itae, penalise,
+                                           tie_line_ise, tie_line_power)
 
-__all__ = ["ise", "itae", "tie_line_power", "tie_line_ise", "angle_deviation", "infinite_buses",
-           "integrate", "penalise", "ISE_WEIGHTS", "ITAE_WEIGHTS", "SVC_WEIGHT", "T_FINAL",
-           "PENALTY"]
+__all__ = ["ise", "ise_terms", "itae", "tie_line_power", "tie_line_ise", "angle_deviation",
+           "infinite_buses", "integrate", "penalise", "ISE_WEIGHTS", "ITAE_WEIGHTS",
+           "SVC_WEIGHT", "T_FINAL", "PENALTY", "ANGLE_REFERENCE"]
