@@ -25,13 +25,26 @@ import numpy as np
 
 from synergrid.errors import SynergridError
 
-#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76 [A, docs/theory.md §7].
-ISE_WEIGHTS = (1.0, 100.0, 10.0)
+#: k1 (angle, rad), k2 (speed, pu), k3 (terminal voltage, pu) of eq. 3.70 / 3.76.  The
+#: dissertation does not give them [A, docs/theory.md §7]; one weighting serves every
+#: study, decided on all nine reported numbers together (the chapter-3 SMIB triple and
+#: Table 3.2's six J_i), never per study.  Over the half-decade grid k3 in {0, 0.3, 1, 3,
+#: 10}, k2 in {1, 10, 100} (``synergrid reproduce c3-smib``, weights.csv), the RMS log10
+#: ratio of our J to those numbers, averaged over every plant and fault reading that
+#: completes, is 0.25 for k3 = 3, 0.30 for k3 = 1, 0.47 for k3 = 10 (the former
+#: assumption) and 0.84 for k3 = 0.  k2 is not decided by the evidence: with k2 = 100 the
+#: speed term is at most 4 % of any J, and k2 = 1, 10, 100 score within 1 %; 100 is kept.
+ISE_WEIGHTS = (1.0, 100.0, 3.0)
 #: k4 of eq. 4.26 (SVC-bus voltage deviation, pu); not given in the dissertation [A]: the
 #: weight of the terminal voltage.
-SVC_WEIGHT = 10.0
+SVC_WEIGHT = ISE_WEIGHTS[2]
 #: kappa1 (P_e), kappa2 (speed), kappa3 (terminal voltage) of eq. 5.4, also the default of 5.34.
 ITAE_WEIGHTS = (200.0, 500.0, 10.0)
+#: Angle deviations in J (3.70/3.76): each machine's own angle from its pre-fault value
+#: (None), not relative to machine 1.  Table 3.2's PSS values J_i (0.3238, 0.3231, 0.3269)
+#: are nearly equal, generator 1 included, which own-angle deviations give and relative
+#: ones cannot (generator 1 would have no angle term).  Tuning and every comparison use it.
+ANGLE_REFERENCE = None
 #: Integration horizon t_f (s) [A, docs/theory.md §7].
 T_FINAL = 10.0
 #: Score of a run that lost synchronism or diverged at t = 0; one that fails at t_f scores
@@ -43,7 +56,7 @@ _T_TOL = 1e-9
 
 
 def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None = T_FINAL,
-        machines: Sequence[int] | None = None, reference: int | str | None = "auto",
+        machines: Sequence[int] | None = None, reference: int | str | None = ANGLE_REFERENCE,
         svc_bus: int | None = None, svc_weight: float = SVC_WEIGHT, per_machine: bool = False,
         penalty: float = PENALTY) -> np.ndarray:
     """Weighted integral of squared deviations, eq. 3.70 (one machine) / 3.76 (summed J_i).
@@ -53,20 +66,16 @@ def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None
     weights : (k1, k2, k3) for the rotor angle (rad), speed (pu) and terminal voltage (pu).
     t_final : horizon t_f in s; None = the whole run.  The run must reach it.
     machines : machine numbers to sum over; None = every machine except infinite buses.
-    reference : angle reference (see :func:`angle_deviation`).
+    reference : angle reference (see :func:`angle_deviation`); the default
+        :data:`ANGLE_REFERENCE` is each machine's own angle.
     svc_bus : bus number of an SVC; adds ``svc_weight`` times the integral of its squared
         voltage-magnitude deviation, eq. 4.26 (in the total, not in per-machine values).
     per_machine : return the (B, n) values J_i of eq. 3.76 instead of their sum.
     penalty : see :func:`penalise`.
     """
-    k1, k2, k3 = _weights(weights, 3, "weights")
+    k = np.array(_weights(weights, 3, "weights"))
     t_end = _horizon(result, t_final)
-    cols = _machine_columns(result, machines)
-    d_delta = angle_deviation(result, reference)[:, :, cols]
-    d_omega = result.omega[:, :, cols] - 1.0
-    d_vt = result.Vt[:, :, cols] - result.Vt[:1, :, cols]
-    integrand = k1 * d_delta ** 2 + k2 * d_omega ** 2 + k3 * d_vt ** 2
-    per = integrate(result.t, integrand, 0.0, t_end)
+    per = ise_terms(result, t_final=t_end, machines=machines, reference=reference) @ k
     if per_machine:
         return penalise(result, per, t_end, penalty)
     total = per.sum(axis=1)
@@ -76,6 +85,24 @@ def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None
     return penalise(result, total, t_end, penalty)
 
 
+def ise_terms(result, *, t_final: float | None = T_FINAL, machines: Sequence[int] | None = None,
+              reference: int | str | None = ANGLE_REFERENCE) -> np.ndarray:
+    """The three unweighted integrals of eq. 3.70 / 3.76 per machine, (B, n, 3):
+    integral dDelta^2, integral dOmega^2, integral dV_T^2 over [0, t_f].
+
+    J is linear in the weights, J_i = terms[..., :] @ (k1, k2, k3), so a table of J over
+    several weight readings needs one simulation (the sensitivity of docs/theory.md §7).
+    No penalty is applied: a failed run's terms are those of the part it completed.
+    """
+    t_end = _horizon(result, t_final)
+    cols = _machine_columns(result, machines)
+    d_delta = angle_deviation(result, reference)[:, :, cols]
+    d_omega = result.omega[:, :, cols] - 1.0
+    d_vt = result.Vt[:, :, cols] - result.Vt[:1, :, cols]
+    squares = np.stack([d_delta ** 2, d_omega ** 2, d_vt ** 2], axis=-1)
+    return integrate(result.t, squares, 0.0, t_end)
+
+
 def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.0,
          t_final: float | None = T_FINAL, machines: Sequence[int] | None = None, case=None,
          per_machine: bool = False, penalty: float = PENALTY) -> np.ndarray:
@@ -83,7 +110,7 @@ def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.
 
     J = sum_i integral_{t_start}^{t_final} t [kp |dP_ei| + kw |dOmega_i| + kv |dV_Ti|] dt
     with the absolute time t as weight, so a window [t_start, t_final] gives the windowed
-    ITAE of docs/theory.md §10 R1.  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
+    ITAE of docs/theory.md §10 (R1).  ``weights`` = (kp, kw, kv).  dP_e is on the machine base (R4)
     when ``case`` is given (its ``mac_con`` bases and ``basmva``), else on the system
     base of the Result.  Other arguments as in :func:`ise`.
     """
