@@ -1,0 +1,424 @@
+"""A run that can be advanced, re-parameterised and checkpointed at chosen instants.
+
+:class:`Simulation` is the loop behind :func:`synergrid.simulate.simulate`: it walks the
+scenario's segments of constant topology, cut into CHUNK-step calls of the compiled
+:func:`~synergrid.simulate.integrator.run_segment`.  Unlike ``simulate`` it can stop at
+chosen instants ``breaks`` (each segment is cut there into pieces, so a break is always
+a step boundary) and then
+
+- change controller parameters (``set_params({"syn2.alpha": array(B)})``): they are
+  piecewise constant over the pieces, every batch element with its own schedule, with
+  no rebuild and no recompilation (the compiled call reads the same arrays, rewritten);
+- hand out its full state (:meth:`Simulation.state`: device and controller states, the
+  time and piece position, the warm-start voltages, the status of every element, the
+  recorded outputs so far) as a :class:`SimulationState` of plain arrays, from which
+  :meth:`Simulation.resume` continues bit-identically.
+
+The supervisor of :mod:`synergrid.learning` and the environments of
+:mod:`synergrid.envs` are built on it.  Breaks change the step grid only where a segment
+is cut (each piece has PST's or the uniform step rule of its own), so a run with breaks
+is compared with runs that have the same breaks.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from synergrid.dynamics import machines
+from synergrid.dynamics.controllers import line_status
+from synergrid.errors import SimulationError
+from synergrid.simulate.integrator import (DIVERGED, IND_OUT, LOST_SYNCHRONISM, METHODS,
+                                           N_OUT, NETWORK_FAILED, run_segment)
+from synergrid.simulate.result import Result, Status
+from synergrid.simulate.scenario import Scenario, pst_steps, uniform_steps
+
+#: Steps per compiled call; long segments are cut into chunks so a progress bar can move.
+CHUNK = 400
+#: Runs estimated to take longer than this (s) show a progress bar on a terminal.
+PROGRESS_AFTER = 2.0
+#: A break closer than this (s) to a segment boundary is that boundary.
+TIME_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Piece:
+    """Steps ``n`` of length ``h`` over ``[t0, t1)`` of segment ``segment``; ``fresh`` when
+    the piece starts its segment (the network changed there), ``k0`` its first output row."""
+
+    segment: int
+    t0: float
+    t1: float
+    h: float
+    n: int
+    fresh: bool
+    k0: int
+
+
+@dataclass
+class SimulationState:
+    """Everything a :class:`Simulation` needs to continue (plain arrays, picklable).
+
+    ``piece``/``done``: the position (piece index, steps done in it); ``k``: the next
+    output row; ``x`` (B, nx) states; ``vr`` warm-start retained-bus voltages; ``hold``
+    PST's held PSS outputs; ``alive``/``status``/``t_stop`` per element; ``ctl_p`` the
+    controller parameter rows in force; ``outputs`` the recorded rows ``0..k`` of every
+    output array; ``t`` the time grid, kept to check that a resume uses the same grid.
+    """
+
+    piece: int
+    done: int
+    k: int
+    x: np.ndarray
+    vr: np.ndarray
+    hold: np.ndarray
+    alive: np.ndarray
+    status: np.ndarray
+    t_stop: np.ndarray
+    ctl_p: np.ndarray
+    outputs: tuple
+    t: np.ndarray
+
+
+class Simulation:
+    """Scenario ``scenario`` for every batch element of ``system``, advanced on demand.
+
+    ``method`` ``"pst"``, ``"heun"`` or ``"rk4"``; ``breaks`` the instants (s) at which
+    :meth:`advance` may stop besides the segment boundaries; ``angle_limit`` as in
+    :func:`~synergrid.simulate.simulate`; ``progress`` a tqdm bar (None: only for long
+    runs on a terminal).
+    """
+
+    def __init__(self, system, scenario: Scenario, *, method: str = "pst",
+                 breaks=(), angle_limit: float = np.pi, progress: bool | None = None):
+        if method not in METHODS:
+            raise SimulationError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+        self.system = system
+        self.scenario = scenario
+        self.method = method
+        self.angle_limit = float(angle_limit)
+        case = system.case
+        self.segments = scenario.segments(case)
+        self.pieces = _pieces(self.segments, breaks, scenario.t_end,
+                              pst_steps if method == "pst" else uniform_steps)
+        nt = sum(p.n for p in self.pieces) + 1
+        self.t = np.concatenate([p.t0 + np.arange(p.n) * p.h for p in self.pieces]
+                                + [np.array([scenario.t_end])])
+        self._dpm = _pm_offsets(scenario, case, self.segments, system.models.size)
+        self._nets = [system.network(s.topology, g).arrays()
+                      for s, g in zip(self.segments, _pst_ghosts(self.segments))]
+        self._lines = [line_status(system, s.topology) for s in self.segments]
+        B, nmac, npss = system.batch_size, system.models.size, system.pss_mac.size
+        self.outputs = (np.full((nt, B, nmac, N_OUT), np.nan),
+                        np.full((nt, B, len(case.bus)), np.nan + 0j),
+                        np.full((nt, B, npss), np.nan), np.full((nt, B, nmac), np.nan),
+                        np.full((nt, B, system.svc_bus.size), np.nan),
+                        np.full((nt, B, system.ind_bus.size, len(IND_OUT)), np.nan),
+                        np.full((nt, B, len(system.controllers), 2), np.nan))
+        self.x = system.x0.copy()
+        self.vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
+        self.hold = np.zeros((B, npss))
+        self.alive = np.ones(B, dtype=bool)
+        self.status = np.zeros(B, dtype=np.int64)
+        self.t_stop = np.full(B, np.nan)
+        # The controller rows are this run's own copy: set_params never touches the System.
+        arrays = list(system.batch_arrays())
+        arrays[-1] = system.ctl.p.copy()
+        self._A = tuple(arrays)
+        self._W = system.work_arrays()
+        self._S = system.static()
+        ib = system.mac_p[0, :, machines.INF] != 0
+        self._ref = int(np.flatnonzero(ib)[0]) if ib.any() else -1
+        self._weights = np.where(ib, 0.0, system.mac_p[0, :, machines.H] /
+                                 system.mac_p[0, :, machines.MPOT])
+        self._code = METHODS[method]
+        self._compat = bool(system.pst_compat)
+        self._compat_hold = self._compat and method == "pst"
+        self._piece = 0
+        self._done = 0
+        self._k = 0
+        self._bar = _progress(progress, nt, B, nmac)
+        self._keys = {c.key: (j, c) for j, c in enumerate(system.controllers)}
+
+    # ------------------------------------------------------------------ position
+    @property
+    def time(self) -> float:
+        """The time (s) the run has reached."""
+        if self._piece >= len(self.pieces):
+            return float(self.scenario.t_end)
+        p = self.pieces[self._piece]
+        return float(p.t0 + self._done * p.h)
+
+    @property
+    def row(self) -> int:
+        """The output row of :attr:`time` (recorded once :meth:`advance` returns)."""
+        return self._k
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run reached the end time."""
+        return self._piece >= len(self.pieces)
+
+    @property
+    def max_step(self) -> float:
+        """The longest step of the grid (s)."""
+        return max(p.h for p in self.pieces)
+
+    @property
+    def controller_params(self) -> np.ndarray:
+        """The controller parameter rows in force, (B, nctl, NP) (a view: do not write)."""
+        return self._A[-1]
+
+    # ------------------------------------------------------------------ parameters
+    def set_params(self, params: dict) -> None:
+        """Set controller parameters from now on: ``{"<key>.<name>": scalar or (B,)}``.
+
+        ``key`` is a controller's key (``syn2``), ``name`` one of its tunable names.  Only
+        gains that enter the law directly should be scheduled: a set-point the controller
+        derives from its gains when it is built (u_f0 of the synergetic law from k_c)
+        keeps its built value.  Values must be finite; no range is imposed (a schedule may
+        take a gain where the law is unstable, and the run then reports that element's
+        loss of synchronism or divergence).
+        """
+        B = self.system.batch_size
+        p = self._A[-1]
+        for name, value in params.items():
+            key, _, par = name.partition(".")
+            if key not in self._keys:
+                raise SimulationError(f"set_params: no controller {key!r} (controllers: "
+                                      f"{', '.join(self._keys) or 'none'})", self.time)
+            j, c = self._keys[key]
+            if par not in c.tunable:
+                raise SimulationError(f"set_params: {key} has no parameter {par!r} (tunable: "
+                                      f"{', '.join(c.tunable)})", self.time, c.describe())
+            arr = np.broadcast_to(np.asarray(value, dtype=float), (B,))
+            if not np.all(np.isfinite(arr)):
+                raise SimulationError(f"set_params: {name} must be finite, got {arr}", self.time,
+                                      c.describe())
+            for col in c.tunable[par]:
+                p[:, j, col] = arr
+
+    # ------------------------------------------------------------------ stepping
+    def advance(self, t_next: float | None = None, params: dict | None = None) -> "Simulation":
+        """Set ``params`` (see :meth:`set_params`), then integrate up to ``t_next`` (a break,
+        a segment boundary or the end time; None: the end) and record the state there."""
+        if params:
+            self.set_params(params)
+        target = self._target(t_next)
+        if target <= self._piece:
+            return self
+        code, S, A, W = self._code, self._S, self._A, self._W
+        while self._piece < target:
+            p = self.pieces[self._piece]
+            s = p.segment
+            end_of_segment = self._piece + 1 == len(self.pieces) or \
+                self.pieces[self._piece + 1].segment != s
+            net = self._nets[s]
+            nxt = self._nets[s + 1] if s + 1 < len(self.segments) else net
+            dpm_next = self._dpm[s + 1] if s + 1 < len(self.segments) else self._dpm[s]
+            W[13][5][:] = self._lines[s]
+            while self._done < p.n and self.alive.any():
+                m = min(CHUNK, p.n - self._done)
+                final = self._done + m == p.n and end_of_segment
+                run_segment(code, S, A, net, nxt if final else net, self._dpm[s],
+                            dpm_next if final else self._dpm[s], self.x, self.vr, W, p.h, m,
+                            p.t0 + self._done * p.h, self._k, p.fresh and self._done == 0,
+                            self._compat, self._compat_hold,
+                            final and self._piece + 1 == len(self.pieces), self.alive,
+                            self.status, self.t_stop, self.hold, self._ref, self._weights,
+                            self.angle_limit, self.outputs)
+                self._k += m
+                self._done += m
+                if self._bar is not None:
+                    self._bar.update(m)
+            # A batch with no live element has nothing left to integrate: jump the clock.
+            self._k = p.k0 + p.n
+            self._piece += 1
+            self._done = 0
+        if self.finished:
+            if self._bar is not None:
+                self._bar.close()
+                self._bar = None
+        else:
+            self._record_now()
+        return self
+
+    def _target(self, t_next: float | None) -> int:
+        """The index of the piece that starts at ``t_next`` (len(pieces) for the end)."""
+        if t_next is None or abs(t_next - self.scenario.t_end) <= TIME_TOL:
+            return len(self.pieces)
+        for j, p in enumerate(self.pieces):
+            if abs(p.t0 - t_next) <= TIME_TOL:
+                if j < self._piece:
+                    raise SimulationError(f"advance: t = {t_next:g} s is behind the run "
+                                          f"(now at {self.time:g} s)", t_next)
+                return j
+        raise SimulationError(f"advance: t = {t_next:g} s is neither a break, a segment "
+                              f"boundary nor the end time; pass it in breaks=", t_next)
+
+    def _record_now(self) -> None:
+        """Record row ``k`` (the state at :attr:`time`, on the network that starts there)
+        without a step: the next step records the same row again from the same state."""
+        p = self.pieces[self._piece]
+        net = self._nets[p.segment]
+        self._W[13][5][:] = self._lines[p.segment]
+        run_segment(self._code, self._S, self._A, net, net, self._dpm[p.segment],
+                    self._dpm[p.segment], self.x, self.vr, self._W, p.h, 0, self.time, self._k,
+                    p.fresh, self._compat, self._compat_hold, True, self.alive, self.status,
+                    self.t_stop, self.hold, self._ref, self._weights, self.angle_limit,
+                    self.outputs)
+
+    # ------------------------------------------------------------------ checkpoints
+    def state(self) -> SimulationState:
+        """A copy of the full state at :attr:`time` (see :class:`SimulationState`)."""
+        k = self._k
+        return SimulationState(piece=self._piece, done=self._done, k=k, x=self.x.copy(),
+                               vr=self.vr.copy(), hold=self.hold.copy(), alive=self.alive.copy(),
+                               status=self.status.copy(), t_stop=self.t_stop.copy(),
+                               ctl_p=self._A[-1].copy(),
+                               outputs=tuple(o[:k + 1].copy() for o in self.outputs),
+                               t=self.t.copy())
+
+    @classmethod
+    def resume(cls, system, scenario: Scenario, state: SimulationState, **options) -> "Simulation":
+        """A Simulation of ``system`` and ``scenario`` (with the same ``options`` as the run
+        that made ``state``) that continues from ``state``."""
+        sim = cls(system, scenario, **options)
+        if sim.t.shape != state.t.shape or not np.array_equal(sim.t, state.t):
+            raise SimulationError("resume: the saved run has another time grid (scenario, "
+                                  "method or breaks differ)")
+        if state.x.shape != sim.x.shape or state.ctl_p.shape != sim._A[-1].shape:
+            raise SimulationError(f"resume: the saved run has states {state.x.shape} and "
+                                  f"controller rows {state.ctl_p.shape}, this system "
+                                  f"{sim.x.shape} and {sim._A[-1].shape}")
+        sim._piece, sim._done, sim._k = state.piece, state.done, state.k
+        for name in ("x", "vr", "hold", "alive", "status", "t_stop"):
+            getattr(sim, name)[...] = getattr(state, name)
+        sim._A[-1][...] = state.ctl_p
+        for out, saved in zip(sim.outputs, state.outputs):
+            out[:saved.shape[0]] = saved
+        if sim._bar is not None:
+            sim._bar.update(state.k)
+        return sim
+
+    # ------------------------------------------------------------------ results
+    def result(self) -> Result:
+        """The Result of the rows recorded so far (up to :attr:`time`)."""
+        n = self._k + 1
+        return _result(self.system, self.t[:n], tuple(o[:n] for o in self.outputs),
+                       self.status, self.t_stop)
+
+
+def _pieces(segments, breaks, t_end: float, rule) -> list[Piece]:
+    """Cut every segment at the breaks inside it; each piece gets its own step rule."""
+    cuts = sorted(float(b) for b in breaks)
+    for b in cuts:
+        if not 0.0 < b <= t_end + TIME_TOL:
+            raise SimulationError(f"breaks: {b:g} s is outside (0, {t_end:g}] s")
+    pieces = []
+    k0 = 0
+    for s, seg in enumerate(segments):
+        inner = [b for b in cuts if seg.t0 + TIME_TOL < b < seg.t1 - TIME_TOL]
+        edges = [seg.t0, *inner, seg.t1]
+        for j, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+            h, n = rule(a, b, seg.dt_requested)
+            pieces.append(Piece(s, a, b, h, n, j == 0, k0))
+            k0 += n
+    return pieces
+
+
+def _pst_ghosts(segments) -> list[tuple[tuple[int, int], ...]]:
+    """Per segment, the lines that carried a stub fault earlier and are out now.
+
+    PST never removes the dummy bus and stub line it creates when a near end opens; under
+    pst_compat the reduction keeps them (see ``reduce_network``).
+    """
+    seen: dict[int, int] = {}
+    out = []
+    for seg in segments:
+        top = seg.topology
+        for row, opened, _ in top.stub_faults:
+            seen[row] = opened
+        out.append(tuple(sorted((r, b) for r, b in seen.items() if r in top.lines_out)))
+    return out
+
+
+def _pm_offsets(scenario: Scenario, case, segments, nmac: int) -> list[np.ndarray]:
+    """Cumulative mechanical-power steps (machine base) in force in each segment."""
+    steps = scenario.pm_steps(case)
+    out = []
+    for seg in segments:
+        d = np.zeros(nmac)
+        for t, row, value in steps:
+            if t <= seg.t0:
+                d[row] += value
+        out.append(d)
+    return out
+
+
+def _progress(progress: bool | None, nt: int, B: int, nmac: int):
+    """A tqdm bar on stderr when asked, or for long runs on a terminal."""
+    if progress is None:
+        progress = sys.stderr.isatty() and nt * B * (nmac + 4) * 4e-7 > PROGRESS_AFTER
+    if not progress:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=nt - 1, unit="step", file=sys.stderr, leave=False, desc="simulate")
+
+
+def _result(system, t, outs, status, t_stop) -> Result:
+    out_m, out_v, out_pss, out_pm, out_svc, out_ind, out_ctl = outs
+    case = system.case
+    has_exc = system.mac_exc >= 0
+    sig = {name: out_m[..., j] for j, name in enumerate(("delta", "omega", "Efd", "vex", "Vt",
+                                                          "Pe", "Qe"))}
+    for name in ("Efd", "vex"):
+        sig[name] = np.where(has_exc[None, None, :], sig[name], np.nan)
+    statuses = []
+    for b in range(system.batch_size):
+        if status[b] == LOST_SYNCHRONISM:
+            statuses.append(Status("lost_synchronism", float(t_stop[b]),
+                                   "a rotor angle left the reference by more than the limit"))
+        elif status[b] == DIVERGED:
+            statuses.append(Status("diverged", float(t_stop[b]),
+                                   "non-finite state or |omega - 1| > 0.5"))
+        elif status[b] == NETWORK_FAILED:
+            statuses.append(Status("diverged", float(t_stop[b]),
+                                   "the network solution with non-conforming loads did not "
+                                   "converge"))
+        else:
+            statuses.append(Status("completed"))
+    numbers = system.machine_numbers
+    extra = {"Pm": out_pm}
+    extra_numbers = {"Pm": numbers}
+    units = {"Pm": "pu (machine base)", "pss_out": "pu"}
+    if system.pss_mac.size:
+        extra["pss_out"] = out_pss
+        extra_numbers["pss_out"] = numbers[system.pss_mac]
+    if system.svc_bus.size:
+        extra["B_svc"] = out_svc
+        extra_numbers["B_svc"] = system.svc_bus_numbers
+        units["B_svc"] = "pu (system base, capacitive > 0)"
+    if system.ind_bus.size:
+        for j, name in enumerate(IND_OUT):
+            extra[f"{name}_ind"] = out_ind[..., j]
+            extra_numbers[f"{name}_ind"] = system.induction_numbers
+        units.update({"slip_ind": "pu", "P_ind": "pu (system base, drawn)",
+                      "Q_ind": "pu (system base, drawn)"})
+    if system.controllers:
+        sites = np.array([c.site for c in system.controllers])
+        extra["control"] = out_ctl[..., 0]
+        extra["phi"] = out_ctl[..., 1]
+        extra_numbers["control"] = extra_numbers["phi"] = sites
+        units.update({"control": "pu (each controller's output, in build order)",
+                      "phi": "rad/s^2 (macro-variable of the synergetic laws)"})
+    return Result(t=t, machine_numbers=numbers, bus_numbers=np.rint(case.bus.number).astype(int),
+                  delta=sig["delta"], omega=sig["omega"], Efd=sig["Efd"], vex=sig["vex"],
+                  Vt=sig["Vt"], Pe=sig["Pe"], Qe=sig["Qe"], V=np.abs(out_v),
+                  theta=np.angle(out_v), status=statuses, extra=extra, units=units,
+                  params=system.params, extra_numbers=extra_numbers)
+
+
+__all__ = ["Simulation", "SimulationState", "Piece", "CHUNK"]
