@@ -87,7 +87,8 @@ def performance(w: LocalWindow, *, window: str = "window", time_weighted: bool =
     if window == "instantaneous":
         return f[-1]
     dt = np.diff(w.t)[:, None]
-    J = np.sum(0.5 * dt * (f[1:] + f[:-1]), axis=0)
+    # Summed along contiguous rows, one per element: the same rounding in a batch as alone.
+    J = np.ascontiguousarray((0.5 * dt * (f[1:] + f[:-1])).T).sum(axis=1)
     if window == "cumulative" and previous is not None:
         J = J + previous
     return J
