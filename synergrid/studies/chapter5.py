@@ -1,0 +1,439 @@
+"""Chapter 5: Q-learning re-tuning of the synergetic controllers on the two-area system.
+
+Three cases of docs/theory.md §9.1 on the built-in ``kundur`` case:
+
+- ``"oc1"``: operating condition 1 (both 13-101 circuits); fault on 3-101 at bus 3 at
+  0.1 s, line removed 0.19 s, reclosed 0.24 s (Figs 5.2-5.6);
+- ``"oc2-I"``: operating condition 2 (one 13-101 circuit out before the fault, power flow
+  solved on that network); cleared 0.23 s, reclosed 0.26 s (Figs 5.7-5.9);
+- ``"oc2-II"``: the same, cleared 0.26 s and not reclosed (Figs 5.10-5.13).
+
+Each runs four configurations on two plants, the one-axis model with x_q (docs/control.md
+M6, the default of the demo) and the case file's two-axis model: exciter only, the
+GA-tuned PSS (the case's ``pss_con``), the synergetic controllers of Table 5.2 with fixed
+gains, and the same with one literal supervisor agent per controller
+(:func:`synergrid.learning.run_supervised` with its defaults, online from a zero table).
+The controllers are the demo's (variant A, output mode B, sigma = +1 with the literal
+adaptation law); the step sizes are the demo's (:data:`~.demo.DT`,
+:data:`~.demo.SYNERGETIC_DT`, RK4).  :func:`run` returns the claims with verdicts, the
+figures (titled with the dissertation's figure numbers) and the tables.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synergrid.control import SynergeticExciterController
+from synergrid.errors import SynergridError
+from synergrid.studies.demo import CHAPTER5_GAINS, DT, METHOD, PLOT_POINTS, SYNERGETIC_DT
+
+#: scenario -> (scenario file of examples/scenarios, operating condition 2?)
+SCENARIOS = {"oc1": ("kundur", False), "oc2-I": ("kundur-ch5-oc2-scenario1", True),
+             "oc2-II": ("kundur-ch5-oc2-scenario2", True)}
+#: The dissertation's figure numbers of each scenario's plots (None: it has no such figure).
+FIGURE_NUMBERS = {
+    "oc1": {"delta31": "5.2", "delta41": "5.3", "tie": "5.4", "lam": "5.5", "K": "5.6"},
+    "oc2-I": {"K": "5.7", "delta31": "5.8", "delta41": "5.9", "tie": None, "lam": None},
+    "oc2-II": {"delta31": "5.10", "delta41": "5.11", "lam": "5.12", "K": "5.13", "tie": None},
+}
+#: Plants: the one-axis model with x_q (M6) and the case file's two-axis model.
+PLANTS = ("one_axis", "two_axis")
+#: Configurations, in table order.
+CONFIGURATIONS = ("exciter only", "PSS (GA-tuned)", "synergetic, Table 5.2 fixed",
+                  "synergetic + RL (literal)")
+#: The plotted tie line: circuit 1 of 101-13, measured at bus 101.
+TIE_LINE = (101, 13, 1)
+#: Controlled generators (the agents' machines).
+CONTROLLED = (2, 3)
+#: Open points the RL results depend on (docs/learning.md, docs/control.md).
+RL_READINGS = ["R1", "R2", "R3", "R4", "R6", "R7", "R8", "R9", "M3", "M5", "M6"]
+#: Quick mode: horizon (s).
+QUICK_T_END = 5.0
+#: The range of K2, K3 read from the dissertation's Fig 5.13 data (docs/theory.md §9.3).
+FIG513_K_RANGE = (0.4, 1.0)
+
+
+@dataclass
+class Chapter5Run:
+    """One configuration on one plant: status, indices and the plotted traces."""
+
+    plant: str
+    label: str
+    status: str
+    t_lost: float
+    itae: float
+    J_376: float
+    seconds: float
+    traces: dict[str, np.ndarray] = field(default_factory=dict)
+    supervised: object = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "completed"
+
+
+@dataclass
+class Chapter5Study:
+    """What :func:`run` produced: ``claims`` (dicts with id, claim, dissertation, ours,
+    verdict, reason, readings), ``figures`` and ``tables`` (Paths), and every run."""
+
+    scenario: str
+    claims: list[dict]
+    figures: list[Path]
+    tables: list[Path]
+    runs: list[Chapter5Run]
+
+    def table(self) -> list[dict]:
+        """One row per plant and configuration."""
+        return [{"plant": r.plant, "configuration": r.label, "status": r.status,
+                 "t_lost_s": r.t_lost, "ITAE_5.34": r.itae, "J_3.76": r.J_376,
+                 "seconds": r.seconds} for r in self.runs]
+
+    def to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.table())
+
+    def text(self) -> str:
+        lines = [f"chapter 5, {self.scenario}"]
+        for row in self.table():
+            lines.append(f"  {row['plant']:<9} {row['configuration']:<28} "
+                         f"ITAE {row['ITAE_5.34']:>11.5g}  J {row['J_3.76']:>10.4g}  "
+                         f"{row['status']}" + (f" at {row['t_lost_s']:.3g} s"
+                                               if row['status'] != 'completed' else ""))
+        for c in self.claims:
+            lines.append(f"  [{c['verdict']}] {c['claim']}: {c['ours']}")
+        return "\n".join(lines)
+
+
+def oc2_case(case=None):
+    """Operating condition 2: the kundur case without its second 13-101 circuit (the power
+    flow is then solved on that network, docs/scenarios.md)."""
+    from synergrid import cases
+
+    case = cases.load("kundur") if case is None else case
+    rows = [r for r in range(len(case.line))
+            if {int(case.line.from_bus[r]), int(case.line.to_bus[r])} == {13, 101}]
+    if len(rows) < 2:
+        raise SynergridError("operating condition 2 needs a case with two 13-101 circuits")
+    return case.with_table("line", np.delete(case.line.array, rows[1], axis=0))
+
+
+def table52_controllers() -> tuple:
+    """The Table 5.2 synergetic controllers on generators 2 and 3 (the demo's readings)."""
+    return tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
+                 for m, g in CHAPTER5_GAINS.items())
+
+
+def run(scenario: str, *, out_dir: Path, quick: bool = False,
+        progress: bool = True) -> Chapter5Study:
+    """Run chapter 5's ``scenario`` ("oc1", "oc2-I", "oc2-II"); write figures and tables
+    to ``out_dir``.  ``quick`` shortens the horizon to :data:`QUICK_T_END` s."""
+    from synergrid import cases
+    from synergrid.simulate import load_scenario
+    from synergrid.studies.demo import scenario_path
+
+    if scenario not in SCENARIOS:
+        raise SynergridError(f"unknown chapter-5 scenario {scenario!r}; one of "
+                             f"{', '.join(SCENARIOS)}")
+    name, oc2 = SCENARIOS[scenario]
+    case = oc2_case() if oc2 else cases.load("kundur")
+    sc = load_scenario(scenario_path(name))
+    if quick:
+        sc = sc.until(QUICK_T_END)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(plant, label) for plant in PLANTS for label in CONFIGURATIONS]
+    bar = _bar(progress, len(jobs), scenario)
+    runs = []
+    for plant, label in jobs:
+        runs.append(_run_one(case, sc, plant, label))
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    claims = _claims(scenario, runs)
+    figures = _figures(scenario, runs, out)
+    tables = _tables(scenario, runs, claims, out)
+    return Chapter5Study(scenario=scenario, claims=claims, figures=figures, tables=tables,
+                         runs=runs)
+
+
+def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
+    from synergrid.analysis.objectives import ise, itae
+    from synergrid.dynamics import build
+    from synergrid.learning import run_supervised
+    from synergrid.simulate import simulate
+
+    started = time.perf_counter()
+    bare = case.copy()
+    bare.tables.pop("pss_con", None)
+    models = None if plant == "two_axis" else \
+        {int(n): plant for n in case.mac_con.number}
+    synergetic = label.startswith("synergetic")
+    system = build(case if label.startswith("PSS") else bare, models=models,
+                   controllers=table52_controllers() if synergetic else ())
+    sc = scenario.with_dt(SYNERGETIC_DT if synergetic else DT)
+    supervised = None
+    if label.endswith("(literal)"):
+        supervised = run_supervised(system, sc, method=METHOD, progress=False)
+        result = supervised.result
+    else:
+        result = simulate(system, sc, method=METHOD, progress=False)
+    status = result.status[0]
+    traces = _traces(result, case, scenario, supervised)
+    return Chapter5Run(plant=plant, label=label, status=status.kind,
+                       t_lost=float("nan") if status.ok else float(status.t),
+                       itae=float(itae(result, t_final=None, machines=list(CONTROLLED),
+                                       case=case)[0]),
+                       J_376=float(ise(result, t_final=None, reference=None)[0]),
+                       seconds=time.perf_counter() - started, traces=traces,
+                       supervised=None if supervised is None else _summary(supervised))
+
+
+def _traces(result, case, scenario, supervised) -> dict[str, np.ndarray]:
+    """The plotted signals, thinned to about PLOT_POINTS points."""
+    from synergrid.analysis.objectives import tie_line_power
+
+    k = slice(None, None, max(1, result.t.size // PLOT_POINTS))
+    d = result.delta[k, 0]
+    i1, i3, i4 = (result.machine_index(n) for n in (1, 3, 4))
+    tie = tie_line_power(result, case, (TIE_LINE,), scenario)[k, 0] * case.basmva
+    traces = {"t": result.t[k], "delta31": np.degrees(d[:, i3] - d[:, i1]),
+              "delta41": np.degrees(d[:, i4] - d[:, i1]), "tie": tie - tie[0]}
+    if supervised is not None:
+        for gain in ("lam", "K"):
+            t, v = supervised.gain_trace(gain)
+            traces[f"{gain}_t"] = t
+            for a, key in enumerate(supervised.agents):
+                traces[f"{gain}_{key}"] = v[:, a]
+    return traces
+
+
+@dataclass
+class _SupervisedSummary:
+    """What the study keeps of a supervised run (its Result is dropped: 400 000 rows)."""
+
+    agents: tuple
+    t: np.ndarray
+    J: np.ndarray
+    action: np.ndarray
+    lam: np.ndarray
+    K: np.ndarray
+    lam0: np.ndarray
+    K0: np.ndarray
+    final_q: np.ndarray
+    excursions: list
+    z: np.ndarray
+
+
+def _summary(s) -> _SupervisedSummary:
+    return _SupervisedSummary(agents=s.agents, t=s.t, J=s.J[:, 0], action=s.action[:, 0],
+                              lam=s.lam[:, 0], K=s.K[:, 0], lam0=s.lam0[0], K0=s.K0[0],
+                              final_q=s.final_q[0], excursions=s.excursions(),
+                              z=_steps(s))
+
+
+def _steps(s) -> np.ndarray:
+    """(n, agents) |dP_e| at the samples where an agent moved a gain (NaN elsewhere)."""
+    lam = np.concatenate([s.lam0[None, 0], s.lam[:, 0]])
+    K = np.concatenate([s.K0[None, 0], s.K[:, 0]])
+    step = np.maximum(np.abs(np.diff(lam, axis=0)), np.abs(np.diff(K, axis=0)))
+    return np.where(step > 0, step, np.nan)
+
+
+def _find(runs, plant: str, label: str) -> Chapter5Run:
+    return next(r for r in runs if r.plant == plant and r.label == label)
+
+
+def _describe(r: Chapter5Run) -> str:
+    return f"ITAE {r.itae:.4g}" if r.ok else f"loses synchronism at {r.t_lost:.3g} s"
+
+
+def _better(a: Chapter5Run, b: Chapter5Run) -> bool | None:
+    """Whether a beats b on ITAE (5.34); None when neither completes."""
+    if a.ok and b.ok:
+        return a.itae < b.itae
+    if a.ok != b.ok:
+        return a.ok
+    return None
+
+
+def _claims(scenario: str, runs: list[Chapter5Run]) -> list[dict]:
+    claims = []
+    rl, fixed, pss = CONFIGURATIONS[3], CONFIGURATIONS[2], CONFIGURATIONS[1]
+    for plant in PLANTS:
+        r_rl, r_fix, r_pss = (_find(runs, plant, x) for x in (rl, fixed, pss))
+        moves = r_rl.supervised
+        rel = (np.nanmax(np.abs(moves.K / moves.K0 - 1.0)) if moves.K.size else 0.0)
+        for other, tag, text in ((r_fix, "rl_vs_fixed", "fixed Table 5.2 gains"),
+                                 (r_pss, "rl_vs_pss", "the GA-tuned PSS")):
+            won = _better(r_rl, other)
+            ours = f"RL {_describe(r_rl)}; {text} {_describe(other)}"
+            if won is None:
+                verdict, reason = "differs", "both lose synchronism on this plant"
+            elif won:
+                verdict, reason = "reproduced", ""
+                if tag == "rl_vs_fixed" and r_rl.ok and r_fix.ok:
+                    gain = 1.0 - r_rl.itae / r_fix.itae
+                    if abs(gain) < 0.01:
+                        verdict = "reproduced in order only"
+                        reason = (f"RL is better by {100 * gain:.2g} % only: the agents move K "
+                                  f"by at most {100 * rel:.2g} % of nominal, because each "
+                                  "step is |dP_e| at the sample instant (machine base, R4)")
+            else:
+                verdict = "differs"
+                reason = (f"RL does not improve on {text} here; the agents move K by at most "
+                          f"{100 * rel:.2g} % of nominal")
+                if not r_rl.ok:
+                    reason = (f"the RL run loses synchronism at {r_rl.t_lost:.3g} s"
+                              + ("" if r_fix.ok else f", as the fixed gains do at "
+                                 f"{r_fix.t_lost:.3g} s: the Table 5.2 synergetic "
+                                 "controllers lose this case before the first sample at "
+                                 "0.5 s can act" if r_fix.t_lost <= 0.5 else
+                                 f", as the fixed gains do at {r_fix.t_lost:.3g} s"))
+            claims.append({"id": f"{scenario}.{tag}.{plant}",
+                           "claim": f"RL-tuned synergetic control beats {text} ({plant})",
+                           "dissertation": "better in every scenario (Figs 5.2-5.13, text)",
+                           "ours": ours, "verdict": verdict, "reason": reason,
+                           "readings": RL_READINGS + (["PSS"] if tag == "rl_vs_pss" else [])})
+        if scenario == "oc2-II":
+            claims.append({"id": f"{scenario}.pss_unstable.{plant}",
+                           "claim": f"the GA-tuned PSS loses synchronism ({plant})",
+                           "dissertation": "the fixed PSS could not stabilize the system",
+                           "ours": f"PSS {_describe(r_pss)}",
+                           "verdict": "reproduced" if not r_pss.ok else "differs",
+                           "reason": "" if not r_pss.ok else
+                           "the PSS keeps synchronism on this plant", "readings": ["M6", "M8"]})
+            lo, hi = (float(np.nanmin(moves.K)), float(np.nanmax(moves.K))) \
+                if moves.K.size else (float("nan"),) * 2
+            inside = FIG513_K_RANGE[0] - 0.02 <= lo and hi <= FIG513_K_RANGE[1] + 0.02
+            wide = hi - lo > 0.5 * (FIG513_K_RANGE[1] - FIG513_K_RANGE[0])
+            verdict = "reproduced" if inside and wide and r_rl.ok else \
+                "reproduced in order only" if inside and r_rl.ok else "differs"
+            claims.append({"id": f"{scenario}.k_range.{plant}",
+                           "claim": f"K2, K3 stay between about 0.4 and 1 over 20 s ({plant})",
+                           "dissertation": "0.4 <= K <= 1 (Fig 5.13 data; bounds 0.405, 0.918)",
+                           "ours": f"K in [{lo:.3g}, {hi:.3g}]",
+                           "verdict": verdict,
+                           "reason": "" if verdict == "reproduced" else
+                           ("the run loses synchronism" if not r_rl.ok else
+                            f"K moves by at most {100 * rel:.2g} % of nominal: each action "
+                            "steps a gain by |dP_e| at the sample instant (machine base, R4), "
+                            "which is small once the first swing has passed"),
+                           "readings": RL_READINGS})
+    return claims
+
+
+def _figures(scenario: str, runs: list[Chapter5Run], out: Path) -> list[Path]:
+    from synergrid.studies.figures import new_figure, save_figure
+
+    numbers = FIGURE_NUMBERS[scenario]
+    files = []
+    for plant in PLANTS:
+        mine = [r for r in runs if r.plant == plant]
+        for sig, unit in (("delta31", "deg"), ("delta41", "deg"), ("tie", "MW")):
+            fig = new_figure(1, _title(numbers.get(sig), _NAMES[sig], scenario, plant))
+            ax = fig.axes[0]
+            for r in mine:
+                ax.plot(r.traces["t"], r.traces[sig], linewidth=1.0, label=r.label)
+            ax.set_ylabel(f"{_NAMES[sig]} ({unit})")
+            files += _save(fig, out / f"{scenario}_{plant}_{sig}", save_figure)
+        rl = _find(runs, plant, CONFIGURATIONS[3])
+        for gain, label in (("lam", "lambda"), ("K", "K")):
+            fig = new_figure(1, _title(numbers.get(gain), f"{label}2, {label}3 of the RL agents",
+                                       scenario, plant))
+            ax = fig.axes[0]
+            for key in rl.supervised.agents:
+                ax.step(rl.traces[f"{gain}_t"], rl.traces[f"{gain}_{key}"], where="post",
+                        linewidth=1.0, label=f"{label} ({key})")
+            ax.set_ylabel(label)
+            files += _save(fig, out / f"{scenario}_{plant}_{gain}", save_figure)
+    return files
+
+
+_NAMES = {"delta31": "relative angle delta31", "delta41": "relative angle delta41",
+          "tie": "tie-line power deviation, 101-13 circuit 1"}
+
+
+def _title(number: str | None, what: str, scenario: str, plant: str) -> str:
+    head = f"Fig {number}: " if number else "(no dissertation figure) "
+    return f"{head}{what}, {scenario}, {plant.replace('_', '-')} plant"
+
+
+def _save(fig, stem: Path, save) -> list[Path]:
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.axes[-1].set_xlabel("time (s)")
+    return [save(fig, stem.with_suffix(".png")), save(fig, stem.with_suffix(".svg"))]
+
+
+def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Path) -> list[Path]:
+    study = Chapter5Study(scenario, claims, [], [], runs)
+    files = [_write_csv(out / f"{scenario}_indices.csv", study.table()),
+             _write_csv(out / f"{scenario}_claims.csv",
+                        [{**c, "readings": " ".join(c["readings"])} for c in claims])]
+    rows = []
+    for r in runs:
+        tr = r.traces
+        for j, t in enumerate(tr["t"]):
+            rows.append({"plant": r.plant, "configuration": r.label, "signal": "angles_tie",
+                         "t": t, "delta31_deg": tr["delta31"][j], "delta41_deg": tr["delta41"][j],
+                         "tie_MW": tr["tie"][j]})
+    files.append(_write_csv(out / f"{scenario}_traces.csv", rows))
+    rows = []
+    for r in runs:
+        s = r.supervised
+        if s is None:
+            continue
+        for k, t in enumerate(s.t):
+            for a, key in enumerate(s.agents):
+                rows.append({"plant": r.plant, "t": t, "agent": key, "J": s.J[k, a],
+                             "action": int(s.action[k, a]), "lam": s.lam[k, a], "K": s.K[k, a],
+                             "lam_rel": s.lam[k, a] / s.lam0[a], "K_rel": s.K[k, a] / s.K0[a]})
+    files.append(_write_csv(out / f"{scenario}_rl_samples.csv", rows))
+    rows = []
+    for r in runs:
+        s = r.supervised
+        if s is None:
+            continue
+        for a, key in enumerate(s.agents):
+            for i in range(s.final_q.shape[1]):
+                rows.append({"plant": r.plant, "agent": key, "state": i + 1,
+                             **{f"a{j + 1}": s.final_q[a, i, j] for j in range(6)}})
+    files.append(_write_csv(out / f"{scenario}_q_tables.csv", rows))
+    return files
+
+
+def _write_csv(path: Path, rows: list[dict]) -> Path:
+    """Write ``rows`` atomically (a temporary file in the same folder, then os.replace)."""
+    fields = list(rows[0]) if rows else ["empty"]
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
+                             for k, v in row.items()})
+    os.replace(tmp, path)
+    return path
+
+
+def _bar(progress: bool, total: int, scenario: str):
+    if not progress:
+        return None
+    import sys
+
+    from tqdm import tqdm
+    return tqdm(total=total, unit="run", file=sys.stderr, leave=False, desc=f"chapter 5 {scenario}")
+
+
+__all__ = ["run", "Chapter5Study", "Chapter5Run", "oc2_case", "table52_controllers",
+           "SCENARIOS", "FIGURE_NUMBERS", "PLANTS", "CONFIGURATIONS"]
