@@ -144,3 +144,20 @@ def test_bad_stops_and_parameters_are_named(scenario):
     other = load_scenario(scenario_path("smib")).until(1.5).with_dt(1e-3)
     with pytest.raises(SimulationError, match="another time grid"):
         Simulation.resume(smib_system(), other, sim.state(), method="rk4", breaks=BREAKS)
+
+
+def test_window_record_keeps_the_rows_since_the_last_stop(scenario):
+    """record="window" holds exactly the rows of the full record since the previous stop."""
+    system = smib_system(2)
+    full = Simulation(system, scenario, method="rk4", breaks=BREAKS)
+    win = Simulation(system, scenario, method="rk4", breaks=BREAKS, record="window")
+    assert win.outputs[0].shape[0] < full.outputs[0].shape[0]
+    for t in (*BREAKS, None):
+        a, b = full.advance(t), win.advance(t)
+        lo, hi = b.first_row, b.first_row + b.row
+        assert hi == a.row
+        for x, y in zip(a.outputs, b.outputs):
+            np.testing.assert_array_equal(y[:b.row + 1], x[lo:hi + 1])
+    np.testing.assert_array_equal(win.result().t, full.t[win.first_row:])
+    with pytest.raises(SimulationError, match="stop at the next break"):
+        Simulation(system, scenario, method="rk4", breaks=BREAKS, record="window").advance(1.0)

@@ -53,16 +53,22 @@ class LocalWindow:
 
 
 def local_window(t: np.ndarray, out_m: np.ndarray, machine: int, to_machine_base: np.ndarray,
-                 start: int, stop: int) -> LocalWindow:
+                 start: int, stop: int, pre: tuple | None = None) -> LocalWindow:
     """Rows ``start..stop`` (inclusive) of machine row ``machine`` of the engine's machine
     record ``out_m`` (nt, B, nmac, N_OUT); ``to_machine_base`` (B,) multiplies its P_e
-    (system base) onto its own base (``mac_p[:, i, MPOT]``).  Row 0 is the pre-fault point."""
+    (system base) onto its own base (``mac_p[:, i, MPOT]``).  ``pre`` = (P_e0 on the
+    system base, V_T0), each (B,), the pre-fault point (None: row 0 of ``out_m``)."""
     rows = slice(start, stop + 1)
     col = out_m[:, :, machine]
     scale = np.asarray(to_machine_base, dtype=float)
+    pe0, vt0 = (col[0, :, _PE], col[0, :, _VT]) if pre is None else pre
     return LocalWindow(t=t[rows], omega=col[rows, :, _OMEGA], Vt=col[rows, :, _VT],
-                       Pe=col[rows, :, _PE] * scale, Pe0=col[0, :, _PE] * scale,
-                       Vt0=col[0, :, _VT])
+                       Pe=col[rows, :, _PE] * scale, Pe0=pe0 * scale, Vt0=vt0)
+
+
+def pre_fault(out_m: np.ndarray, machine: int) -> tuple[np.ndarray, np.ndarray]:
+    """(P_e0 on the system base, V_T0) of machine row ``machine`` from row 0 (t = 0)."""
+    return out_m[0, :, machine, _PE].copy(), out_m[0, :, machine, _VT].copy()
 
 
 def machine_base_factor(system, machine: int) -> np.ndarray:
@@ -94,5 +100,5 @@ def performance(w: LocalWindow, *, window: str = "window", time_weighted: bool =
     return J
 
 
-__all__ = ["LocalWindow", "local_window", "machine_base_factor", "performance", "integrand",
+__all__ = ["LocalWindow", "local_window", "pre_fault", "machine_base_factor", "performance", "integrand",
            "KAPPA", "WINDOWS"]

@@ -18,7 +18,7 @@ import numpy as np
 from synergrid.control import laws as L
 from synergrid.errors import SynergridError
 from synergrid.learning.performance import (KAPPA, LocalWindow, local_window,
-                                            machine_base_factor, performance)
+                                            machine_base_factor, performance, pre_fault)
 from synergrid.simulate import Simulation
 
 #: Sample time of the appendix-E S-functions (s).
@@ -50,7 +50,8 @@ class SampledRun:
 
     def __init__(self, system, scenario, keys, *, sample_time: float = SAMPLE_TIME,
                  method: str = "rk4", angle_limit: float = np.pi,
-                 index: IndexSettings = IndexSettings(), progress: bool | None = None):
+                 index: IndexSettings = IndexSettings(), progress: bool | None = None,
+                 record: str = "all"):
         controllers = {c.key: (j, c) for j, c in enumerate(system.controllers)}
         self.keys = tuple(keys)
         if not self.keys:
@@ -66,7 +67,9 @@ class SampledRun:
         self.index = index
         self.samples = sample_times(scenario.t_end, sample_time)
         self.sim = Simulation(system, scenario, method=method, breaks=tuple(self.samples),
-                              angle_limit=angle_limit, progress=progress)
+                              angle_limit=angle_limit, progress=progress, record=record)
+        #: The instants J is formed at: the samples, then the end time.
+        self.instants = np.append(self.samples, float(scenario.t_end))
         cols = [controllers[k][0] for k in self.keys]
         p = self.sim.controller_params
         #: (B, n_agents) nominal gains: the PSO values the controllers were built with.
@@ -74,7 +77,7 @@ class SampledRun:
         self.K0 = p[:, cols, L.K].copy()
         self._machine = [int(system.ctl.site[j]) for j in cols]
         self._base = [machine_base_factor(system, i) for i in self._machine]
-        self._row = 0
+        self._start = 0
         self._J = np.zeros((system.batch_size, len(self.keys)))
         self.taken = 0
 
@@ -83,9 +86,14 @@ class SampledRun:
         return self.sim.time
 
     @property
-    def done(self) -> bool:
-        """No sample instant left (the run may still have to reach its end time)."""
-        return self.taken >= self.samples.size
+    def at_end(self) -> bool:
+        """The run has reached its end time (the last J is that of the final interval)."""
+        return self.taken >= self.instants.size
+
+    @property
+    def at_sample(self) -> bool:
+        """The run stands at a sample instant (where the agents decide)."""
+        return 0 < self.taken <= self.samples.size
 
     @property
     def alive(self) -> np.ndarray:
@@ -93,10 +101,15 @@ class SampledRun:
         return self.sim.alive
 
     def advance(self) -> None:
-        """Integrate to the next sample instant and form every agent's J there."""
-        if self.done:
-            raise SynergridError("advance: no sample instant left; call finish()")
-        self.sim.advance(float(self.samples[self.taken]))
+        """Integrate to the next instant (a sample, or the end time after the last) and
+        form every agent's J over the interval just run."""
+        if self.at_end:
+            raise SynergridError("advance: the run has reached its end time")
+        # The interval starts at the previous stop: row 0 of a windowed record.
+        self._start = 0 if self.sim.record == "window" else self.sim.row
+        self.sim.advance(float(self.instants[self.taken]))
+        if self.taken == 0:
+            self._pre = [pre_fault(self.sim.outputs[0], i) for i in self._machine]
         self.taken += 1
         previous = self._J if self.index.window == "cumulative" else None
         self._J = np.stack([performance(self.window(a), window=self.index.window,
@@ -104,12 +117,12 @@ class SampledRun:
                                         kappa=self.index.kappa,
                                         previous=None if previous is None else previous[:, a])
                             for a in range(len(self.keys))], axis=1)
-        self._row = self.sim.row
 
     def window(self, a: int) -> LocalWindow:
-        """Agent ``a``'s local window: its machine's rows since the previous sample."""
-        return local_window(self.sim.t, self.sim.outputs[0], self._machine[a], self._base[a],
-                            self._row, self.sim.row)
+        """Agent ``a``'s local window: its machine's rows of the latest interval."""
+        return local_window(self.sim.t[self.sim.first_row:], self.sim.outputs[0],
+                            self._machine[a], self._base[a], self._start, self.sim.row,
+                            self._pre[a])
 
     def base(self, a: int) -> np.ndarray:
         """(B,) agent ``a``'s factor from the system base to its machine's base."""
@@ -124,9 +137,9 @@ class SampledRun:
         key = self.keys[a]
         self.sim.set_params({f"{key}.alpha": lam, f"{key}.K": K})
 
-    def finish(self):
-        """Integrate to the end time; the Result of the whole run."""
-        return self.sim.advance().result()
+    def result(self):
+        """The Result of the rows kept (the whole run with record="all")."""
+        return self.sim.result()
 
 
 __all__ = ["SampledRun", "IndexSettings", "sample_times", "SAMPLE_TIME"]

@@ -229,8 +229,10 @@ def run_supervised(system, scenario, *, agents=None, config: SupervisorConfig | 
     team = [Agent(run.lam0[:, a], run.K0[:, a], config, (q0 or {}).get(key))
             for a, key in enumerate(keys)]
     log = {name: [] for name in ("J", "state", "action", "reward", "lam", "K", "Q")}
-    while not run.done:
+    while True:
         run.advance()
+        if not run.at_sample:
+            break
         alive = run.alive.copy()
         step = {name: [] for name in log}
         for a, agent in enumerate(team):
@@ -246,7 +248,7 @@ def run_supervised(system, scenario, *, agents=None, config: SupervisorConfig | 
                 step[name].append(decided[name])
         for name, values in step.items():
             log[name].append(np.stack(values, axis=1))
-    result = run.finish()
+    result = run.result()
     B, n = system.batch_size, len(keys)
     empty = {"Q": (0, B, n, rules.N_STATES, rules.N_ACTIONS)}
     arrays = {name: np.array(v) if v else np.zeros(empty.get(name, (0, B, n)))

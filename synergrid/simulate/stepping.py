@@ -41,6 +41,8 @@ CHUNK = 400
 PROGRESS_AFTER = 2.0
 #: A break closer than this (s) to a segment boundary is that boundary.
 TIME_TOL = 1e-9
+#: What a Simulation keeps of its outputs.
+RECORDS = ("all", "window")
 
 
 @dataclass(frozen=True)
@@ -64,13 +66,14 @@ class SimulationState:
     ``piece``/``done``: the position (piece index, steps done in it); ``k``: the next
     output row; ``x`` (B, nx) states; ``vr`` warm-start retained-bus voltages; ``hold``
     PST's held PSS outputs; ``alive``/``status``/``t_stop`` per element; ``ctl_p`` the
-    controller parameter rows in force; ``outputs`` the recorded rows ``0..k`` of every
+    controller parameter rows in force; ``outputs`` the kept rows ``offset..k`` of every
     output array; ``t`` the time grid, kept to check that a resume uses the same grid.
     """
 
     piece: int
     done: int
     k: int
+    offset: int
     x: np.ndarray
     vr: np.ndarray
     hold: np.ndarray
@@ -88,11 +91,16 @@ class Simulation:
     ``method`` ``"pst"``, ``"heun"`` or ``"rk4"``; ``breaks`` the instants (s) at which
     :meth:`advance` may stop besides the segment boundaries; ``angle_limit`` as in
     :func:`~synergrid.simulate.simulate`; ``progress`` a tqdm bar (None: only for long
-    runs on a terminal).
+    runs on a terminal).  ``record="all"`` keeps every row; ``"window"`` keeps only the
+    rows since the previous stop (row 0 is the state there), for long batched runs that
+    need just the last interval: every advance must then stop at the next break.
     """
 
     def __init__(self, system, scenario: Scenario, *, method: str = "pst",
-                 breaks=(), angle_limit: float = np.pi, progress: bool | None = None):
+                 breaks=(), angle_limit: float = np.pi, progress: bool | None = None,
+                 record: str = "all"):
+        if record not in RECORDS:
+            raise SimulationError(f"record must be one of {', '.join(RECORDS)}, got {record!r}")
         if method not in METHODS:
             raise SimulationError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
         self.system = system
@@ -104,6 +112,8 @@ class Simulation:
         self.pieces = _pieces(self.segments, breaks, scenario.t_end,
                               pst_steps if method == "pst" else uniform_steps)
         nt = sum(p.n for p in self.pieces) + 1
+        self.record = record
+        rows = nt if record == "all" else _longest_interval(self.pieces, breaks) + 1
         self.t = np.concatenate([p.t0 + np.arange(p.n) * p.h for p in self.pieces]
                                 + [np.array([scenario.t_end])])
         self._dpm = _pm_offsets(scenario, case, self.segments, system.models.size)
@@ -111,12 +121,12 @@ class Simulation:
                       for s, g in zip(self.segments, _pst_ghosts(self.segments))]
         self._lines = [line_status(system, s.topology) for s in self.segments]
         B, nmac, npss = system.batch_size, system.models.size, system.pss_mac.size
-        self.outputs = (np.full((nt, B, nmac, N_OUT), np.nan),
-                        np.full((nt, B, len(case.bus)), np.nan + 0j),
-                        np.full((nt, B, npss), np.nan), np.full((nt, B, nmac), np.nan),
-                        np.full((nt, B, system.svc_bus.size), np.nan),
-                        np.full((nt, B, system.ind_bus.size, len(IND_OUT)), np.nan),
-                        np.full((nt, B, len(system.controllers), 2), np.nan))
+        self.outputs = (np.full((rows, B, nmac, N_OUT), np.nan),
+                        np.full((rows, B, len(case.bus)), np.nan + 0j),
+                        np.full((rows, B, npss), np.nan), np.full((rows, B, nmac), np.nan),
+                        np.full((rows, B, system.svc_bus.size), np.nan),
+                        np.full((rows, B, system.ind_bus.size, len(IND_OUT)), np.nan),
+                        np.full((rows, B, len(system.controllers), 2), np.nan))
         self.x = system.x0.copy()
         self.vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
         self.hold = np.zeros((B, npss))
@@ -139,6 +149,7 @@ class Simulation:
         self._piece = 0
         self._done = 0
         self._k = 0
+        self._offset = 0
         self._bar = _progress(progress, nt, B, nmac)
         self._keys = {c.key: (j, c) for j, c in enumerate(system.controllers)}
 
@@ -153,8 +164,14 @@ class Simulation:
 
     @property
     def row(self) -> int:
-        """The output row of :attr:`time` (recorded once :meth:`advance` returns)."""
-        return self._k
+        """The row of :attr:`time` in :attr:`outputs` (recorded once :meth:`advance`
+        returns)."""
+        return self._k - self._offset
+
+    @property
+    def first_row(self) -> int:
+        """The index in :attr:`t` of row 0 of :attr:`outputs` (0 unless record="window")."""
+        return self._offset
 
     @property
     def finished(self) -> bool:
@@ -209,6 +226,8 @@ class Simulation:
         target = self._target(t_next)
         if target <= self._piece:
             return self
+        if self.record == "window":
+            self._start_window(target)
         code, S, A, W = self._code, self._S, self._A, self._W
         while self._piece < target:
             p = self.pieces[self._piece]
@@ -224,7 +243,8 @@ class Simulation:
                 final = self._done + m == p.n and end_of_segment
                 run_segment(code, S, A, net, nxt if final else net, self._dpm[s],
                             dpm_next if final else self._dpm[s], self.x, self.vr, W, p.h, m,
-                            p.t0 + self._done * p.h, self._k, p.fresh and self._done == 0,
+                            p.t0 + self._done * p.h, self._k - self._offset,
+                            p.fresh and self._done == 0,
                             self._compat, self._compat_hold,
                             final and self._piece + 1 == len(self.pieces), self.alive,
                             self.status, self.t_stop, self.hold, self._ref, self._weights,
@@ -258,6 +278,18 @@ class Simulation:
         raise SimulationError(f"advance: t = {t_next:g} s is neither a break, a segment "
                               f"boundary nor the end time; pass it in breaks=", t_next)
 
+    def _start_window(self, target: int) -> None:
+        """record="window": the row of the current time becomes row 0, the rest is cleared."""
+        rows = sum(p.n for p in self.pieces[self._piece:target]) - self._done
+        if rows >= self.outputs[0].shape[0]:
+            raise SimulationError("advance: with record='window' every advance must stop at "
+                                  "the next break", self.time)
+        last = self._k - self._offset
+        for out in self.outputs:
+            out[0] = out[last]
+            out[1:] = np.nan
+        self._offset = self._k
+
     def _record_now(self) -> None:
         """Record row ``k`` (the state at :attr:`time`, on the network that starts there)
         without a step: the next step records the same row again from the same state."""
@@ -265,20 +297,22 @@ class Simulation:
         net = self._nets[p.segment]
         self._W[13][5][:] = self._lines[p.segment]
         run_segment(self._code, self._S, self._A, net, net, self._dpm[p.segment],
-                    self._dpm[p.segment], self.x, self.vr, self._W, p.h, 0, self.time, self._k,
-                    p.fresh, self._compat, self._compat_hold, True, self.alive, self.status,
-                    self.t_stop, self.hold, self._ref, self._weights, self.angle_limit,
-                    self.outputs)
+                    self._dpm[p.segment], self.x, self.vr, self._W, p.h, 0, self.time,
+                    self._k - self._offset, p.fresh, self._compat, self._compat_hold, True,
+                    self.alive, self.status, self.t_stop, self.hold, self._ref, self._weights,
+                    self.angle_limit, self.outputs)
 
     # ------------------------------------------------------------------ checkpoints
     def state(self) -> SimulationState:
         """A copy of the full state at :attr:`time` (see :class:`SimulationState`)."""
         k = self._k
-        return SimulationState(piece=self._piece, done=self._done, k=k, x=self.x.copy(),
+        return SimulationState(piece=self._piece, done=self._done, k=k, offset=self._offset,
+                               x=self.x.copy(),
                                vr=self.vr.copy(), hold=self.hold.copy(), alive=self.alive.copy(),
                                status=self.status.copy(), t_stop=self.t_stop.copy(),
                                ctl_p=self._A[-1].copy(),
-                               outputs=tuple(o[:k + 1].copy() for o in self.outputs),
+                               outputs=tuple(o[:k - self._offset + 1].copy()
+                                             for o in self.outputs),
                                t=self.t.copy())
 
     @classmethod
@@ -293,7 +327,8 @@ class Simulation:
             raise SimulationError(f"resume: the saved run has states {state.x.shape} and "
                                   f"controller rows {state.ctl_p.shape}, this system "
                                   f"{sim.x.shape} and {sim._A[-1].shape}")
-        sim._piece, sim._done, sim._k = state.piece, state.done, state.k
+        sim._piece, sim._done, sim._k, sim._offset = state.piece, state.done, state.k, \
+            state.offset
         for name in ("x", "vr", "hold", "alive", "status", "t_stop"):
             getattr(sim, name)[...] = getattr(state, name)
         sim._A[-1][...] = state.ctl_p
@@ -305,10 +340,22 @@ class Simulation:
 
     # ------------------------------------------------------------------ results
     def result(self) -> Result:
-        """The Result of the rows recorded so far (up to :attr:`time`)."""
-        n = self._k + 1
-        return _result(self.system, self.t[:n], tuple(o[:n] for o in self.outputs),
-                       self.status, self.t_stop)
+        """The Result of the rows kept so far (up to :attr:`time`)."""
+        n = self._k - self._offset + 1
+        return _result(self.system, self.t[self._offset:self._k + 1],
+                       tuple(o[:n] for o in self.outputs), self.status, self.t_stop)
+
+
+def _longest_interval(pieces: list[Piece], breaks) -> int:
+    """The most steps between two consecutive stops (breaks, the start, the end)."""
+    stops = [float(b) for b in breaks]
+    longest = run = 0
+    for p in pieces:
+        run += p.n
+        if any(abs(p.t1 - b) <= TIME_TOL for b in stops) or p is pieces[-1]:
+            longest = max(longest, run)
+            run = 0
+    return longest
 
 
 def _pieces(segments, breaks, t_end: float, rule) -> list[Piece]:

@@ -47,7 +47,11 @@ FIGURE_NUMBERS = {
 PLANTS = ("one_axis", "two_axis")
 #: Configurations, in table order.
 CONFIGURATIONS = ("exciter only", "PSS (GA-tuned)", "synergetic, Table 5.2 fixed",
-                  "synergetic + RL (literal)")
+                  "synergetic + RL (literal)", "synergetic + RL (z on system base, R4)")
+#: The supervisor of each RL configuration: the literal one, and the R4 alternative (the
+#: action step z = |dP_e| on the system base, 9 times the machine-base value here) as a
+#: diagnostic of why the literal gains hardly move.
+SUPERVISORS = {CONFIGURATIONS[3]: {}, CONFIGURATIONS[4]: {"z_base": "system"}}
 #: The plotted tie line: circuit 1 of 101-13, measured at bus 101.
 TIE_LINE = (101, 13, 1)
 #: Controlled generators (the agents' machines).
@@ -168,7 +172,7 @@ def run(scenario: str, *, out_dir: Path, quick: bool = False,
 def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
     from synergrid.analysis.objectives import ise, itae
     from synergrid.dynamics import build
-    from synergrid.learning import run_supervised
+    from synergrid.learning import SupervisorConfig, run_supervised
     from synergrid.simulate import simulate
 
     started = time.perf_counter()
@@ -181,8 +185,9 @@ def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
                    controllers=table52_controllers() if synergetic else ())
     sc = scenario.with_dt(SYNERGETIC_DT if synergetic else DT)
     supervised = None
-    if label.endswith("(literal)"):
-        supervised = run_supervised(system, sc, method=METHOD, progress=False)
+    if label in SUPERVISORS:
+        supervised = run_supervised(system, sc, method=METHOD, progress=False,
+                                    config=SupervisorConfig(**SUPERVISORS[label]))
         result = supervised.result
     else:
         result = simulate(system, sc, method=METHOD, progress=False)
@@ -267,42 +272,9 @@ def _better(a: Chapter5Run, b: Chapter5Run) -> bool | None:
 
 def _claims(scenario: str, runs: list[Chapter5Run]) -> list[dict]:
     claims = []
-    rl, fixed, pss = CONFIGURATIONS[3], CONFIGURATIONS[2], CONFIGURATIONS[1]
+    fixed, pss = CONFIGURATIONS[2], CONFIGURATIONS[1]
     for plant in PLANTS:
-        r_rl, r_fix, r_pss = (_find(runs, plant, x) for x in (rl, fixed, pss))
-        moves = r_rl.supervised
-        rel = (np.nanmax(np.abs(moves.K / moves.K0 - 1.0)) if moves.K.size else 0.0)
-        for other, tag, text in ((r_fix, "rl_vs_fixed", "fixed Table 5.2 gains"),
-                                 (r_pss, "rl_vs_pss", "the GA-tuned PSS")):
-            won = _better(r_rl, other)
-            ours = f"RL {_describe(r_rl)}; {text} {_describe(other)}"
-            if won is None:
-                verdict, reason = "differs", "both lose synchronism on this plant"
-            elif won:
-                verdict, reason = "reproduced", ""
-                if tag == "rl_vs_fixed" and r_rl.ok and r_fix.ok:
-                    gain = 1.0 - r_rl.itae / r_fix.itae
-                    if abs(gain) < 0.01:
-                        verdict = "reproduced in order only"
-                        reason = (f"RL is better by {100 * gain:.2g} % only: the agents move K "
-                                  f"by at most {100 * rel:.2g} % of nominal, because each "
-                                  "step is |dP_e| at the sample instant (machine base, R4)")
-            else:
-                verdict = "differs"
-                reason = (f"RL does not improve on {text} here; the agents move K by at most "
-                          f"{100 * rel:.2g} % of nominal")
-                if not r_rl.ok:
-                    reason = (f"the RL run loses synchronism at {r_rl.t_lost:.3g} s"
-                              + ("" if r_fix.ok else f", as the fixed gains do at "
-                                 f"{r_fix.t_lost:.3g} s: the Table 5.2 synergetic "
-                                 "controllers lose this case before the first sample at "
-                                 "0.5 s can act" if r_fix.t_lost <= 0.5 else
-                                 f", as the fixed gains do at {r_fix.t_lost:.3g} s"))
-            claims.append({"id": f"{scenario}.{tag}.{plant}",
-                           "claim": f"RL-tuned synergetic control beats {text} ({plant})",
-                           "dissertation": "better in every scenario (Figs 5.2-5.13, text)",
-                           "ours": ours, "verdict": verdict, "reason": reason,
-                           "readings": RL_READINGS + (["PSS"] if tag == "rl_vs_pss" else [])})
+        r_fix, r_pss = _find(runs, plant, fixed), _find(runs, plant, pss)
         if scenario == "oc2-II":
             claims.append({"id": f"{scenario}.pss_unstable.{plant}",
                            "claim": f"the GA-tuned PSS loses synchronism ({plant})",
@@ -311,24 +283,76 @@ def _claims(scenario: str, runs: list[Chapter5Run]) -> list[dict]:
                            "verdict": "reproduced" if not r_pss.ok else "differs",
                            "reason": "" if not r_pss.ok else
                            "the PSS keeps synchronism on this plant", "readings": ["M6", "M8"]})
-            lo, hi = (float(np.nanmin(moves.K)), float(np.nanmax(moves.K))) \
-                if moves.K.size else (float("nan"),) * 2
-            inside = FIG513_K_RANGE[0] - 0.02 <= lo and hi <= FIG513_K_RANGE[1] + 0.02
-            wide = hi - lo > 0.5 * (FIG513_K_RANGE[1] - FIG513_K_RANGE[0])
-            verdict = "reproduced" if inside and wide and r_rl.ok else \
-                "reproduced in order only" if inside and r_rl.ok else "differs"
-            claims.append({"id": f"{scenario}.k_range.{plant}",
-                           "claim": f"K2, K3 stay between about 0.4 and 1 over 20 s ({plant})",
-                           "dissertation": "0.4 <= K <= 1 (Fig 5.13 data; bounds 0.405, 0.918)",
-                           "ours": f"K in [{lo:.3g}, {hi:.3g}]",
-                           "verdict": verdict,
-                           "reason": "" if verdict == "reproduced" else
-                           ("the run loses synchronism" if not r_rl.ok else
-                            f"K moves by at most {100 * rel:.2g} % of nominal: each action "
-                            "steps a gain by |dP_e| at the sample instant (machine base, R4), "
-                            "which is small once the first swing has passed"),
-                           "readings": RL_READINGS})
+        for label, options in SUPERVISORS.items():
+            r_rl = _find(runs, plant, label)
+            tag = "" if not options else ".z_system"
+            readings = RL_READINGS + ([] if not options else ["R4 (system base)"])
+            for other, what, text in ((r_fix, "rl_vs_fixed", "fixed Table 5.2 gains"),
+                                      (r_pss, "rl_vs_pss", "the GA-tuned PSS")):
+                verdict, reason = _compare(r_rl, other, r_fix, text)
+                claims.append({"id": f"{scenario}.{what}.{plant}{tag}",
+                               "claim": f"RL-tuned synergetic control beats {text} ({plant}, "
+                                        f"{label})",
+                               "dissertation": "better in every scenario (Figs 5.2-5.13, text)",
+                               "ours": f"RL {_describe(r_rl)}; {text} {_describe(other)}",
+                               "verdict": verdict, "reason": reason,
+                               "readings": readings + (["PSS"] if what == "rl_vs_pss" else [])})
+            if scenario == "oc2-II":
+                claims.append(_k_range_claim(scenario, plant, label, tag, r_rl, readings))
     return claims
+
+
+def _moved(r: Chapter5Run) -> float:
+    """The largest relative move of K of any agent of an RL run."""
+    s = r.supervised
+    return float(np.nanmax(np.abs(s.K / s.K0 - 1.0))) if s.K.size else 0.0
+
+
+def _compare(r_rl: Chapter5Run, other: Chapter5Run, r_fix: Chapter5Run,
+             text: str) -> tuple[str, str]:
+    """Verdict and reason of "RL beats ``other``" on ITAE (5.34)."""
+    won = _better(r_rl, other)
+    rel = 100 * _moved(r_rl)
+    if won is None:
+        return "differs", "both lose synchronism on this plant"
+    if won:
+        if other is r_fix and r_rl.ok and r_fix.ok and 1.0 - r_rl.itae / r_fix.itae < 0.01:
+            return ("reproduced in order only",
+                    f"RL is better by {100 * (1.0 - r_rl.itae / r_fix.itae):.2g} % only: the "
+                    f"agents move K by at most {rel:.2g} % of nominal, because each step is "
+                    "|dP_e| at the sample instant")
+        return "reproduced", ""
+    if r_rl.ok:
+        return "differs", (f"RL does not improve on {text} here; the agents move K by at most "
+                           f"{rel:.2g} % of nominal")
+    reason = f"the RL run loses synchronism at {r_rl.t_lost:.3g} s"
+    if not r_fix.ok:
+        reason += (f", as the fixed gains do at {r_fix.t_lost:.3g} s (the Table 5.2 "
+                   "synergetic controllers lose this case on this plant; docs/control.md, "
+                   "OC2: the adaptive estimates wind up during the longer fault)")
+    return "differs", reason
+
+
+def _k_range_claim(scenario, plant, label, tag, r_rl, readings) -> dict:
+    s = r_rl.supervised
+    lo, hi = (float(np.nanmin(s.K)), float(np.nanmax(s.K))) if s.K.size else (np.nan,) * 2
+    inside = FIG513_K_RANGE[0] - 0.02 <= lo and hi <= FIG513_K_RANGE[1] + 0.02
+    wide = hi - lo > 0.5 * (FIG513_K_RANGE[1] - FIG513_K_RANGE[0])
+    verdict = "reproduced" if inside and wide and r_rl.ok else \
+        "reproduced in order only" if inside and r_rl.ok else "differs"
+    if verdict == "reproduced":
+        reason = ""
+    elif not r_rl.ok:
+        reason = f"the run loses synchronism at {r_rl.t_lost:.3g} s"
+    else:
+        reason = (f"K moves by at most {100 * _moved(r_rl):.2g} % of nominal: each action "
+                  "steps a gain by |dP_e| at the sample instant, which is small once the "
+                  "first swing has passed")
+    return {"id": f"{scenario}.k_range.{plant}{tag}",
+            "claim": f"K2, K3 stay between about 0.4 and 1 over 20 s ({plant}, {label})",
+            "dissertation": "0.4 <= K <= 1 (Fig 5.13 data; bounds 0.405, 0.918)",
+            "ours": f"K in [{lo:.3g}, {hi:.3g}]", "verdict": verdict, "reason": reason,
+            "readings": readings}
 
 
 def _figures(scenario: str, runs: list[Chapter5Run], out: Path) -> list[Path]:
@@ -345,14 +369,15 @@ def _figures(scenario: str, runs: list[Chapter5Run], out: Path) -> list[Path]:
                 ax.plot(r.traces["t"], r.traces[sig], linewidth=1.0, label=r.label)
             ax.set_ylabel(f"{_NAMES[sig]} ({unit})")
             files += _save(fig, out / f"{scenario}_{plant}_{sig}", save_figure)
-        rl = _find(runs, plant, CONFIGURATIONS[3])
         for gain, label in (("lam", "lambda"), ("K", "K")):
             fig = new_figure(1, _title(numbers.get(gain), f"{label}2, {label}3 of the RL agents",
                                        scenario, plant))
             ax = fig.axes[0]
-            for key in rl.supervised.agents:
-                ax.step(rl.traces[f"{gain}_t"], rl.traces[f"{gain}_{key}"], where="post",
-                        linewidth=1.0, label=f"{label} ({key})")
+            for config, style in zip(SUPERVISORS, ("-", "--")):
+                rl = _find(runs, plant, config)
+                for key in rl.supervised.agents:
+                    ax.step(rl.traces[f"{gain}_t"], rl.traces[f"{gain}_{key}"], where="post",
+                            linestyle=style, linewidth=1.0, label=f"{label} ({key}), {config}")
             ax.set_ylabel(label)
             files += _save(fig, out / f"{scenario}_{plant}_{gain}", save_figure)
     return files
@@ -384,8 +409,8 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
     for r in runs:
         tr = r.traces
         for j, t in enumerate(tr["t"]):
-            rows.append({"plant": r.plant, "configuration": r.label, "signal": "angles_tie",
-                         "t": t, "delta31_deg": tr["delta31"][j], "delta41_deg": tr["delta41"][j],
+            rows.append({"plant": r.plant, "configuration": r.label, "t": t,
+                         "delta31_deg": tr["delta31"][j], "delta41_deg": tr["delta41"][j],
                          "tie_MW": tr["tie"][j]})
     files.append(_write_csv(out / f"{scenario}_traces.csv", rows))
     rows = []
@@ -395,7 +420,8 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
             continue
         for k, t in enumerate(s.t):
             for a, key in enumerate(s.agents):
-                rows.append({"plant": r.plant, "t": t, "agent": key, "J": s.J[k, a],
+                rows.append({"plant": r.plant, "configuration": r.label, "t": t,
+                             "agent": key, "J": s.J[k, a],
                              "action": int(s.action[k, a]), "lam": s.lam[k, a], "K": s.K[k, a],
                              "lam_rel": s.lam[k, a] / s.lam0[a], "K_rel": s.K[k, a] / s.K0[a]})
     files.append(_write_csv(out / f"{scenario}_rl_samples.csv", rows))
@@ -406,7 +432,8 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
             continue
         for a, key in enumerate(s.agents):
             for i in range(s.final_q.shape[1]):
-                rows.append({"plant": r.plant, "agent": key, "state": i + 1,
+                rows.append({"plant": r.plant, "configuration": r.label, "agent": key,
+                             "state": i + 1,
                              **{f"a{j + 1}": s.final_q[a, i, j] for j in range(6)}})
     files.append(_write_csv(out / f"{scenario}_q_tables.csv", rows))
     return files
