@@ -1,0 +1,280 @@
+"""What the environments share: the plant, the scenario distribution, one batched episode.
+
+One agent is one synergetic controller (docs/learning.md, "Environments").  Every
+``sample_time`` (0.5 s) it observes only its own generator (:class:`~synergrid.learning.
+performance.LocalWindow`): the observation is the float64 vector
+
+====  ==============================  ==============================
+ 0    J_i of the last interval (5.4)   [0, 1e6]
+ 1    |dP_ei| at the instant (pu,      [0, 100]
+      machine base)
+ 2    omega_i - 1 (pu)                 [-0.5, 0.5]
+ 3    lambda_i / lambda_i0             [-100, 100]
+ 4    K_i / K_i0                       [-100, 100]
+====  ==============================  ==============================
+
+(values are clipped into these bounds; a stopped element repeats its last observation,
+so no observation is ever non-finite).  The action is ``Discrete(6)``: index a means the
+seed's action a + 1 (:mod:`synergrid.learning.rules`: 1-4 move lambda or K by |dP_e|
+within [0.7, 1.3] x nominal, 5 lowers both by 0.15 |dP_e| without bound, 6 holds), or,
+with ``action="box"``, a Box(-0.3, 0.3, (2,)) of changes of lambda and K relative to
+their nominal values, applied within [0.7, 1.3] x nominal.  The reward is -50 |J_i|
+(eq 5.5), with ``failure_penalty`` added when the element loses synchronism or
+diverges (``terminated``); ``truncated`` at the end time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synergrid.errors import SynergridError
+from synergrid.learning import rules
+from synergrid.learning.sampled import SAMPLE_TIME, IndexSettings, SampledRun
+
+#: Observation bounds (see the module docstring).
+OBS_LOW = np.array([0.0, 0.0, -0.5, -100.0, -100.0])
+OBS_HIGH = np.array([1e6, 100.0, 0.5, 100.0, 100.0])
+OBS_NAMES = ("J", "abs_dPe", "dOmega", "lam_rel", "K_rel")
+#: Largest relative gain change of the Box action.
+BOX_LIMIT = 0.3
+#: Operating conditions: 1 (both 13-101 circuits) and 2 (one out before the fault).
+OPERATING_CONDITIONS = ("oc1", "oc2")
+
+
+@dataclass(frozen=True)
+class ScenarioDistribution:
+    """Where :meth:`draw` takes an episode's disturbance from (``np.random.Generator``).
+
+    A three-phase fault at ``fault_time`` on one of ``lines`` ((from, to, circuit, faulted
+    end) each, chosen uniformly) of an operating condition chosen from
+    ``operating_conditions`` with probabilities ``weights`` (None: uniform); cleared by
+    removing the line after a uniform time in ``clearing`` (s after the fault); reclosed
+    with probability ``reclose_probability`` after a uniform time in ``reclose_delay``.
+    ``t_end`` the horizon and ``dt`` the step (s).  :meth:`chapter5` gives the fixed
+    scenarios of the studies.
+    """
+
+    operating_conditions: tuple[str, ...] = OPERATING_CONDITIONS
+    weights: tuple[float, ...] | None = None
+    lines: tuple[tuple[int, int, int, int], ...] = ((3, 101, 1, 3),)
+    fault_time: float = 0.1
+    clearing: tuple[float, float] = (0.09, 0.13)
+    reclose_probability: float = 0.5
+    reclose_delay: tuple[float, float] = (0.03, 0.05)
+    t_end: float = 10.0
+    dt: float = 2e-4
+    fixed: str | None = None
+
+    def __post_init__(self) -> None:
+        for oc in self.operating_conditions:
+            if oc not in OPERATING_CONDITIONS:
+                raise SynergridError(f"operating condition {oc!r}: one of "
+                                     f"{', '.join(OPERATING_CONDITIONS)}")
+        if not self.lines and self.fixed is None:
+            raise SynergridError("the scenario distribution needs at least one line")
+        lo, hi = self.clearing
+        if not 0.0 < lo <= hi:
+            raise SynergridError(f"clearing times must satisfy 0 < low <= high, got {lo}, {hi}")
+
+    @classmethod
+    def chapter5(cls, name: str, *, t_end: float = 20.0, dt: float = 5e-5) -> "ScenarioDistribution":
+        """The study's scenario ``name`` ("oc1", "oc2-I", "oc2-II") every episode."""
+        from synergrid.studies.chapter5 import SCENARIOS
+
+        if name not in SCENARIOS:
+            raise SynergridError(f"unknown chapter-5 scenario {name!r}; one of "
+                                 f"{', '.join(SCENARIOS)}")
+        oc = "oc2" if SCENARIOS[name][1] else "oc1"
+        return cls(operating_conditions=(oc,), fixed=name, t_end=t_end, dt=dt)
+
+    def draw(self, rng: np.random.Generator) -> tuple[str, object]:
+        """``(operating condition, Scenario)`` of one episode."""
+        from synergrid.simulate import Event, Scenario, load_scenario
+
+        if self.fixed is not None:
+            from synergrid.studies.chapter5 import SCENARIOS
+            from synergrid.studies.demo import scenario_path
+
+            sc = load_scenario(scenario_path(SCENARIOS[self.fixed][0]))
+            sc = sc.until(self.t_end) if self.t_end < sc.t_end else sc
+            return self.operating_conditions[0], sc.with_dt(self.dt)
+        p = None if self.weights is None else np.asarray(self.weights) / np.sum(self.weights)
+        oc = self.operating_conditions[int(rng.choice(len(self.operating_conditions), p=p))]
+        f, t, c, at = self.lines[int(rng.integers(len(self.lines)))]
+        line = (int(f), int(t), int(c))
+        t_clear = self.fault_time + float(rng.uniform(*self.clearing))
+        events = [Event(t=self.fault_time, kind="fault", line=line, at=int(at)),
+                  Event(t=t_clear, kind="trip_line", line=line)]
+        if rng.uniform() < self.reclose_probability:
+            events.append(Event(t=t_clear + float(rng.uniform(*self.reclose_delay)),
+                                kind="reclose_line", line=line))
+        name = f"{oc}: fault on {f}-{t} at bus {at}, cleared {t_clear:.3f} s" + \
+            (", reclosed" if len(events) == 3 else "")
+        return oc, Scenario(t_end=self.t_end, events=tuple(events), dt=self.dt, name=name)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The plant and the task of the environments.
+
+    ``plant`` "one_axis" (M6) or "two_axis" (the case file's); the controllers are the
+    Table 5.2 synergetic controllers of generators 2 and 3 (``agents`` their keys);
+    ``distribution`` the disturbances; ``action`` "discrete" or "box"; ``clamp`` (R3)
+    clips lambda and K to [0.7, 1.3] x nominal after discrete actions; ``index`` how J_i
+    is formed (R1, R9); ``reward_scale`` (-50, eq 5.5), ``failure_penalty`` (added at loss
+    of synchronism or divergence); ``method`` the integrator.
+    """
+
+    plant: str = "one_axis"
+    agents: tuple[str, ...] = ("syn2", "syn3")
+    distribution: ScenarioDistribution = field(default_factory=ScenarioDistribution)
+    action: str = "discrete"
+    clamp: bool = False
+    index: IndexSettings = field(default_factory=IndexSettings)
+    sample_time: float = SAMPLE_TIME
+    reward_scale: float = -50.0
+    failure_penalty: float = -1e4
+    method: str = "rk4"
+
+    def __post_init__(self) -> None:
+        if self.plant not in ("one_axis", "two_axis"):
+            raise SynergridError(f"plant must be 'one_axis' or 'two_axis', got {self.plant!r}")
+        if self.action not in ("discrete", "box"):
+            raise SynergridError(f"action must be 'discrete' or 'box', got {self.action!r}")
+
+
+class Plant:
+    """The Systems of the two operating conditions, built once per batch size and kept."""
+
+    def __init__(self, config: EnvConfig):
+        self.config = config
+        self._systems: dict[tuple[str, int], object] = {}
+
+    def system(self, oc: str, batch: int):
+        key = (oc, batch)
+        if key not in self._systems:
+            from synergrid import cases
+            from synergrid.dynamics import build
+            from synergrid.studies.chapter5 import oc2_case, table52_controllers
+
+            case = oc2_case() if oc == "oc2" else cases.load("kundur")
+            case.tables.pop("pss_con", None)
+            controllers = table52_controllers()
+            keys = [c.key for c in controllers]
+            for a in self.config.agents:
+                if a not in keys:
+                    raise SynergridError(f"agent {a!r} is not a controller of the plant "
+                                         f"({', '.join(keys)})")
+            models = None if self.config.plant == "two_axis" else \
+                {int(n): "one_axis" for n in case.mac_con.number}
+            c0 = controllers[0]
+            params = {f"{c0.key}.alpha": np.full(batch, c0.alpha)} if batch > 1 else None
+            self._systems[key] = build(case, controllers=controllers, models=models,
+                                       params=params)
+        return self._systems[key]
+
+    def __getstate__(self):
+        # Systems hold compiled-network caches; they are rebuilt on demand after unpickling.
+        return {"config": self.config, "_systems": {}}
+
+
+class Episode:
+    """One scenario for the members of a batch of B elements (the others are not run).
+
+    Holds the agents' gains and last observations; :meth:`step` applies one action per
+    agent and element, runs to the next instant and returns observations, rewards,
+    terminated and truncated flags.  The agents named in ``acting`` take actions; the
+    others keep their nominal gains or, with ``driver``, are driven by it
+    (``driver(agent_index, obs) -> action``).
+    """
+
+    def __init__(self, config: EnvConfig, system, scenario, members: np.ndarray):
+        self.config = config
+        self.members = np.asarray(members, dtype=bool)
+        self.run = SampledRun(system, scenario, config.agents, sample_time=config.sample_time,
+                              method=config.method, index=config.index, record="window")
+        self.run.sim.alive[~self.members] = False
+        n = len(config.agents)
+        self.lam = self.run.lam0.copy()
+        self.K = self.run.K0.copy()
+        self.ended = ~self.members
+        self._obs = np.zeros((self.members.size, n, OBS_LOW.size))
+        self.run.advance()
+        self._update_obs()
+
+    @property
+    def t(self) -> float:
+        return self.run.time
+
+    def observations(self) -> np.ndarray:
+        """(B, n_agents, 5) the latest observations."""
+        return self._obs.copy()
+
+    def dpe(self, a: int) -> np.ndarray:
+        """(B,) agent ``a``'s dP_e at the instant (machine base); 0 where stopped."""
+        d = self.run.window(a).dPe
+        return np.where(np.isfinite(d), d, 0.0)
+
+    @property
+    def done(self) -> bool:
+        """Every member has ended (terminated or truncated)."""
+        return bool(self.ended.all())
+
+    def hold_actions(self) -> np.ndarray:
+        """Actions that leave every gain as it is: (B, n) of index 5, or (B, n, 2) zeros."""
+        B, n = self.members.size, len(self.config.agents)
+        return np.full((B, n), rules.HOLD - 1) if self.config.action == "discrete" else \
+            np.zeros((B, n, 2))
+
+    def step(self, actions: np.ndarray):
+        """``actions`` (B, n_agents) discrete indices 0..5, or (B, n_agents, 2) box values.
+
+        Returns (obs (B, n, 5), reward (B, n), terminated (B,), truncated (B,)).
+        """
+        c = self.config
+        live = self.run.alive.copy()
+        for a in range(len(c.agents)):
+            lam, K = self._apply(a, actions[:, a], live)
+            self.lam[:, a], self.K[:, a] = lam, K
+            self.run.set_gains(a, lam, K)
+        self.run.advance()
+        self._update_obs()
+        J = np.stack([self.run.J(a) for a in range(len(c.agents))], axis=1)
+        reward = c.reward_scale * np.abs(np.where(np.isfinite(J), J, 0.0))
+        # An element lost before this instant (also one lost before the first sample) ends
+        # here, once, with the penalty.
+        lost = ~self.ended & ~self.run.alive
+        reward = np.where(self.ended[:, None], 0.0, reward)
+        reward = reward + np.where(lost, c.failure_penalty, 0.0)[:, None]
+        terminated = lost
+        truncated = np.full(live.shape, self.run.at_end) & ~self.ended & ~lost
+        self.ended = self.ended | terminated | truncated
+        return self.observations(), reward, terminated, truncated
+
+    def _apply(self, a: int, action: np.ndarray, live: np.ndarray):
+        lam0, K0 = self.run.lam0[:, a], self.run.K0[:, a]
+        lam, K = self.lam[:, a], self.K[:, a]
+        if self.config.action == "discrete":
+            j = np.where(live, np.asarray(action, dtype=np.int64) + 1, rules.HOLD)
+            return rules.apply_action(j, lam, K, lam0, K0, self.dpe(a), clamp=self.config.clamp)
+        box = np.clip(np.asarray(action, dtype=float).reshape(-1, 2), -BOX_LIMIT, BOX_LIMIT)
+        lo, hi = rules.LOWER, rules.UPPER
+        lam2 = np.clip(lam + box[:, 0] * lam0, lo * lam0, hi * lam0)
+        K2 = np.clip(K + box[:, 1] * K0, lo * K0, hi * K0)
+        return np.where(live, lam2, lam), np.where(live, K2, K)
+
+    def _update_obs(self) -> None:
+        alive = self.run.alive
+        for a in range(len(self.config.agents)):
+            w = self.run.window(a)
+            new = np.stack([self.run.J(a), np.abs(w.dPe), w.dOmega,
+                            self.lam[:, a] / self.run.lam0[:, a],
+                            self.K[:, a] / self.run.K0[:, a]], axis=1)
+            ok = alive[:, None] & np.isfinite(new)
+            self._obs[:, a] = np.clip(np.where(ok, new, self._obs[:, a]), OBS_LOW, OBS_HIGH)
+
+
+__all__ = ["ScenarioDistribution", "EnvConfig", "Plant", "Episode", "OBS_LOW", "OBS_HIGH",
+           "OBS_NAMES", "BOX_LIMIT", "OPERATING_CONDITIONS"]
