@@ -17,7 +17,7 @@ from synergrid import __version__
 from synergrid.errors import SynergridError
 
 #: Subcommand modules, in the order ``synergrid --help`` lists them.
-COMMANDS = ("cases", "powerflow", "simulate", "demo", "tune")
+COMMANDS = ("cases", "powerflow", "simulate", "demo", "tune", "learn")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,9 +21,6 @@ figures (titled with the dissertation's figure numbers) and the tables.
 
 from __future__ import annotations
 
-import csv
-import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -401,9 +398,11 @@ def _save(fig, stem: Path, save) -> list[Path]:
 
 
 def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Path) -> list[Path]:
+    from synergrid.learning.training import write_csv
+
     study = Chapter5Study(scenario, claims, [], [], runs)
-    files = [_write_csv(out / f"{scenario}_indices.csv", study.table()),
-             _write_csv(out / f"{scenario}_claims.csv",
+    files = [write_csv(out / f"{scenario}_indices.csv", study.table()),
+             write_csv(out / f"{scenario}_claims.csv",
                         [{**c, "readings": " ".join(c["readings"])} for c in claims])]
     rows = []
     for r in runs:
@@ -412,7 +411,7 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
             rows.append({"plant": r.plant, "configuration": r.label, "t": t,
                          "delta31_deg": tr["delta31"][j], "delta41_deg": tr["delta41"][j],
                          "tie_MW": tr["tie"][j]})
-    files.append(_write_csv(out / f"{scenario}_traces.csv", rows))
+    files.append(write_csv(out / f"{scenario}_traces.csv", rows))
     rows = []
     for r in runs:
         s = r.supervised
@@ -424,7 +423,7 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
                              "agent": key, "J": s.J[k, a],
                              "action": int(s.action[k, a]), "lam": s.lam[k, a], "K": s.K[k, a],
                              "lam_rel": s.lam[k, a] / s.lam0[a], "K_rel": s.K[k, a] / s.K0[a]})
-    files.append(_write_csv(out / f"{scenario}_rl_samples.csv", rows))
+    files.append(write_csv(out / f"{scenario}_rl_samples.csv", rows))
     rows = []
     for r in runs:
         s = r.supervised
@@ -435,22 +434,8 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
                 rows.append({"plant": r.plant, "configuration": r.label, "agent": key,
                              "state": i + 1,
                              **{f"a{j + 1}": s.final_q[a, i, j] for j in range(6)}})
-    files.append(_write_csv(out / f"{scenario}_q_tables.csv", rows))
+    files.append(write_csv(out / f"{scenario}_q_tables.csv", rows))
     return files
-
-
-def _write_csv(path: Path, rows: list[dict]) -> Path:
-    """Write ``rows`` atomically (a temporary file in the same folder, then os.replace)."""
-    fields = list(rows[0]) if rows else ["empty"]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
-                             for k, v in row.items()})
-    os.replace(tmp, path)
-    return path
 
 
 def _bar(progress: bool, total: int, scenario: str):
