@@ -1,0 +1,76 @@
+"""Speed of the batched vector environment against Gymnasium's SyncVectorEnv (issue 12).
+
+``SynergeticTuningVectorEnv(N)`` (N sub-environments as one batch of the engine, one
+compiled call per step) against ``gymnasium.vector.SyncVectorEnv`` of N
+``SynergeticTuningEnv`` (N compiled calls per step), at N = 32, on the same work: the
+chapter-5 OC1 fault every episode (``ScenarioDistribution.chapter5("oc1")``, cut at
+``--t-end`` s, step ``--dt``), one-axis plant, random discrete actions of one seeded
+stream.  Printed: the first episode (construction, System builds, numba cache load) and
+the best of ``--repeat`` later episodes, environment steps per second of both, and the
+ratio of the warm episodes beside the target (>= 5x).
+
+Run ``python benchmarks/bench_envs.py`` (or ``make bench`` for every benchmark).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import best_of, print_table, require, seconds, timed, verdict  # noqa: E402
+
+#: Target of issue 12: the batched vector env against SyncVectorEnv of N single envs.
+TARGET_RATIO = 5.0
+
+
+def episode(env, actions: np.ndarray) -> int:
+    """One episode of every sub-environment (they end together); steps taken."""
+    env.reset(seed=0)
+    for k, a in enumerate(actions):
+        _, _, term, trunc, _ = env.step(a)
+        if np.all(term | trunc):
+            return k + 1
+    return actions.shape[0]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--num-envs", type=int, default=32)
+    parser.add_argument("--t-end", type=float, default=3.0)
+    parser.add_argument("--dt", type=float, default=2e-4)
+    parser.add_argument("--repeat", type=int, default=2)
+    args = parser.parse_args(argv)
+    gym = require("gymnasium", "rl")
+
+    from synergrid.envs import (EnvConfig, ScenarioDistribution, SynergeticTuningEnv,
+                                SynergeticTuningVectorEnv)
+
+    n = args.num_envs
+    config = EnvConfig(distribution=ScenarioDistribution.chapter5("oc1", t_end=args.t_end,
+                                                                  dt=args.dt))
+    actions = np.random.default_rng(0).integers(0, 6, size=(int(args.t_end / 0.5) + 1, n))
+    batched = SynergeticTuningVectorEnv(n, config)
+    sync = gym.vector.SyncVectorEnv([lambda: SynergeticTuningEnv(config)] * n)
+    t_b1, steps = timed(lambda: episode(batched, actions))
+    t_s1, _ = timed(lambda: episode(sync, actions))
+    t_b, _ = best_of(lambda: episode(batched, actions), args.repeat)
+    t_s, _ = best_of(lambda: episode(sync, actions), args.repeat)
+    ratio = t_s / t_b
+    rows = [("sub-environments N", str(n)),
+            ("episode", f"{args.t_end:g} s of the OC1 fault, dt {args.dt:g} s, "
+                        f"{steps} steps of 0.5 s"),
+            ("first episode, batched / sync", f"{seconds(t_b1)} / {seconds(t_s1)}"),
+            ("warm episode, batched", f"{seconds(t_b)} ({n * steps / t_b:.1f} env steps/s)"),
+            ("warm episode, SyncVectorEnv", f"{seconds(t_s)} ({n * steps / t_s:.1f} env steps/s)"),
+            ("ratio (sync / batched)", f"{ratio:.2f}x  target >= {TARGET_RATIO:g}x: "
+                                       f"{verdict(ratio, TARGET_RATIO, 'higher')}")]
+    print_table("Vector environment: one batched run vs SyncVectorEnv of single envs", rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
