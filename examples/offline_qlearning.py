@@ -74,14 +74,12 @@ def train(batches: int, batch: int, epsilon: float, seed: int, t_end: float, dt:
 
 
 def evaluate(Q: dict, plant_model: str = "one_axis") -> list[dict]:
-    from synergrid import cases
     from synergrid.dynamics import build
-    from synergrid.studies.chapter5 import oc2_case, table52_controllers
+    from synergrid.learning.plant import operating_condition, table52_controllers
 
     rows = []
     for name, (file, oc2) in SCENARIOS.items():
-        case = oc2_case() if oc2 else cases.load("kundur")
-        case.tables.pop("pss_con", None)
+        case = operating_condition("oc2" if oc2 else "oc1")
         system = build(case, controllers=table52_controllers(),
                        models={int(n): plant_model for n in case.mac_con.number})
         sc = load_scenario(scenario_path(file)).with_dt(SYNERGETIC_DT)
@@ -106,7 +104,7 @@ def main() -> None:
     args = p.parse_args()
     Q = train(args.batches, args.batch, args.epsilon, args.seed, args.t_end, args.dt)
     for key, q in Q.items():
-        print(f"{key}: greedy action per state 1-5: {list(np.argmax(q[:5, :5], axis=1) + 1)}")
+        print(f"{key}: greedy action per state 1-5: {[int(j) for j in np.argmax(q[:5, :5], axis=1) + 1]}")
     for row in evaluate(Q):
         print(f"{row['scenario']:<7} {row['controller']:<26} ITAE {row['ITAE_5.34']:>12.5g}  "
               f"{row['status']}")

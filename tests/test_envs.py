@@ -20,6 +20,7 @@ from synergrid.envs.core import OBS_HIGH, OBS_LOW
 from synergrid.errors import SynergridError
 from synergrid.learning import run_supervised
 from synergrid.simulate import load_scenario
+from synergrid.studies import chapter5
 from synergrid.studies.demo import scenario_path
 
 SHORT = ScenarioDistribution(t_end=3.0)
@@ -57,7 +58,7 @@ def test_same_seed_same_trajectory_other_seed_other_scenario():
 
 def test_pickled_env_continues_identically():
     env = SynergeticTuningEnv(EnvConfig(
-        distribution=ScenarioDistribution.chapter5("oc1", t_end=3.0, dt=2e-4)))
+        distribution=chapter5.distribution("oc1", t_end=3.0, dt=2e-4)))
     env.reset(seed=5)
     env.step(1)
     twin = pickle.loads(pickle.dumps(env))
@@ -99,7 +100,7 @@ def test_vector_env_elements_equal_single_envs_and_autoreset_next_step():
     """Each sub-environment of the batch gives the single environment's trajectory for the
     same scenario and actions, bit for bit; after its end, the next step returns its
     first observation of a new episode with reward 0, neither terminated nor truncated."""
-    fixed = EnvConfig(distribution=ScenarioDistribution.chapter5("oc1", t_end=2.0, dt=2e-4))
+    fixed = EnvConfig(distribution=chapter5.distribution("oc1", t_end=2.0, dt=2e-4))
     n = 3
     vec = SynergeticTuningVectorEnv(n, fixed)
     assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
@@ -144,7 +145,7 @@ def direct_run(name: str, t_end: float, dt: float):
 def test_supervisor_through_the_parallel_env_reproduces_the_direct_run(name):
     direct = direct_run(name, 3.0, 2e-4)
     env = SynergeticTuningParallelEnv(EnvConfig(
-        distribution=ScenarioDistribution.chapter5(name, t_end=3.0, dt=2e-4)))
+        distribution=chapter5.distribution(name, t_end=3.0, dt=2e-4)))
     obs, info = env.reset(seed=0)
     policies = {k: SupervisorPolicy(info[k]["lam0"], info[k]["K0"]) for k in env.agents}
     actions, gains, ended = [], [], None
@@ -172,7 +173,7 @@ def test_supervisor_through_the_single_env_reproduces_the_direct_run():
     """Agent syn2 through the Gymnasium env, syn3 driven by the env's own supervisor."""
     direct = direct_run("oc1", 3.0, 2e-4)
     env = SynergeticTuningEnv(EnvConfig(
-        distribution=ScenarioDistribution.chapter5("oc1", t_end=3.0, dt=2e-4)),
+        distribution=chapter5.distribution("oc1", t_end=3.0, dt=2e-4)),
         others="supervisor")
     obs, info = env.reset(seed=0)
     policy = SupervisorPolicy(info["lam0"], info["K0"])

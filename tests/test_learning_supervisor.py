@@ -14,7 +14,8 @@ from synergrid.learning import (Agent, SupervisorConfig, local_window, performan
                                 run_supervised)
 from synergrid.learning.performance import machine_base_factor
 from synergrid.simulate import load_scenario
-from synergrid.studies.demo import CHAPTER5_GAINS, scenario_path
+from synergrid.learning.plant import CHAPTER5_GAINS
+from synergrid.studies.demo import scenario_path
 
 
 def kundur_system(params=None):

@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.learning import SupervisorConfig
     from synergrid.learning.training import train
     from synergrid.simulate import load_scenario
-    from synergrid.studies.chapter5 import oc2_case
+    from synergrid.learning.plant import machine_models, oc2_case
     from synergrid.studies.demo import SYNERGETIC_DT
 
     keys = [k.strip() for k in args.controllers.split(",") if k.strip()]
@@ -79,9 +79,7 @@ def run(args: argparse.Namespace) -> int:
         case = oc2_case(case)
     case = case.copy()
     case.tables.pop("pss_con", None)
-    models = None if args.model == "two_axis" else \
-        {int(n): "one_axis" for n in case.mac_con.number}
-    system = build(case, controllers=controllers, models=models)
+    system = build(case, controllers=controllers, models=machine_models(case, args.model))
     scenario = load_scenario(args.scenario)
     if args.t_end is not None:
         scenario = scenario.until(args.t_end)
@@ -101,23 +99,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _controllers(keys: list[str]) -> tuple:
-    from synergrid.control import SynergeticExciterController
-    from synergrid.studies.demo import CHAPTER5_GAINS
+    from synergrid.learning.plant import table52_controllers
 
-    out = []
     for key in keys:
         if not key.startswith("syn") or not key[3:].isdigit():
             raise SynergridError(f"--controllers: {key!r} is not a synergetic controller key "
                                  "(synN, N a generator number)")
-        n = int(key[3:])
-        if n not in CHAPTER5_GAINS:
-            raise SynergridError(f"--controllers: no Table 5.2 gains for generator {n} "
-                                 f"(they exist for generators {', '.join(map(str, CHAPTER5_GAINS))})")
-        out.append(SynergeticExciterController(machine=n, variant="A", output="B",
-                                               **CHAPTER5_GAINS[n]))
-    if not out:
+    if not keys:
         raise SynergridError("--controllers: name at least one controller")
-    return tuple(out)
+    try:
+        return table52_controllers([int(k[3:]) for k in keys])
+    except SynergridError as exc:
+        raise SynergridError(f"--controllers: {exc}") from None
 
 
 def _write(result, case, out: Path, figures: bool) -> list[Path]:

@@ -31,6 +31,7 @@ import numpy as np
 
 from synergrid.errors import SynergridError
 from synergrid.learning import rules
+from synergrid.learning.plant import OPERATING_CONDITIONS, PLANTS
 from synergrid.learning.sampled import SAMPLE_TIME, IndexSettings, SampledRun
 
 #: Observation bounds (see the module docstring).
@@ -39,8 +40,6 @@ OBS_HIGH = np.array([1e6, 100.0, 0.5, 100.0, 100.0])
 OBS_NAMES = ("J", "abs_dPe", "dOmega", "lam_rel", "K_rel")
 #: Largest relative gain change of the Box action.
 BOX_LIMIT = 0.3
-#: Operating conditions: 1 (both 13-101 circuits) and 2 (one out before the fault).
-OPERATING_CONDITIONS = ("oc1", "oc2")
 
 
 @dataclass(frozen=True)
@@ -52,8 +51,9 @@ class ScenarioDistribution:
     ``operating_conditions`` with probabilities ``weights`` (None: uniform); cleared by
     removing the line after a uniform time in ``clearing`` (s after the fault); reclosed
     with probability ``reclose_probability`` after a uniform time in ``reclose_delay``.
-    ``t_end`` the horizon and ``dt`` the step (s).  :meth:`chapter5` gives the fixed
-    scenarios of the studies.
+    ``t_end`` the horizon and ``dt`` the step (s).  ``scenarios``, a tuple of
+    (operating condition, Scenario) pairs, replaces all that by a uniform choice among
+    given scenarios (``synergrid.studies.chapter5.distribution`` gives the study's).
     """
 
     operating_conditions: tuple[str, ...] = OPERATING_CONDITIONS
@@ -65,41 +65,25 @@ class ScenarioDistribution:
     reclose_delay: tuple[float, float] = (0.03, 0.05)
     t_end: float = 10.0
     dt: float = 2e-4
-    fixed: str | None = None
+    scenarios: tuple | None = None
 
     def __post_init__(self) -> None:
-        for oc in self.operating_conditions:
+        for oc in self.operating_conditions + tuple(oc for oc, _ in self.scenarios or ()):
             if oc not in OPERATING_CONDITIONS:
                 raise SynergridError(f"operating condition {oc!r}: one of "
                                      f"{', '.join(OPERATING_CONDITIONS)}")
-        if not self.lines and self.fixed is None:
+        if not self.lines and not self.scenarios:
             raise SynergridError("the scenario distribution needs at least one line")
         lo, hi = self.clearing
         if not 0.0 < lo <= hi:
             raise SynergridError(f"clearing times must satisfy 0 < low <= high, got {lo}, {hi}")
 
-    @classmethod
-    def chapter5(cls, name: str, *, t_end: float = 20.0, dt: float = 5e-5) -> "ScenarioDistribution":
-        """The study's scenario ``name`` ("oc1", "oc2-I", "oc2-II") every episode."""
-        from synergrid.studies.chapter5 import SCENARIOS
-
-        if name not in SCENARIOS:
-            raise SynergridError(f"unknown chapter-5 scenario {name!r}; one of "
-                                 f"{', '.join(SCENARIOS)}")
-        oc = "oc2" if SCENARIOS[name][1] else "oc1"
-        return cls(operating_conditions=(oc,), fixed=name, t_end=t_end, dt=dt)
-
     def draw(self, rng: np.random.Generator) -> tuple[str, object]:
         """``(operating condition, Scenario)`` of one episode."""
-        from synergrid.simulate import Event, Scenario, load_scenario
+        from synergrid.simulate import Event, Scenario
 
-        if self.fixed is not None:
-            from synergrid.studies.chapter5 import SCENARIOS
-            from synergrid.studies.demo import scenario_path
-
-            sc = load_scenario(scenario_path(SCENARIOS[self.fixed][0]))
-            sc = sc.until(self.t_end) if self.t_end < sc.t_end else sc
-            return self.operating_conditions[0], sc.with_dt(self.dt)
+        if self.scenarios:
+            return self.scenarios[int(rng.integers(len(self.scenarios)))]
         p = None if self.weights is None else np.asarray(self.weights) / np.sum(self.weights)
         oc = self.operating_conditions[int(rng.choice(len(self.operating_conditions), p=p))]
         f, t, c, at = self.lines[int(rng.integers(len(self.lines)))]
@@ -139,8 +123,8 @@ class EnvConfig:
     method: str = "rk4"
 
     def __post_init__(self) -> None:
-        if self.plant not in ("one_axis", "two_axis"):
-            raise SynergridError(f"plant must be 'one_axis' or 'two_axis', got {self.plant!r}")
+        if self.plant not in PLANTS:
+            raise SynergridError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
         if self.action not in ("discrete", "box"):
             raise SynergridError(f"action must be 'discrete' or 'box', got {self.action!r}")
 
@@ -155,23 +139,21 @@ class Plant:
     def system(self, oc: str, batch: int):
         key = (oc, batch)
         if key not in self._systems:
-            from synergrid import cases
             from synergrid.dynamics import build
-            from synergrid.studies.chapter5 import oc2_case, table52_controllers
+            from synergrid.learning.plant import (machine_models, operating_condition,
+                                                  table52_controllers)
 
-            case = oc2_case() if oc == "oc2" else cases.load("kundur")
-            case.tables.pop("pss_con", None)
+            case = operating_condition(oc)
             controllers = table52_controllers()
             keys = [c.key for c in controllers]
             for a in self.config.agents:
                 if a not in keys:
                     raise SynergridError(f"agent {a!r} is not a controller of the plant "
                                          f"({', '.join(keys)})")
-            models = None if self.config.plant == "two_axis" else \
-                {int(n): "one_axis" for n in case.mac_con.number}
             c0 = controllers[0]
             params = {f"{c0.key}.alpha": np.full(batch, c0.alpha)} if batch > 1 else None
-            self._systems[key] = build(case, controllers=controllers, models=models,
+            self._systems[key] = build(case, controllers=controllers,
+                                       models=machine_models(case, self.config.plant),
                                        params=params)
         return self._systems[key]
 

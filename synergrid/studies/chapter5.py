@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from synergrid.control import SynergeticExciterController
 from synergrid.errors import SynergridError
-from synergrid.studies.demo import CHAPTER5_GAINS, DT, METHOD, PLOT_POINTS, SYNERGETIC_DT
+from synergrid.learning.plant import PLANTS, table52_controllers
+from synergrid.studies.demo import DT, METHOD, PLOT_POINTS, SYNERGETIC_DT
 
 #: scenario -> (scenario file of examples/scenarios, operating condition 2?)
 SCENARIOS = {"oc1": ("kundur", False), "oc2-I": ("kundur-ch5-oc2-scenario1", True),
@@ -40,8 +40,6 @@ FIGURE_NUMBERS = {
     "oc2-I": {"K": "5.7", "delta31": "5.8", "delta41": "5.9", "tie": None, "lam": None},
     "oc2-II": {"delta31": "5.10", "delta41": "5.11", "lam": "5.12", "K": "5.13", "tie": None},
 }
-#: Plants: the one-axis model with x_q (M6) and the case file's two-axis model.
-PLANTS = ("one_axis", "two_axis")
 #: Configurations, in table order.
 CONFIGURATIONS = ("exciter only", "PSS (GA-tuned)", "synergetic, Table 5.2 fixed",
                   "synergetic + RL (literal)", "synergetic + RL (z on system base, R4)")
@@ -113,41 +111,39 @@ class Chapter5Study:
         return "\n".join(lines)
 
 
-def oc2_case(case=None):
-    """Operating condition 2: the kundur case without its second 13-101 circuit (the power
-    flow is then solved on that network, docs/scenarios.md)."""
-    from synergrid import cases
+def distribution(name: str, *, t_end: float = 20.0, dt: float = SYNERGETIC_DT,
+                 quick: bool = False):
+    """The environments' :class:`~synergrid.envs.ScenarioDistribution` that gives this
+    study's scenario ``name`` in every episode (cut at ``t_end``, or at
+    :data:`QUICK_T_END` with ``quick``; step ``dt``)."""
+    from synergrid.envs.core import ScenarioDistribution
 
-    case = cases.load("kundur") if case is None else case
-    rows = [r for r in range(len(case.line))
-            if {int(case.line.from_bus[r]), int(case.line.to_bus[r])} == {13, 101}]
-    if len(rows) < 2:
-        raise SynergridError("operating condition 2 needs a case with two 13-101 circuits")
-    return case.with_table("line", np.delete(case.line.array, rows[1], axis=0))
+    oc, scenario = _scenario(name, quick)
+    scenario = scenario.until(t_end) if t_end < scenario.t_end else scenario
+    return ScenarioDistribution(scenarios=((oc, scenario.with_dt(dt)),), t_end=t_end, dt=dt)
 
 
-def table52_controllers() -> tuple:
-    """The Table 5.2 synergetic controllers on generators 2 and 3 (the demo's readings)."""
-    return tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
-                 for m, g in CHAPTER5_GAINS.items())
+def _scenario(name: str, quick: bool):
+    """(operating condition, Scenario) of study ``name``, from examples/scenarios/."""
+    from synergrid.simulate import load_scenario
+    from synergrid.studies.demo import scenario_path
+
+    if name not in SCENARIOS:
+        raise SynergridError(f"unknown chapter-5 scenario {name!r}; one of "
+                             f"{', '.join(SCENARIOS)}")
+    file, oc2 = SCENARIOS[name]
+    sc = load_scenario(scenario_path(file))
+    return ("oc2" if oc2 else "oc1"), (sc.until(QUICK_T_END) if quick else sc)
 
 
 def run(scenario: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> Chapter5Study:
     """Run chapter 5's ``scenario`` ("oc1", "oc2-I", "oc2-II"); write figures and tables
     to ``out_dir``.  ``quick`` shortens the horizon to :data:`QUICK_T_END` s."""
-    from synergrid import cases
-    from synergrid.simulate import load_scenario
-    from synergrid.studies.demo import scenario_path
+    from synergrid.learning.plant import operating_condition
 
-    if scenario not in SCENARIOS:
-        raise SynergridError(f"unknown chapter-5 scenario {scenario!r}; one of "
-                             f"{', '.join(SCENARIOS)}")
-    name, oc2 = SCENARIOS[scenario]
-    case = oc2_case() if oc2 else cases.load("kundur")
-    sc = load_scenario(scenario_path(name))
-    if quick:
-        sc = sc.until(QUICK_T_END)
+    oc, sc = _scenario(scenario, quick)
+    case = operating_condition(oc, with_pss=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(plant, label) for plant in PLANTS for label in CONFIGURATIONS]
@@ -170,13 +166,13 @@ def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
     from synergrid.analysis.objectives import ise, itae
     from synergrid.dynamics import build
     from synergrid.learning import SupervisorConfig, run_supervised
+    from synergrid.learning.plant import machine_models
     from synergrid.simulate import simulate
 
     started = time.perf_counter()
     bare = case.copy()
     bare.tables.pop("pss_con", None)
-    models = None if plant == "two_axis" else \
-        {int(n): plant for n in case.mac_con.number}
+    models = machine_models(case, plant)
     synergetic = label.startswith("synergetic")
     system = build(case if label.startswith("PSS") else bare, models=models,
                    controllers=table52_controllers() if synergetic else ())
@@ -447,5 +443,5 @@ def _bar(progress: bool, total: int, scenario: str):
     return tqdm(total=total, unit="run", file=sys.stderr, leave=False, desc=f"chapter 5 {scenario}")
 
 
-__all__ = ["run", "Chapter5Study", "Chapter5Run", "oc2_case", "table52_controllers",
-           "SCENARIOS", "FIGURE_NUMBERS", "PLANTS", "CONFIGURATIONS"]
+__all__ = ["run", "distribution", "Chapter5Study", "Chapter5Run", "SCENARIOS",
+           "FIGURE_NUMBERS", "CONFIGURATIONS"]

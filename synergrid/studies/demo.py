@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from synergrid.control import SynergeticExciterController
+from synergrid.learning.plant import CHAPTER5_GAINS
 
 #: The seed's chapter-3 two-area gains (math.md 9.2): generator -> (alpha, Gamma1, Gamma2, K, k_c).
 CHAPTER3_GAINS: dict[int, dict[str, float]] = {
@@ -44,10 +45,6 @@ CHAPTER3_GAINS: dict[int, dict[str, float]] = {
 CHAPTER4_GAINS: dict[int, dict[str, float]] = {
     2: {"alpha": 27.5519, "gamma1": 18.0618, "gamma2": 30.7813, "K": 0.946, "kc": 5.32},
     3: {"alpha": 28.8901, "gamma1": 36.4021, "gamma2": 0.3819, "K": 0.8806, "kc": 5.7895},
-}
-CHAPTER5_GAINS: dict[int, dict[str, float]] = {
-    2: {"alpha": 21.95, "gamma1": 32.74, "gamma2": 31.75, "K": 0.578, "kc": 3.341},
-    3: {"alpha": 32.47, "gamma1": 21.65, "gamma2": 17.96, "K": 0.706, "kc": 8.962},
 }
 #: The seed's chapter-3 SMIB gains (math.md 9.2; no adaptation there, variant B per 1.4).
 SMIB_GAINS = {"alpha": 10.3131, "K": 0.228, "kc": 1.0}
