@@ -53,8 +53,9 @@ TIE_LINE = (101, 13, 1)
 CONTROLLED = (2, 3)
 #: Open points the RL results depend on (docs/learning.md, docs/control.md).
 RL_READINGS = ["R1", "R2", "R3", "R4", "R6", "R7", "R8", "R9", "M3", "M5", "M6"]
-#: Quick mode: horizon (s).
-QUICK_T_END = 5.0
+#: Quick mode (a smoke run; its numbers are not the study's): horizon (s) and the step of
+#: the synergetic runs (s), four times the study's.
+QUICK_T_END, QUICK_SYNERGETIC_DT = 4.0, 2e-4
 #: The range of K2, K3 read from the dissertation's Fig 5.13 data (docs/theory.md §9.3).
 FIG513_K_RANGE = (0.4, 1.0)
 
@@ -139,7 +140,8 @@ def _scenario(name: str, quick: bool):
 def run(scenario: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> Chapter5Study:
     """Run chapter 5's ``scenario`` ("oc1", "oc2-I", "oc2-II"); write figures and tables
-    to ``out_dir``.  ``quick`` shortens the horizon to :data:`QUICK_T_END` s."""
+    to ``out_dir``.  ``quick`` shortens the horizon to :data:`QUICK_T_END` s and runs the
+    synergetic configurations at :data:`QUICK_SYNERGETIC_DT` (a smoke run)."""
     from synergrid.learning.plant import operating_condition
 
     oc, sc = _scenario(scenario, quick)
@@ -150,7 +152,8 @@ def run(scenario: str, *, out_dir: Path, quick: bool = False,
     bar = _bar(progress, len(jobs), scenario)
     runs = []
     for plant, label in jobs:
-        runs.append(_run_one(case, sc, plant, label))
+        runs.append(_run_one(case, sc, plant, label,
+                             QUICK_SYNERGETIC_DT if quick else SYNERGETIC_DT))
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -162,7 +165,7 @@ def run(scenario: str, *, out_dir: Path, quick: bool = False,
                          runs=runs)
 
 
-def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
+def _run_one(case, scenario, plant: str, label: str, synergetic_dt: float) -> Chapter5Run:
     from synergrid.analysis.objectives import ise, itae
     from synergrid.dynamics import build
     from synergrid.learning import SupervisorConfig, run_supervised
@@ -176,7 +179,7 @@ def _run_one(case, scenario, plant: str, label: str) -> Chapter5Run:
     synergetic = label.startswith("synergetic")
     system = build(case if label.startswith("PSS") else bare, models=models,
                    controllers=table52_controllers() if synergetic else ())
-    sc = scenario.with_dt(SYNERGETIC_DT if synergetic else DT)
+    sc = scenario.with_dt(synergetic_dt if synergetic else DT)
     supervised = None
     if label in SUPERVISORS:
         supervised = run_supervised(system, sc, method=METHOD, progress=False,

@@ -1,0 +1,66 @@
+"""The chapter-5 study: one call gives claims with verdicts, the dissertation's figures and
+the tables; the comparison it reports is measured (quick mode here; the full runs are slow)."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from synergrid.errors import SynergridError
+from synergrid.studies import chapter5
+
+VERDICTS = {"reproduced", "reproduced in order only", "differs"}
+
+
+def check_study(study, scenario: str) -> None:
+    assert study.scenario == scenario
+    for c in study.claims:
+        assert set(c) == {"id", "claim", "dissertation", "ours", "verdict", "reason", "readings"}
+        assert c["verdict"] in VERDICTS and c["readings"]
+        assert c["verdict"] == "reproduced" or c["reason"]
+    numbers = set(chapter5.FIGURE_NUMBERS[scenario].values()) - {None}
+    titled = " ".join(p.stem for p in study.figures)
+    assert {p.suffix for p in study.figures} == {".png", ".svg"}
+    assert all(p.is_file() and p.stat().st_size > 0 for p in study.figures + study.tables)
+    assert len(study.figures) == 2 * 2 * 5 and titled            # 2 plants x 5 plots x 2 types
+    for p in study.figures:
+        if p.suffix == ".svg":
+            text = p.read_text()
+            if any(k in p.stem for k in ("delta31", "delta41", "_lam", "_K", "tie")):
+                assert "Fig 5." in text or "no dissertation figure" in text
+    assert numbers
+    names = {p.name for p in study.tables}
+    assert f"{scenario}_traces.csv" in names and f"{scenario}_indices.csv" in names
+    rows = list(csv.DictReader(open(study.tables[0])))
+    assert len(rows) == len(chapter5.PLANTS) * len(chapter5.CONFIGURATIONS)
+
+
+def test_quick_oc1_study(tmp_path):
+    study = chapter5.run("oc1", out_dir=tmp_path, quick=True, progress=False)
+    check_study(study, "oc1")
+    ids = {c["id"] for c in study.claims}
+    assert {"oc1.rl_vs_fixed.one_axis", "oc1.rl_vs_pss.two_axis"} <= ids
+    by = {(r.plant, r.label): r for r in study.runs}
+    # On OC1 every controller keeps synchronism and the RL-synergetic run beats the PSS and
+    # the exciter alone on ITAE (the dissertation's ordering; docs/learning.md, Results).
+    for plant in chapter5.PLANTS:
+        assert all(by[(plant, c)].ok for c in chapter5.CONFIGURATIONS)
+        rl, pss, exc = (by[(plant, chapter5.CONFIGURATIONS[k])].itae for k in (3, 1, 0))
+        assert rl < pss < exc
+    assert study.to_pandas().shape[0] == 10
+
+
+def test_unknown_scenario_is_named(tmp_path):
+    with pytest.raises(SynergridError, match="unknown chapter-5 scenario"):
+        chapter5.run("oc3", out_dir=tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(chapter5.SCENARIOS))
+def test_full_study(tmp_path, scenario):
+    study = chapter5.run(scenario, out_dir=tmp_path, progress=False)
+    check_study(study, scenario)
+    if scenario == "oc2-II":
+        pss = [c for c in study.claims if c["id"].startswith("oc2-II.pss_unstable")]
+        assert all(c["verdict"] == "reproduced" for c in pss)
