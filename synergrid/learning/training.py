@@ -11,6 +11,7 @@ with exactly the tables of an uninterrupted run (the episodes are deterministic)
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -89,21 +90,29 @@ def train(system, scenario, *, episodes: int, agents=None, config: SupervisorCon
 def write_checkpoint(folder, q: dict[str, np.ndarray], history: list[dict], episode: int,
                      tag: str) -> Path:
     """Write the training state atomically into ``folder`` (created if needed)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".learn_state.", suffix=".npz", dir=folder)
+    path = Path(folder) / STATE_FILE
+    with _atomic(path, "wb") as fh:
+        np.savez(fh, agents=np.array(list(q)), q=np.stack(list(q.values())),
+                 episode=np.array(episode), history=np.array(json.dumps(history)),
+                 tag=np.array(tag))
+    return path
+
+
+@contextlib.contextmanager
+def _atomic(path: Path, mode: str):
+    """A file object on a temporary file beside ``path``, flushed to disk and renamed over
+    ``path`` when the block ends (removed if it raises): readers see the old or the new."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, agents=np.array(list(q)), q=np.stack(list(q.values())),
-                     episode=np.array(episode), history=np.array(json.dumps(history)),
-                     tag=np.array(tag))
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": ""})) as fh:
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, folder / STATE_FILE)
+        os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return folder / STATE_FILE
 
 
 def read_checkpoint(folder) -> tuple[dict[str, np.ndarray], list[dict], int, str]:
@@ -131,20 +140,13 @@ def write_csv(path: str | os.PathLike, rows: list[dict]) -> Path:
     """Write ``rows`` (dicts with the same keys) as CSV atomically: a temporary file in the
     same folder, then ``os.replace``.  Floats with 8 significant digits."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fields = list(rows[0]) if rows else ["empty"]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=fields)
-            writer.writeheader()
-            for row in rows:
-                writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
-                                 for k, v in row.items()})
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with _atomic(path, "w") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.8g}" if isinstance(v, (float, np.floating)) else v)
+                             for k, v in row.items()})
     return path
 
 

@@ -411,28 +411,16 @@ def _tables(scenario: str, runs: list[Chapter5Run], claims: list[dict], out: Pat
                          "delta31_deg": tr["delta31"][j], "delta41_deg": tr["delta41"][j],
                          "tie_MW": tr["tie"][j]})
     files.append(write_csv(out / f"{scenario}_traces.csv", rows))
-    rows = []
-    for r in runs:
-        s = r.supervised
-        if s is None:
-            continue
-        for k, t in enumerate(s.t):
-            for a, key in enumerate(s.agents):
-                rows.append({"plant": r.plant, "configuration": r.label, "t": t,
-                             "agent": key, "J": s.J[k, a],
-                             "action": int(s.action[k, a]), "lam": s.lam[k, a], "K": s.K[k, a],
-                             "lam_rel": s.lam[k, a] / s.lam0[a], "K_rel": s.K[k, a] / s.K0[a]})
+    learned = [(r, r.supervised) for r in runs if r.supervised is not None]
+    rows = [{"plant": r.plant, "configuration": r.label, "t": t, "agent": key, "J": s.J[k, a],
+             "action": int(s.action[k, a]), "lam": s.lam[k, a], "K": s.K[k, a],
+             "lam_rel": s.lam[k, a] / s.lam0[a], "K_rel": s.K[k, a] / s.K0[a]}
+            for r, s in learned for k, t in enumerate(s.t) for a, key in enumerate(s.agents)]
     files.append(write_csv(out / f"{scenario}_rl_samples.csv", rows))
-    rows = []
-    for r in runs:
-        s = r.supervised
-        if s is None:
-            continue
-        for a, key in enumerate(s.agents):
-            for i in range(s.final_q.shape[1]):
-                rows.append({"plant": r.plant, "configuration": r.label, "agent": key,
-                             "state": i + 1,
-                             **{f"a{j + 1}": s.final_q[a, i, j] for j in range(6)}})
+    rows = [{"plant": r.plant, "configuration": r.label, "agent": key, "state": i + 1,
+             **{f"a{j + 1}": s.final_q[a, i, j] for j in range(6)}}
+            for r, s in learned for a, key in enumerate(s.agents)
+            for i in range(s.final_q.shape[1])]
     files.append(write_csv(out / f"{scenario}_q_tables.csv", rows))
     return files
 
