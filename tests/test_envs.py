@@ -96,13 +96,15 @@ def test_parallel_api():
     parallel_api_test(SynergeticTuningParallelEnv(CONFIG), num_cycles=8)
 
 
-def test_vector_env_elements_equal_single_envs_and_autoreset_next_step():
+@pytest.mark.parametrize("others", ["fixed", "supervisor"])
+def test_vector_env_elements_equal_single_envs_and_autoreset_next_step(others):
     """Each sub-environment of the batch gives the single environment's trajectory for the
-    same scenario and actions, bit for bit; after its end, the next step returns its
-    first observation of a new episode with reward 0, neither terminated nor truncated."""
+    same scenario and actions, bit for bit (with the other agent fixed or driven by the
+    supervisor); after its end, the next step returns its first observation of a new
+    episode with reward 0, neither terminated nor truncated."""
     fixed = EnvConfig(distribution=chapter5.distribution("oc1", t_end=2.0, dt=2e-4))
     n = 3
-    vec = SynergeticTuningVectorEnv(n, fixed)
+    vec = SynergeticTuningVectorEnv(n, fixed, others=others)
     assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     plan = np.array([[1, 3, 4], [0, 2, 5], [4, 1, 1], [3, 3, 0]])
     obs, _ = vec.reset(seed=0)
@@ -110,7 +112,7 @@ def test_vector_env_elements_equal_single_envs_and_autoreset_next_step():
     assert steps[2][3].all() and not steps[2][2].any()          # 0.5 .. 2.0 s: 3 steps
     first = obs
     for b in range(n):
-        solo = SynergeticTuningEnv(fixed)
+        solo = SynergeticTuningEnv(fixed, others=others)
         o, _ = solo.reset(seed=0)
         np.testing.assert_array_equal(o, obs[b])
         for k in range(3):
