@@ -190,3 +190,26 @@ def test_supervisor_through_the_single_env_reproduces_the_direct_run():
     np.testing.assert_array_equal(actions[:direct.t.size], direct.action[:, 0, 0])
     np.testing.assert_array_equal(J[:direct.t.size], direct.J[:, 0, 0])
     np.testing.assert_array_equal(policy.Q[0], direct.final_q[0, 0])
+
+
+@pytest.mark.slow
+def test_supervisor_through_the_env_reproduces_the_studys_run():
+    """At the study's own settings (OC1, 20 s, dt 5e-5, one-axis): the ParallelEnv driven
+    by the supervisor policy gives the study's RL run's actions and gains exactly."""
+    from synergrid.learning.plant import operating_condition
+
+    study_run = chapter5._run_one(operating_condition("oc1", with_pss=True),
+                                  chapter5._scenario("oc1", False)[1], "one_axis",
+                                  chapter5.CONFIGURATIONS[3], chapter5.SYNERGETIC_DT)
+    s = study_run.supervised
+    env = SynergeticTuningParallelEnv(EnvConfig(distribution=chapter5.distribution("oc1")))
+    obs, info = env.reset(seed=0)
+    policies = {k: SupervisorPolicy(info[k]["lam0"], info[k]["K0"]) for k in env.agents}
+    actions, K = [], []
+    while env.agents:
+        act = {k: int(policies[k](obs[k])[0]) for k in env.agents}
+        actions.append([act[k] + 1 for k in env.possible_agents])
+        obs, *_ = env.step(act)
+        K.append([obs[k][4] for k in env.possible_agents])
+    np.testing.assert_array_equal(np.array(actions), s.action)
+    np.testing.assert_allclose(np.array(K) * s.K0, s.K, rtol=1e-15)
