@@ -45,12 +45,18 @@ def test_advance_in_one_go_is_simulate(scenario):
     np.testing.assert_array_equal(r.extra["control"], ref.extra["control"])
 
 
-def test_stopping_at_every_boundary_changes_nothing(scenario):
+@pytest.mark.parametrize("method, compat", [("rk4", False), ("pst", True)])
+def test_stopping_at_every_boundary_changes_nothing(scenario, method, compat):
     """Stops at the events and at the breaks (each records the state there without a
-    step) leave the run bit-identical to one advance over the same grid."""
+    step) leave the run bit-identical to one advance over the same grid, also with PST's
+    predictor-corrector in its compatibility mode on the case's PSS (whose held outputs
+    carry across calls)."""
     system = smib_system()
-    whole = Simulation(system, scenario, method="rk4", breaks=BREAKS).advance()
-    stepped = Simulation(system, scenario, method="rk4", breaks=BREAKS)
+    if compat:
+        system = build(smib_case(svc=False), models={1: "one_axis"}, pst_compat=True)
+        assert system.pss_mac.size == 1
+    whole = Simulation(system, scenario, method=method, breaks=BREAKS).advance()
+    stepped = Simulation(system, scenario, method=method, breaks=BREAKS)
     for t in (0.2, 0.27, 0.36, *BREAKS):
         stepped.advance(t)
         assert stepped.time == pytest.approx(t)
