@@ -213,3 +213,26 @@ def test_supervisor_through_the_env_reproduces_the_studys_run():
         K.append([obs[k][4] for k in env.possible_agents])
     np.testing.assert_array_equal(np.array(actions), s.action)
     np.testing.assert_allclose(np.array(K) * s.K0, s.K, rtol=1e-15)
+
+
+def test_vector_env_cohorts_after_a_partial_termination():
+    """A sub-environment that stops alone (forced here by ending its element) terminates
+    with the penalty while the others go on; at the next step it restarts in a cohort of
+    its own and then follows a fresh single environment bit for bit."""
+    fixed = EnvConfig(distribution=chapter5.distribution("oc1", t_end=2.5, dt=2e-4))
+    vec = SynergeticTuningVectorEnv(3, fixed)
+    vec.reset(seed=0)
+    vec._cohorts[0][0].run.sim.alive[1] = False                 # element 1 "loses synchronism"
+    o, r, term, trunc, info = vec.step(np.array([1, 1, 1]))
+    assert list(term) == [False, True, False] and r[1] <= fixed.failure_penalty
+    o, r, term, trunc, info = vec.step(np.array([2, 2, 2]))      # 1 restarts, 0 and 2 go on
+    assert r[1] == 0.0 and list(info["t"]) == [1.5, 0.5, 1.5]
+    solo = SynergeticTuningEnv(fixed)
+    o_solo, _ = solo.reset(seed=0)
+    np.testing.assert_array_equal(o[1], o_solo)
+    for a in (3, 0, 4):
+        o, r, term, trunc, info = vec.step(np.array([a, a, a]))
+        o_solo, r_solo, *_ = solo.step(a)
+        np.testing.assert_array_equal(o[1], o_solo)
+        assert r[1] == r_solo
+    assert len([c for c in vec._cohorts if c is not None]) <= 2

@@ -163,7 +163,7 @@ class Plant:
 
 
 class Episode:
-    """One scenario for the members of a batch of B elements (the others are not run).
+    """One scenario for every element of a batch of B.
 
     Holds the agents' gains and last observations; :meth:`step` applies one action per
     agent and element, runs to the next instant and returns observations, rewards,
@@ -172,17 +172,15 @@ class Episode:
     (``driver(agent_index, obs) -> action``).
     """
 
-    def __init__(self, config: EnvConfig, system, scenario, members: np.ndarray):
+    def __init__(self, config: EnvConfig, system, scenario):
         self.config = config
-        self.members = np.asarray(members, dtype=bool)
         self.run = SampledRun(system, scenario, config.agents, sample_time=config.sample_time,
                               method=config.method, index=config.index, record="window")
-        self.run.sim.alive[~self.members] = False
-        n = len(config.agents)
+        B, n = system.batch_size, len(config.agents)
         self.lam = self.run.lam0.copy()
         self.K = self.run.K0.copy()
-        self.ended = ~self.members
-        self._obs = np.zeros((self.members.size, n, OBS_LOW.size))
+        self.ended = np.zeros(B, dtype=bool)
+        self._obs = np.zeros((B, n, OBS_LOW.size))
         self.run.advance()
         self._update_obs()
 
@@ -206,7 +204,7 @@ class Episode:
 
     def hold_actions(self) -> np.ndarray:
         """Actions that leave every gain as it is: (B, n) of index 5, or (B, n, 2) zeros."""
-        B, n = self.members.size, len(self.config.agents)
+        B, n = self.ended.size, len(self.config.agents)
         return np.full((B, n), rules.HOLD - 1) if self.config.action == "discrete" else \
             np.zeros((B, n, 2))
 

@@ -71,8 +71,7 @@ class SynergeticTuningEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         oc, scenario = draw(self.config, self.np_random, options)
-        self._episode = Episode(self.config, self._plant.system(oc, 1), scenario,
-                                np.ones(1, dtype=bool))
+        self._episode = Episode(self.config, self._plant.system(oc, 1), scenario)
         run = self._episode.run
         self._drivers = {} if self.others == "fixed" else {
             a: SupervisorPolicy(run.lam0[:, a], run.K0[:, a])

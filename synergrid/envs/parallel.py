@@ -43,8 +43,7 @@ class SynergeticTuningParallelEnv(ParallelEnv):
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         oc, scenario = draw(self.config, self._rng, options)
-        self._episode = Episode(self.config, self._plant.system(oc, 1), scenario,
-                                np.ones(1, dtype=bool))
+        self._episode = Episode(self.config, self._plant.system(oc, 1), scenario)
         self.agents = list(self.possible_agents)
         obs = self._episode.observations()[0]
         return ({k: obs[a] for a, k in enumerate(self.possible_agents)},

@@ -3,8 +3,10 @@
 N sub-environments of :class:`~synergrid.envs.gym_env.SynergeticTuningEnv` run as
 elements of one batched System, advanced by one compiled call per step: the engine
 integrates the batch on one event timeline, so sub-environments that (re)start at the
-same step form a *cohort* that shares one scenario draw and one Simulation (each element
-still has its own gains, actions and trajectory).  A sub-environment that ends is reset
+same step form a *cohort* that shares one scenario draw and one Simulation of a System
+batched over just its members (each element still has its own gains, actions and
+trajectory; elements of a batch are independent, so a sub-environment's trajectory does
+not depend on its cohort).  A sub-environment that ends is reset
 at its next ``step`` (Gymnasium's default ``AutoresetMode.NEXT_STEP``: that step ignores
 its action and returns its first observation with reward 0, not terminated, not
 truncated) and joins the new cohort of that step.  With the horizon common to all,
@@ -43,7 +45,7 @@ class SynergeticTuningVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._plant = Plant(self.config)
-        self._cohorts: list[tuple[Episode, dict]] = []
+        self._cohorts: list[tuple[Episode, dict, np.ndarray] | None] = []
         self._owner = np.full(self.num_envs, -1)
         self._pending = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape)
@@ -61,38 +63,40 @@ class SynergeticTuningVectorEnv(VectorEnv):
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
         restart = self._pending.copy()
-        for c, (episode, drivers) in enumerate(self._cohorts):
-            members = (self._owner == c) & ~restart
-            if not members.any() or episode.done:
+        for c, cohort in enumerate(self._cohorts):
+            if cohort is None or cohort[0].done:
                 continue
-            acts = drive(episode, {self._a: actions}, drivers)
+            episode, drivers, idx = cohort
+            acts = drive(episode, {self._a: actions[idx]}, drivers)
             obs, r, term, trunc = episode.step(acts)
-            self._obs[members] = obs[members, self._a]
-            reward[members] = r[members, self._a]
-            terminated[members] = term[members]
-            truncated[members] = trunc[members]
+            self._obs[idx] = obs[:, self._a]
+            reward[idx] = r[:, self._a]
+            terminated[idx] = term
+            truncated[idx] = trunc
         if restart.any():
             self._start(restart, None)
         self._pending = terminated | truncated
-        self._cohorts = [(e, d) if (self._owner == c).any() else (None, None)
-                         for c, (e, d) in enumerate(self._cohorts)]
+        # A cohort whose members have all moved on to newer cohorts is dropped.
+        self._cohorts = [None if k is None or not (self._owner == c).any() else k
+                         for c, k in enumerate(self._cohorts)]
         return self._obs.copy(), reward, terminated, truncated, self._info()
 
     def _start(self, members: np.ndarray, options: dict | None) -> None:
         """A new cohort of ``members``: one draw, one batched Simulation."""
         oc, scenario = draw(self.config, self.np_random, options)
-        episode = Episode(self.config, self._plant.system(oc, self.num_envs), scenario, members)
+        idx = np.flatnonzero(members)
+        episode = Episode(self.config, self._plant.system(oc, idx.size), scenario)
         run = episode.run
         drivers = {} if self.others == "fixed" else {
             a: SupervisorPolicy(run.lam0[:, a], run.K0[:, a])
             for a in range(len(self.config.agents)) if a != self._a}
-        c = next((k for k, (e, _) in enumerate(self._cohorts) if e is None), len(self._cohorts))
+        c = next((k for k, cohort in enumerate(self._cohorts) if cohort is None),
+                 len(self._cohorts))
         if c == len(self._cohorts):
-            self._cohorts.append((episode, drivers))
-        else:
-            self._cohorts[c] = (episode, drivers)
-        self._owner[members] = c
-        self._obs[members] = episode.observations()[members, self._a]
+            self._cohorts.append(None)
+        self._cohorts[c] = (episode, drivers, idx)
+        self._owner[idx] = c
+        self._obs[idx] = episode.observations()[:, self._a]
 
     def _info(self) -> dict:
         t = np.array([self._cohorts[c][0].t for c in self._owner])
