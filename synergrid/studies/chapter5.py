@@ -310,10 +310,12 @@ def _compare(r_rl: Chapter5Run, other: Chapter5Run, r_fix: Chapter5Run,
     won = _better(r_rl, other)
     rel = 100 * _moved(r_rl)
     if won is None:
-        return "differs", (f"both lose synchronism on this plant (RL at {r_rl.t_lost:.3g} s, "
-                           f"{text} at {other.t_lost:.3g} s); the fixed-gain synergetic run "
-                           "loses it too, so the supervisor is not the cause (docs/control.md, "
-                           "OC2)")
+        reason = (f"both lose synchronism on this plant (RL at {r_rl.t_lost:.3g} s, {text} "
+                  f"at {other.t_lost:.3g} s)")
+        if not r_fix.ok:
+            reason += ("; the fixed-gain synergetic run loses it too, so the supervisor is not "
+                       "the cause (docs/control.md, OC2)")
+        return "differs", reason
     if won:
         if other is r_fix and r_rl.ok and r_fix.ok and 1.0 - r_rl.itae / r_fix.itae < 0.01:
             return ("reproduced in order only",
