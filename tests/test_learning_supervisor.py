@@ -149,3 +149,23 @@ def test_window_index_is_the_windowed_itae_of_the_objectives(supervised):
         ref = itae(supervised.result, t_start=t0, t_final=t1, machines=[2, 3], case=case,
                    per_machine=True)[0]
         np.testing.assert_allclose(supervised.J[k, 0], ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("options", [dict(window="cumulative"), dict(window="instantaneous"),
+                                     dict(time_weighted=False), dict(textbook=True),
+                                     dict(order="act_first"), dict(clamp=True),
+                                     dict(z_base="system")])
+def test_every_switch_runs_and_keeps_its_meaning(supervised, scenario, options):
+    run = run_supervised(kundur_system(), scenario, config=SupervisorConfig(**options))
+    assert run.result.status[0].ok
+    J = run.J[:, 0]
+    if options.get("window") == "cumulative":
+        assert (np.diff(J, axis=0) >= 0).all()          # the cumulative ITAE only grows
+        np.testing.assert_allclose(J[0], supervised.J[0, 0])
+    elif options.get("window") == "instantaneous" or "time_weighted" in options:
+        assert not np.allclose(J, supervised.J[:, 0])
+    if options.get("clamp"):
+        assert not run.excursions()
+    if options.get("z_base") == "system":
+        moved = np.abs(run.K / run.K0[None] - 1).max()
+        assert moved > np.abs(supervised.K / supervised.K0[None] - 1).max()
