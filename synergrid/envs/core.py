@@ -37,7 +37,6 @@ from synergrid.learning.sampled import SAMPLE_TIME, IndexSettings, SampledRun
 #: Observation bounds (see the module docstring).
 OBS_LOW = np.array([0.0, 0.0, -0.5, -100.0, -100.0])
 OBS_HIGH = np.array([1e6, 100.0, 0.5, 100.0, 100.0])
-OBS_NAMES = ("J", "abs_dPe", "dOmega", "lam_rel", "K_rel")
 #: Largest relative gain change of the Box action.
 BOX_LIMIT = 0.3
 
@@ -257,4 +256,4 @@ class Episode:
 
 
 __all__ = ["ScenarioDistribution", "EnvConfig", "Plant", "Episode", "OBS_LOW", "OBS_HIGH",
-           "OBS_NAMES", "BOX_LIMIT", "OPERATING_CONDITIONS"]
+           "BOX_LIMIT", "OPERATING_CONDITIONS"]
