@@ -12,7 +12,8 @@ compared with the literal online supervisor and with the fixed Table 5.2 gains o
 three chapter-5 scenarios (ITAE of eq. 5.34 over generators 2 and 3).
 
 Run from the repository root:  python examples/offline_qlearning.py [--batches 20]
-(about five minutes on two cores; not part of ``make test``).
+(8.5 minutes measured on a 2-core machine shared with other work, load about 7; not part of
+``make test``).  Results are in docs/learning.md, "Example beyond the dissertation".
 """
 
 from __future__ import annotations
