@@ -17,7 +17,8 @@ from synergrid import __version__
 from synergrid.errors import SynergridError
 
 #: Subcommand modules, in the order ``synergrid --help`` lists them.
-COMMANDS = ("cases", "powerflow", "simulate", "demo", "tune", "modes", "cct", "reproduce")
+COMMANDS = ("cases", "powerflow", "simulate", "demo", "tune", "modes", "cct", "learn",
+            "reproduce")
 
 
 def build_parser() -> argparse.ArgumentParser:

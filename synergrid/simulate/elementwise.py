@@ -122,7 +122,7 @@ def simulate_each(system, scenarios, *, method: str = "rk4", angle_limit: float 
 
 def _plan(scenario, case, nmac: int) -> list:
     """(Segment, mechanical-power offsets in force) for every segment of ``scenario``."""
-    from synergrid.simulate import _pm_offsets
+    from synergrid.simulate.stepping import _pm_offsets
 
     segments = scenario.segments(case)
     return list(zip(segments, _pm_offsets(scenario, case, segments, nmac)))
