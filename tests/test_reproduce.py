@@ -171,3 +171,16 @@ def test_cli_errors(capsys, tmp_path):
     assert main(["reproduce", "nope", "--out", str(tmp_path)]) == 2
     assert main(["reproduce", "--list"]) == 0
     assert "c5-oc2-II" in capsys.readouterr().out
+
+
+def test_non_finite_readings_are_written_as_null(tmp_path):
+    """A CCT bracket open at the top (t_unstable = inf) must not break result.json."""
+    from synergrid.studies.reproduce.result import StudyOutput, normalise, write_result
+
+    out = StudyOutput(claims=[{"id": "x-cct", "claim": "c", "dissertation": None,
+                               "ours": ">= 1000 ms", "verdict": "new result", "reason": "r",
+                               "readings": {"t_unstable_s": float("inf"), "dt_s": 1e-3}}])
+    result = normalise("x", "X", "beyond", out, quick=True, seconds=0.0)
+    path = write_result(result, tmp_path)
+    assert json.loads(path.read_text())["claims"][0]["readings"] == \
+        {"t_unstable_s": None, "dt_s": 1e-3}

@@ -140,6 +140,7 @@ def normalise(study: str, title: str, chapter: str, out, *, quick: bool,
             raise SynergridError(f"study {study}: claim id {c['id']} appears twice")
         seen.add(c["id"])
         c["dissertation"], c["ours"] = _plain(c["dissertation"]), _plain(c["ours"])
+        c["readings"] = _plain(c.get("readings"))
     return StudyResult(study=study, title=title, chapter=chapter, claims=claims,
                        figures=figures, tables=tables,
                        system=str(getattr(out, "system", "")),
