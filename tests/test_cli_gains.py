@@ -17,6 +17,7 @@ from synergrid.control import (SMIBSVC, SVCDampingController, SynergeticExciterC
                                TieLinePower)
 from synergrid.dynamics import build
 from synergrid.simulate import load_scenario, simulate
+from synergrid.tuning import objective
 from synergrid.tuning.objective import load_gains
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
@@ -79,7 +80,8 @@ def test_the_gains_file_alone_rebuilds_the_tuned_run(coordinated):
                                     T1=g["svcd2.T1"], T2=g["svcd2.T2"],
                                     signal=TieLinePower(2, 3, 2)))
     sc = load_scenario(SMIB_SVC).until(T_END)
-    r = simulate(build(case, models={1: "one_axis"}, controllers=by_hand), sc)
+    r = simulate(build(case, models={1: "one_axis"}, controllers=by_hand), sc,
+                 method=objective.METHOD, dt=objective.DT)
     assert ise(r, t_final=T_END)[0] == pytest.approx(meta["tuning"]["J"], rel=1e-12)
     rebuilt, params, model, bare = tuned_configuration(cases.load("smib_svc"),
                                                        str(coordinated / "gains.toml"))

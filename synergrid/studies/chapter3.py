@@ -102,15 +102,21 @@ class Run:
 # ---------------------------------------------------------------------- simulation
 def _scenario(name: str, fault: Fault):
     """The study's scenario file with the fault moved to ``fault``'s end and circuit."""
-    from synergrid.simulate import Scenario, load_scenario
+    import dataclasses
+
+    from synergrid.simulate import load_scenario
+    from synergrid.simulate.scenario.events import Fault as FaultEvent
     from synergrid.studies.demo import scenario_path
 
-    data = load_scenario(scenario_path(name)).to_dict()
-    for ev in data["event"]:
-        ev["line"] = [ev["line"][0], ev["line"][1], fault.circuit]
-        if ev["kind"] == "fault":
-            ev["at"] = fault.at
-    return Scenario.from_dict(data, source=f"{name}.toml ({fault.label})").with_dt(DT)
+    sc = load_scenario(scenario_path(name))
+    events = []
+    for ev in sc.events:
+        moved = {"line": (ev.line[0], ev.line[1], fault.circuit)}
+        if isinstance(ev, FaultEvent):
+            moved["at"] = fault.at
+        events.append(dataclasses.replace(ev, **moved))
+    return dataclasses.replace(sc, events=tuple(events),
+                               source=f"{name}.toml ({fault.label})").with_dt(DT)
 
 
 def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Fault,
