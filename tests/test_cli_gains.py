@@ -108,13 +108,9 @@ def test_simulate_gains_runs_the_tuned_configuration(coordinated, tmp_path, caps
     assert meta["tuning"]["without_pss"] is True
 
 
-def test_a_pss_gains_file_equals_the_params_route(tmp_path):
-    """Tuned case-PSS gains: simulate --gains (the PSS rows as LeadLagPSS controllers) and
-    simulate(params=load_gains(...)) on the case's own pss_con are the same run."""
-    out = tmp_path / "pss"
-    assert main(["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--t-end", "1",
-                 "--particles", "3", "--iters", "2", "--out", str(out), "--no-plot"]) == 0
-    case = cases.load("smib")
+def assert_gains_route_equals_params_route(case, out, tmp_path):
+    """``simulate --gains`` of the tuned file equals ``simulate(params=load_gains(...))``
+    over 1 s of the SMIB scenario, and differs from the untuned case."""
     sc = load_scenario(SMIB).until(1.0)
     ref = simulate(case, sc, params=load_gains(out / "gains.toml", case))
     csv_path = tmp_path / "t.csv"
@@ -123,6 +119,16 @@ def test_a_pss_gains_file_equals_the_params_route(tmp_path):
     got = np.genfromtxt(csv_path, delimiter=",", names=True)
     assert np.allclose(got["delta_1"], ref.delta[:, 0, 0], rtol=0, atol=1e-9)
     assert not np.allclose(got["delta_1"], simulate(case, sc).delta[:, 0, 0], atol=1e-6)
+
+
+def test_a_pss_gains_file_equals_the_params_route(tmp_path):
+    """Tuned case-PSS gains: simulate --gains (the PSS rows as LeadLagPSS controllers) and
+    simulate(params=load_gains(...)) on the case's own pss_con are the same run."""
+    out = tmp_path / "pss"
+    assert main(["tune", "smib", "--controllers", "pss1", "--scenario", SMIB, "--t-end", "1",
+                 "--particles", "3", "--iters", "2", "--out", str(out), "--no-plot"]) == 0
+    case = cases.load("smib")
+    assert_gains_route_equals_params_route(case, out, tmp_path)
 
 
 def test_a_pss_con_row_gains_file_keeps_the_case_table(tmp_path):
@@ -135,14 +141,7 @@ def test_a_pss_con_row_gains_file_keeps_the_case_table(tmp_path):
     case = cases.load("smib")
     controllers, params, _, bare = tuned_configuration(case, str(out / "gains.toml"))
     assert controllers == () and not bare and set(params) == {"pss_con.K"}
-    sc = load_scenario(SMIB).until(1.0)
-    ref = simulate(case, sc, params=load_gains(out / "gains.toml", case))
-    csv_path = tmp_path / "t.csv"
-    assert main(["simulate", "smib", "--scenario", SMIB, "--t-end", "1", "--gains",
-                 str(out / "gains.toml"), "--csv", str(csv_path)]) == 0
-    got = np.genfromtxt(csv_path, delimiter=",", names=True)
-    assert np.allclose(got["delta_1"], ref.delta[:, 0, 0], rtol=0, atol=1e-9)
-    assert not np.allclose(got["delta_1"], simulate(case, sc).delta[:, 0, 0], atol=1e-6)
+    assert_gains_route_equals_params_route(case, out, tmp_path)
 
 
 def test_demo_gains_adds_the_tuned_controllers(tmp_path):
