@@ -33,10 +33,12 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
-from scipy.optimize import OptimizeResult
+
+if TYPE_CHECKING:  # scipy.optimize costs ~0.4 s to import; every CLI command loads this module
+    from scipy.optimize import OptimizeResult
 
 from synergrid.tuning import checkpoint as ckpt
 from synergrid.tuning.errors import TuningError
@@ -293,6 +295,8 @@ def _show(bar, state: dict, counter: dict, negate: bool) -> None:
 
 
 def _result(settings: dict, state: dict, negate: bool) -> OptimizeResult:
+    from scipy.optimize import OptimizeResult
+
     sign = -1.0 if negate else 1.0
     stop = state["stop"]
     message = (f"stopped after tmax = {settings['tmax']} iterations" if stop == "tmax" else
