@@ -32,23 +32,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from synergrid.dynamics import genrou, gensal
+from synergrid.dynamics.machine_columns import (  # noqa: F401 (the layout, re-exported)
+    CLASSICAL, D, D1, DELTA, EDP, EQP, GENROU, GENSAL, H, INF, MODEL_CODES, MODEL_NAMES, MPOT,
+    NP, NS, OMEGA, ONE_AXIS, PM0, PSAT_A, PSAT_B, PSIKD, PSIKQ, RA, SAT_A, SAT_B, SAT_C,
+    SAT_MODE, STATE_NAMES, SUBTRANSIENT, TDOP, TDOPP, TORQUE, TORQUE_CODES, TORQUE_POWER,
+    TORQUE_SPEED, TQOP, TQOPP, TWO_AXIS, WB, XD, XDP, XDPP, XL, XNET, XQ, XQP, XQPP, XQS)
 from synergrid.errors import SimulationError
 
-CLASSICAL, ONE_AXIS, TWO_AXIS, SUBTRANSIENT = 0, 1, 2, 3
-#: Model names accepted by ``build(models=...)``.
-MODEL_CODES = {"classical": CLASSICAL, "one_axis": ONE_AXIS, "two_axis": TWO_AXIS,
-               "subtransient": SUBTRANSIENT}
-MODEL_NAMES = {v: k for k, v in MODEL_CODES.items()}
-
-#: States per machine, and their offsets.
-NS = 6
-DELTA, OMEGA, EQP, EDP, PSIKD, PSIKQ = range(NS)
-STATE_NAMES = ("delta", "omega", "eqp", "edp", "psikd", "psikq")
-
-# Parameter columns of the (B, nmac, NP) machine array.
-(MPOT, RA, XL, XD, XDP, XDPP, XQ, XQP, XQPP, TDOP, TDOPP, TQOP, TQOPP, H, D, D1,
- XNET, XQS, SAT_A, SAT_B, SAT_C, SAT_MODE, PM0, WB, INF) = range(25)
-NP = 25
 #: ``params`` keys ``mac_con.<name>`` that may vary over the batch (they leave the network alone).
 BATCH_COLUMNS = {"H": H, "D": D, "D1": D1, "xd": XD, "xq": XQ, "xqp": XQP, "xqpp": XQPP,
                  "Tdop": TDOP, "Tdopp": TDOPP, "Tqop": TQOP, "Tqopp": TQOPP, "S10": -1, "S12": -2}
@@ -58,9 +49,21 @@ BATCH_COLUMNS = {"H": H, "D": D, "D1": D1, "xd": XD, "xq": XQ, "xqp": XQP, "xqpp
 SAT_BY_VALUE, SAT_LINEAR, SAT_QUADRATIC = 0.0, 1.0, 2.0
 
 
+def torque_code(torque: str) -> float:
+    """The ``TORQUE`` column value of a convention name (a SimulationError otherwise)."""
+    if torque not in TORQUE_CODES:
+        raise SimulationError(f"torque={torque!r}: choose 'power' (P treated as torque, PST) "
+                              "or 'speed' (T = P/omega, PSS/E and PowerFactory)")
+    return TORQUE_CODES[torque]
+
+
 def default_models(case) -> np.ndarray:
-    """PST's model rule per machine: x_d = 0 classical; x''_d = 0 two-axis; else subtransient."""
+    """The model of each machine: the one its DYR record names (a case read from PSS/E
+    files), else PST's rule: x_d = 0 classical; x''_d = 0 two-axis; else subtransient."""
     mac = case.mac_con
+    named = getattr(getattr(getattr(case, "psse", None), "dyr", None), "machine_models", None)
+    if named is not None and len(named) == len(mac):
+        return np.array([MODEL_CODES[m] for m in named], dtype=np.int64)
     return np.where(mac.xd == 0.0, CLASSICAL, np.where(mac.xdpp == 0.0, TWO_AXIS, SUBTRANSIENT))
 
 
@@ -73,10 +76,11 @@ def saturation_coefficients(S10: np.ndarray, S12: np.ndarray) -> tuple[np.ndarra
 
 
 def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict,
-                       batch: int, pst_compat: bool) -> np.ndarray:
+                       batch: int, pst_compat: bool, torque: str = "power") -> np.ndarray:
     """The (B, nmac, NP) parameter array, PST's data defaults applied.
 
-    ``overrides`` maps ``mac_con`` column names to (B, nmac) arrays.
+    ``overrides`` maps ``mac_con`` column names to (B, nmac) arrays; ``torque`` is the
+    swing equation's convention (:data:`TORQUE_CODES`).
     """
     mac = case.mac_con
     n = len(mac)
@@ -98,8 +102,10 @@ def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict
     tqop = col("Tqop")
     tqopp = col("Tqopp")
     sub = models == SUBTRANSIENT
+    psse = (models == GENROU) | (models == GENSAL)
     # PST 3.0 mac_sub: x''_q = x''_d; a zero T''_qo means 999 s and x'_q = x''_q.
-    xqpp = np.where(sub & (pst_compat | (xqpp == 0.0)), mac.xdpp, xqpp)
+    # PSS/E's GENROU and GENSAL: x''_q = x''_d always.
+    xqpp = np.where((sub & (pst_compat | (xqpp == 0.0))) | psse, mac.xdpp, xqpp)
     xqp = np.where(sub & (tqopp == 0.0), xqpp, xqp)
     tqopp = np.where(tqopp == 0.0, 999.0, tqopp)
     tqop = np.where(tqop == 0.0, 999.0, tqop)
@@ -112,7 +118,7 @@ def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict
     p[..., H] = col("H")
     p[..., D] = col("D")
     p[..., D1] = col("D1")
-    p[..., XNET] = np.where(sub, mac.xdpp, mac.xdp)
+    p[..., XNET] = np.where(sub | psse, mac.xdpp, mac.xdp)
     if pst_compat:
         xqs = p[..., XNET]
     else:
@@ -123,8 +129,10 @@ def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict
         p[..., RA] = np.where(models == CLASSICAL, 0.0, p[..., RA])
     a, b, c = saturation_coefficients(col("S10"), col("S12"))
     p[..., SAT_A], p[..., SAT_B], p[..., SAT_C] = a, b, c
+    p[..., PSAT_A], p[..., PSAT_B] = genrou.saturation_ab(col("S10"), col("S12"))
     p[..., WB] = case.basrad
     p[..., INF] = ib.astype(float)
+    p[..., TORQUE] = torque_code(torque)
     _check(case, models, p)
     return p
 
@@ -132,7 +140,9 @@ def machine_parameters(case, models: np.ndarray, ib: np.ndarray, overrides: dict
 def _check(case, models: np.ndarray, p: np.ndarray) -> None:
     """Reject data that the chosen models cannot use (zero time constants, inertia)."""
     needs = {ONE_AXIS: ((TDOP, "Tdop"),), TWO_AXIS: ((TDOP, "Tdop"),),
-             SUBTRANSIENT: ((TDOP, "Tdop"), (TDOPP, "Tdopp"))}
+             SUBTRANSIENT: ((TDOP, "Tdop"), (TDOPP, "Tdopp")),
+             GENROU: ((TDOP, "T'do"), (TDOPP, "T''do"), (TQOP, "T'qo"), (TQOPP, "T''qo")),
+             GENSAL: ((TDOP, "T'do"), (TDOPP, "T''do"), (TQOPP, "T''qo"))}
     for i, m in enumerate(models):
         where = _where(case, i)
         if p[0, i, INF] == 0 and np.any(p[:, i, H] <= 0):
@@ -143,6 +153,12 @@ def _check(case, models: np.ndarray, p: np.ndarray) -> None:
                                       f"(got {p[0, i, k]:g})", device=where)
         if m == SUBTRANSIENT and not (p[0, i, XL] < p[0, i, XDPP] < p[0, i, XDP]):
             raise SimulationError("the subtransient model needs x_l < x''_d < x'_d", device=where)
+        if m in (GENROU, GENSAL) and not (p[0, i, XL] < p[0, i, XDPP] < p[0, i, XDP]
+                                          and p[0, i, XDP] < p[0, i, XD]):
+            raise SimulationError(f"{MODEL_NAMES[int(m)].upper()} needs Xl < X''d < X'd < Xd",
+                                  device=where)
+        if m == GENROU and not (p[0, i, XDPP] < p[0, i, XQP] < p[0, i, XQ]):
+            raise SimulationError("GENROU needs X''d < X'q < Xq", device=where)
 
 
 def _where(case, i: int) -> str:
@@ -202,12 +218,35 @@ def init_machines(case, op, models: np.ndarray, p: np.ndarray,
         + (xd - xdp) * k9 * Id
     vex = np.select([classical, models == ONE_AXIS, models == TWO_AXIS],
                     [eq0, eq0 + (xd - xdp) * Id, esat + (xd - xdp) * Id], default=vex_sub)
+    _init_psse(models, p, V, Ig, x, vex)
     return x, vex, np.abs(V) * np.ones_like(mpot)
+
+
+def _init_psse(models: np.ndarray, p: np.ndarray, V: np.ndarray, Ig: np.ndarray,
+               x: np.ndarray, vex: np.ndarray) -> None:
+    """Overwrite the states and field voltages of the GENROU and GENSAL machines with their
+    own backward initialisation (:func:`genrou.initial_states`, :func:`gensal.initial_states`)."""
+    for code, slots in ((GENROU, (DELTA, EQP, EDP, PSIKD, PSIKQ)),
+                        (GENSAL, (DELTA, EQP, PSIKD, PSIKQ))):
+        rows = np.flatnonzero(models == code)
+        if rows.size == 0:
+            continue
+        model = genrou if code == GENROU else gensal
+        *states, efd = model.initial_states(p[:, rows], V[rows], Ig[:, rows])
+        for slot, value in zip(slots, states):
+            x[:, rows, slot] = value
+        if code == GENSAL:
+            x[:, rows, EDP] = 0.0
+        vex[:, rows] = efd
 
 
 @njit(cache=True)
 def source(model: int, p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
     """Machine-frame source (E_d,src, E_q,src) behind x_net of machine ``i`` (eq. M-1)."""
+    if model == GENROU:
+        return genrou.source(p, x, i)
+    if model == GENSAL:
+        return gensal.source(p, x, i)
     o = NS * i
     if model == SUBTRANSIENT:
         k = p[XDP] - p[XL]
@@ -237,6 +276,10 @@ def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
     ``pst_st3`` gives the value PST's ``exc_st3`` computes for its rectifier load, with
     the saturated E'_q taken as max(E'_q, A E'_q^2 + B E'_q + C) at every stage.
     """
+    if model == GENROU:
+        return genrou.field_current(p, x, i, Id)
+    if model == GENSAL:
+        return gensal.field_current(p, x, i, Id)
     o = NS * i
     eqp = x[o + EQP]
     if model == CLASSICAL:
@@ -258,8 +301,11 @@ def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
 @njit(cache=True)
 def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
           Id: float, Iq: float, Te: float, vex: float, pm: float) -> None:
-    """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap torque,
-    field voltage and mechanical power (machine base)."""
+    """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap power
+    ``Te``, field voltage and mechanical power (machine base).
+
+    Under the ``"speed"`` torque convention both powers are divided by the speed before
+    they enter the swing equation (docs/models.md, "Torque convention")."""
     o = NS * i
     if p[INF] != 0.0:
         for k in range(NS):
@@ -270,11 +316,18 @@ def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
     damp = p[D] * dw
     if model == SUBTRANSIENT:
         damp += p[D1] * dw
-    dx[o + OMEGA] = (pm - Te - damp) / (2.0 * p[H])
+    if p[TORQUE] == TORQUE_SPEED:
+        dx[o + OMEGA] = ((pm - Te) / x[o + OMEGA] - damp) / (2.0 * p[H])
+    else:
+        dx[o + OMEGA] = (pm - Te - damp) / (2.0 * p[H])
     dx[o + EQP] = 0.0
     dx[o + EDP] = 0.0
     dx[o + PSIKD] = 0.0
     dx[o + PSIKQ] = 0.0
+    if model == GENROU:
+        genrou.flux_rates(p, x, dx, i, Id, Iq, vex)
+    elif model == GENSAL:
+        gensal.flux_rates(p, x, dx, i, Id, Iq, vex)
     if model == ONE_AXIS or model == TWO_AXIS:
         dx[o + EQP] = (vex - field_current(model, p, x, i, Id, False)) / p[TDOP]
     if model == TWO_AXIS:

@@ -103,6 +103,7 @@ class System:
     controllers: tuple = ()
     ctl: ctlhost.ControllerArrays | None = None
     params: dict | None = None
+    torque: str = "power"
     _networks: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -202,7 +203,7 @@ class System:
 
 def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None,
           batch: int | None = None, models: dict | None = None,
-          ignore: tuple[str, ...] = (), controllers=()) -> System:
+          ignore: tuple[str, ...] = (), controllers=(), torque: str | None = None) -> System:
     """Build the :class:`System` of ``case`` at operating point ``op`` (solved if None).
 
     Parameters
@@ -221,6 +222,10 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     controllers : controllers of :mod:`synergrid.control` (synergetic, sliding-mode, PSS,
         SVC damping), each attached to its own generator or SVC; their parameters vary
         over the batch as ``params={"<key>.<name>": (B,) array}``, e.g. ``"syn2.alpha"``.
+    torque : the swing equation's convention, ``"power"`` (powers treated as torques,
+        PST) or ``"speed"`` (T = P/omega, PSS/E and PowerFactory); None: ``"speed"`` for
+        a case read from PSS/E files, ``"power"`` otherwise (docs/models.md, "Torque
+        convention").
 
     Without ``op``, the load flow is solved with every ``shc_con`` SVC that asks for it
     (column 8 = 1) holding its V_ref (:func:`~synergrid.dynamics.svc.svc_operating_point`).
@@ -253,7 +258,8 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         model[mac_rows[int(number)]] = machines.MODEL_CODES[name]
     _check_models(case, model)
     ib = np.zeros(nmac, dtype=bool) if pst_compat else case.ibus_con.astype(bool)
-    mp = machines.machine_parameters(case, model, ib, over["mac_con"], B, pst_compat)
+    torque = default_torque(case) if torque is None else torque
+    mp = machines.machine_parameters(case, model, ib, over["mac_con"], B, pst_compat, torque)
     xm, vex0, vt0 = machines.init_machines(case, op, model, mp, pst_compat)
 
     exc_mac = _device_machines(case, "exc_con", mac_rows)
@@ -338,7 +344,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         ind_bus=ind_bus, retained=retained, retained_loads=rloads,
         v_retained0=(op.V * np.exp(1j * op.theta))[retained],
         u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params,
-        ctl=ctlhost.empty(B))
+        ctl=ctlhost.empty(B), torque=torque)
     if controllers:
         ctl = ctlhost.attach(system, controllers, ctl_params)
         nz = ctl.z0.shape[1]
@@ -373,6 +379,12 @@ def initial_stage(system) -> tuple:
 #: Column of the machine parameter array holding the constant field voltage of machines
 #: without an exciter (appended by :func:`build`).
 VEX0 = machines.NP
+
+
+def default_torque(case) -> str:
+    """The torque convention of the program a case comes from: PSS/E's for RAW/DYR files,
+    PST's otherwise."""
+    return "speed" if getattr(case, "psse", None) is not None else "power"
 
 
 def _drop_ignored(case, ignore: tuple[str, ...]):

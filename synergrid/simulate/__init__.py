@@ -40,7 +40,7 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
              dt: float | None = None, t_end: float | None = None, params: dict | None = None,
              pst_compat: bool | None = None, progress: bool | None = None,
              angle_limit: float = np.pi, ignore: tuple[str, ...] = (),
-             controllers=None) -> Result:
+             controllers=None, torque: str | None = None) -> Result:
     """Simulate ``scenario`` for every batch element of a system (or of a case, built here).
 
     Parameters
@@ -55,6 +55,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     params, pst_compat : rebuild the system with these batch parameters / formulation.
     controllers : controllers of :mod:`synergrid.control` to attach (a System given with
         ``controllers`` is rebuilt with them; otherwise it keeps its own).
+    torque : the swing equation's torque convention, ``"power"`` or ``"speed"``
+        (:func:`~synergrid.dynamics.build`; None: the case's own, or the System's).
     progress : show a tqdm bar on stderr; None = only for long runs on a terminal.
     angle_limit : largest rotor-angle distance (rad) from the centre of inertia (or the
         infinite bus) before an element is declared out of step.
@@ -66,7 +68,8 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     if isinstance(system_or_case, System):
         system = system_or_case
         rebuild = params is not None or controllers is not None or (
-            pst_compat is not None and bool(pst_compat) != system.pst_compat)
+            pst_compat is not None and bool(pst_compat) != system.pst_compat) or (
+            torque is not None and torque != system.torque)
         if rebuild:
             models = {int(n): machines.MODEL_NAMES[int(m)]
                       for n, m in zip(system.machine_numbers, system.models)}
@@ -74,10 +77,11 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
                            pst_compat=system.pst_compat if pst_compat is None else bool(pst_compat),
                            params=params if params is not None else system.params,
                            ignore=ignore, models=models,
-                           controllers=system.controllers if controllers is None else controllers)
+                           controllers=system.controllers if controllers is None else controllers,
+                           torque=system.torque if torque is None else torque)
     else:
         system = build(system_or_case, pst_compat=bool(pst_compat), params=params, ignore=ignore,
-                       controllers=controllers or ())
+                       controllers=controllers or (), torque=torque)
     case = system.case
     if scenario is None:
         scenario = (scenario_from_sw_con(case) if case.has("sw_con")

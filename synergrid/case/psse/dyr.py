@@ -9,7 +9,10 @@ What the engine runs (docs/models.md, "PSS/E models"):
 
 - GENCLS becomes a classical machine (``mac_con``: H, D, X'd = ZX and r_a = ZR of the
   generator's ZSORCE, on MBASE);
-- every other declared model (GENROU, GENSAL, SEXS, IEEEX1, EXDC2, ESDC2A, EXST1, ESST3A,
+- GENROU and GENSAL become the engine's ``genrou`` and ``gensal`` machines with their own
+  reactances, time constants, H, D, S(1.0) and S(1.2) (r_a = ZR of ZSORCE; X''q = X''d;
+  :data:`DyrData.machine_models` names the model of each ``mac_con`` row);
+- every other declared model (SEXS, IEEEX1, EXDC2, ESDC2A, EXST1, ESST3A,
   IEEEST, ST2CUT, STAB1, TGOV1, IEEEG1, HYGOV) is kept on ``case.psse.dyr.pending`` and
   :func:`check_supported` (called by ``dynamics.build``) refuses the case, naming each
   record: the engine has no model with the same equations yet, or (SEXS, STAB1: the same
@@ -69,6 +72,8 @@ class DyrData:
     pending: list[DyrRecord] = field(default_factory=list)
     dropped: list[DyrRecord] = field(default_factory=list)
     unknown: list[tuple[str, int]] = field(default_factory=list)
+    #: the engine model of each ``mac_con`` row ("classical", "genrou" or "gensal").
+    machine_models: list[str] = field(default_factory=list)
 
     def counts(self) -> dict[str, int]:
         """How many records of each model the file has (known models only)."""
@@ -181,6 +186,8 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
         else:
             controllers.append(rec)
     rows, lines = _mac_con(info, machines)
+    data.machine_models = [ENGINE_MODELS[rec.model] for rec in machines.values()
+                           if rec.model in ENGINE_MODELS]
     if rows.size:
         case.tables["mac_con"], case.origin["mac_con"] = pad_table("mac_con", rows), lines
     for rec in controllers:
@@ -200,7 +207,8 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
 
 
 def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecord | None:
-    """The machine record the engine will run (GENCLS or its replacement), the pending
+    """The machine record the engine will run (GENCLS, GENROU, GENSAL, or GENCLS in place
+    of a detailed machine under ``"classical"``), the pending
     record itself (``"error"``), or None when it is dropped."""
     if rec.model == "GENCLS":
         return rec
@@ -210,6 +218,8 @@ def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecor
         data.dropped.append(rec)
         return DyrRecord("GENCLS", rec.bus, rec.id, {"H": rec["H"], "D": rec["D"],
                                                      "X'd": rec["X'd"]}, rec.line, rec.file)
+    if rec.model in ENGINE_MODELS:
+        return rec
     _pending(rec, unsupported, data)
     return rec if unsupported == "error" else None
 
@@ -226,23 +236,34 @@ def _pending(rec: DyrRecord, unsupported: str, data: DyrData) -> None:
 
 def _mac_con(info: PsseNetwork,
              machines: dict[tuple[int, str], DyrRecord]) -> tuple[np.ndarray, list[int]]:
-    """mac_con rows of the classical machines, in DYR order, numbered from 1."""
+    """mac_con rows of the machines the engine runs, in DYR order, numbered from 1."""
     rows, lines = [], []
     per_bus: dict[int, list[tuple[int, str]]] = {}
     for key in info.generators:
         per_bus.setdefault(key[0], []).append(key)
     for key, rec in machines.items():
-        if rec.model != "GENCLS":
+        if rec.model not in ENGINE_MODELS:
             continue
         gen = info.generators[key]
         row = np.zeros(23)
         row[0], row[1], row[2] = len(rows) + 1, gen.bus, gen.mbase
         row[4], row[6] = gen.zr, rec.values.get("X'd", gen.zx)
         row[15], row[16], row[18] = rec["H"], rec["D"], gen.bus
+        for col, name in _MAC_COLUMNS[rec.model]:
+            row[col] = rec[name]
         row[21:23] = _shares(info, per_bus[gen.bus], key)
         rows.append(row)
         lines.append(rec.line)
     return np.array(rows).reshape(-1, 23), lines
+
+
+#: DYR machine models the engine runs, and its name for each.
+ENGINE_MODELS = {"GENCLS": "classical", "GENROU": "genrou", "GENSAL": "gensal"}
+#: (mac_con column, DYR parameter) of the GENROU and GENSAL records (docs/models.md).
+_GEN_COMMON = ((3, "Xl"), (5, "Xd"), (6, "X'd"), (7, "X''d"), (8, "T'do"), (9, "T''do"),
+               (10, "Xq"), (12, "X''d"), (14, "T''qo"), (19, "S(1.0)"), (20, "S(1.2)"))
+_MAC_COLUMNS = {"GENCLS": (), "GENSAL": _GEN_COMMON,
+                "GENROU": _GEN_COMMON + ((11, "X'q"), (13, "T'qo"))}
 
 
 def _shares(info: PsseNetwork, keys: list[tuple[int, str]], key: tuple[int, str]) -> tuple:
