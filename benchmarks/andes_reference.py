@@ -89,13 +89,55 @@ def _tds(andes, raw: Path, dyr: Path, out: Path, t_end: float = 10.0, dt: float 
     cfg = ss.TDS.config
     cfg.tf, cfg.tstep, cfg.fixt, cfg.shrinkt, cfg.no_tqdm = t_end, dt, 1, 0, 1
     ss.TDS.run()
-    x = ss.dae.ts.x
-    delta, omega = x[:, ss.GENCLS.delta.a], x[:, ss.GENCLS.omega.a]
-    buses = list(ss.GENCLS.bus.v)
+    _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, ss.GENCLS)
+
+
+#: GENROU-only time-domain references: (RAW, DYR it is cut from, faulted bus, line
+#: (i, j) whose first circuit trips when the fault clears).  Every other DYR record is left
+#: out, so both programs run GENROU machines with constant field voltage and mechanical
+#: power: the models are the same.
+GENROU_RUNS = (("kundur.raw", "kundur_full.dyr", 8, (8, 9)),
+               ("ieee14.raw", "ieee14.dyr", 4, (4, 5)))
+#: The event and the step of those runs: fault at T_FAULT, cleared at T_CLEAR, T_END, DT.
+T_FAULT, T_CLEAR, T_END, DT = 1.0, 1.1, 20.0, 0.005
+#: Fault reactance (pu, system base): ANDES's default; its Newton iteration fails on a
+#: smaller one at kundur's bus 8.
+XF = 1e-4
+
+
+def genrou_only(dyr: Path, out: Path) -> None:
+    """Write the GENROU records of ``dyr`` (unchanged) to ``out``."""
+    records = dyr.read_text().split("/")
+    keep = [r.strip("\n") for r in records if "'GENROU'" in r]
+    out.write_text("".join(f"{r.strip()}  /\n" for r in keep))
+
+
+def _tds_genrou(andes, raw: Path, dyr: Path, bus: int, line: tuple[int, int],
+                out: Path) -> None:
+    """ANDES's run of a bolted fault at ``bus`` cleared by tripping ``line``."""
+    ss = andes.load(str(raw), addfile=str(dyr), default_config=True, no_output=True,
+                    setup=False)
+    idx = next(i for i, b1, b2 in zip(ss.Line.idx.v, ss.Line.bus1.v, ss.Line.bus2.v)
+               if {b1, b2} == set(line))
+    ss.add("Fault", {"bus": bus, "tf": T_FAULT, "tc": T_CLEAR, "xf": XF, "rf": 0.0})
+    ss.add("Toggle", {"model": "Line", "dev": idx, "t": T_CLEAR})
+    ss.setup()
+    ss.PFlow.config.tol = 1e-12
+    ss.PFlow.run()
+    cfg = ss.TDS.config
+    cfg.tf, cfg.tstep, cfg.fixt, cfg.shrinkt, cfg.no_tqdm = T_END, DT, 1, 0, 1
+    ss.TDS.run()
+    _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, ss.GENROU)
+
+
+def _write_tds(out: Path, times, x, gen) -> None:
+    """Rotor angles (deg) and speeds (pu) of the machines of ``gen``, one row per time."""
+    delta, omega = x[:, gen.delta.a], x[:, gen.omega.a]
+    buses = list(gen.bus.v)
     with open(out, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t"] + [f"delta_deg_{b}" for b in buses] + [f"omega_pu_{b}" for b in buses])
-        for k, t in enumerate(ss.dae.ts.t):
+        for k, t in enumerate(times):
             w.writerow([f"{t:.10g}"] + [f"{v * 180 / 3.141592653589793:.12g}" for v in delta[k]]
                        + [f"{v:.12g}" for v in omega[k]])
 
@@ -126,6 +168,11 @@ def main() -> int:
     _solve(andes, PSSE / "wscc9_variants.raw", REF / "wscc9_variants_pf.csv")
     solved.append("wscc9_variants")
     _tds(andes, PSSE / "kundur.raw", PSSE / "kundur_gencls.dyr", REF / "kundur_gencls_tds.csv")
+    for raw, dyr, bus, line in GENROU_RUNS:
+        stem = Path(raw).stem
+        genrou_only(PSSE / dyr, PSSE / f"{stem}_genrou.dyr")
+        _tds_genrou(andes, PSSE / raw, PSSE / f"{stem}_genrou.dyr", bus, line,
+                    REF / f"{stem}_genrou_tds.csv")
     stamp = datetime.date.today().isoformat()
     (REF / "README.md").write_text(
         "# ANDES power-flow references\n\n"
@@ -140,7 +187,13 @@ def main() -> int:
         "TDS with `tf = 10`, `tstep = 0.01`, `fixt = 1`, `shrinkt = 0` (implicit trapezoidal, "
         "fixed step; loads constant impedance, ANDES's default); the DYR file's Toggle "
         "record trips line 8-9 circuit 1 at 2 s.  Columns: t (s), rotor angle (deg) and "
-        "speed (pu) of the GENCLS machine at each generator bus.\n")
+        "speed (pu) of the GENCLS machine at each generator bus.\n\n"
+        "`<case>_genrou_tds.csv` (kundur, ieee14): the RAW file with `<case>_genrou.dyr` "
+        "(the GENROU records of the case's DYR file, nothing else: constant field voltage "
+        f"and mechanical power), a fault (ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
+        f"{T_FAULT} s cleared at {T_CLEAR} s by tripping the first circuit of the line named "
+        f"in `GENROU_RUNS` (`Toggle`), TDS to {T_END} s at the fixed step {DT} s; columns as "
+        "above, for the GENROU machines.\n")
     print(f"wrote {len(solved)} references to {REF} and the PSS/E files to {PSSE}")
     return 0
 
