@@ -119,9 +119,12 @@ def test_gencls_becomes_the_classical_machine_and_runs_flat(data_dir, tmp_path):
 def test_models_the_engine_lacks_are_refused_by_name_and_line(data_dir):
     case = load_case(data_dir / "psse" / "npcc.raw", dyr=data_dir / "psse" / "npcc_full.dyr")
     dyr = case.psse.dyr
-    assert len(case.mac_con) == 21 and len(dyr.pending) + len(dyr.dropped) == 27 + 24 + 29
-    classical = {(b, i) for b, i in zip(case.mac_con.bus, ["1"] * 21)}
-    assert all((r.bus, r.id) in classical for r in dyr.dropped)  # governors of GENCLS machines
+    # 21 GENCLS and 27 GENROU machines run; 27 TGOV1 and 24 IEEEX1 on GENROU machines wait
+    assert len(case.mac_con) == 48 and dyr.machine_models.count("genrou") == 27
+    assert len(dyr.pending) == 27 + 24 and {r.model for r in dyr.pending} == {"TGOV1", "IEEEX1"}
+    classical = {(b, "1") for b, m in zip(case.mac_con.bus, dyr.machine_models)
+                 if m == "classical"}
+    assert dyr.dropped and all((r.bus, r.id) in classical for r in dyr.dropped)  # GENCLS governors
     with pytest.raises(SimulationError) as info:
         build(case)
     first = case.psse.dyr.pending[0]
@@ -148,8 +151,9 @@ def test_drop_leaves_unknown_models_out_with_a_warning_naming_each(data_dir):
                          unsupported="drop")
     text = "\n".join(str(w.message) for w in caught)
     assert "TOGGLE (a record without a bus number) is not a model" in text
-    assert "ESST3A at bus" in text and "no machine model for generator(s)" in text
-    assert not case.has("mac_con") and len(case.psse.dyr.dropped) == 18
+    assert "ESST3A at bus" in text and "no machine model for generator(s)" not in text
+    assert case.psse.dyr.machine_models == ["genrou"] * 5       # the five GENROU machines run
+    assert len(case.psse.dyr.dropped) == 13                        # their 13 controllers do not
 
 
 def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
@@ -160,7 +164,7 @@ def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
     assert main(["simulate", str(data_dir / "psse" / "npcc.raw"), "--dyr",
                  str(data_dir / "psse" / "npcc_full.dyr"), "--t-end", "0.5"]) == 2
     err = capsys.readouterr().err
-    assert "GENROU at line" in err and "not yet supported" in err and "Traceback" not in err
+    assert "TGOV1 at line" in err and "not yet supported" in err and "Traceback" not in err
     assert main(["simulate", raw, "--dyr", str(data_dir / "psse" / "kundur_full.dyr")]) == 2
     assert "TOGGLE" in capsys.readouterr().err
 
@@ -182,7 +186,8 @@ def test_gencls_trajectories_equal_andes_on_its_kundur_case(data_dir):
     case.tables["line"][:, 2:4] += 1e-8            # ANDES's branch regularisation
     scenario = Scenario(t_end=10.0, dt=0.01, events=(Event(t=2.0, kind="trip_line",
                                                            line=(8, 9, 1)),))
-    result = simulate(case, scenario, method="rk4", ignore=("load_con",))
+    result = simulate(case, scenario, method="rk4", ignore=("load_con",),
+                      torque="power")                # ANDES: T_m - T_e, T_e = psi x I
     t = np.asarray(result.t)
     keep = np.r_[np.diff(ref["t"]) > 0, True]       # ANDES stores the event time twice
     tr = ref["t"][keep]                              # and steps 0.01 s from 2.0001 s on:
