@@ -177,7 +177,7 @@ TG_CON = TableSpec(
     "tg_con",
     "simple thermal turbine-governors (machine base)",
     (
-        _c("type", "-", "turbine model number (1)", 1.0, integer=True, positive=True),
+        _c("type", "-", "1 PST simple thermal, 2 PSS/E TGOV1", 1.0, integer=True, positive=True),
         _c("machine", "-", "machine number", integer=True, positive=True),
         _c("wf", "pu", "speed set point", 1.0),
         _c("R_inv", "pu", "steady-state gain 1/R", nonnegative=True),
@@ -188,6 +188,8 @@ TG_CON = TableSpec(
         _c("T4", "s", "HP section time constant: the zero of (1 + s T4)/(1 + s T5); "
            "negative for a hydro unit's non-minimum-phase response"),
         _c("T5", "s", "reheater time constant (PST divides by it)", positive=True),
+        _c("Vmin", "pu", "type 2 (TGOV1): valve lower limit (T_max is V_max)"),
+        _c("Dt", "pu", "type 2 (TGOV1): turbine damping on the speed deviation"),
     ),
     min_columns=10,
 )

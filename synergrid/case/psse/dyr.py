@@ -12,12 +12,12 @@ What the engine runs (docs/models.md, "PSS/E models"):
 - GENROU and GENSAL become the engine's ``genrou`` and ``gensal`` machines with their own
   reactances, time constants, H, D, S(1.0) and S(1.2) (r_a = ZR of ZSORCE; X''q = X''d;
   :data:`DyrData.machine_models` names the model of each ``mac_con`` row);
-- every other declared model (SEXS, IEEEX1, EXDC2, ESDC2A, EXST1, ESST3A,
-  IEEEST, ST2CUT, STAB1, TGOV1, IEEEG1, HYGOV) is kept on ``case.psse.dyr.pending`` and
-  :func:`check_supported` (called by ``dynamics.build``) refuses the case, naming each
-  record: the engine has no model with the same equations yet, or (SEXS, STAB1: the same
-  equations as PST's ``smpexc`` and speed-input PSS, docs/models.md) only on machines with
-  a field winding, which a PSS/E file describes with GENROU/GENSAL.
+- SEXS, STAB1 and TGOV1 on a GENROU or GENSAL machine become ``exc_con``, ``pss_con``
+  and ``tg_con`` rows (:mod:`synergrid.case.psse.controls`: the same equations);
+- every other declared model (IEEEX1, EXDC2, ESDC2A, EXST1, ESST3A, IEEEST, ST2CUT,
+  IEEEG1, HYGOV) is kept on ``case.psse.dyr.pending`` and :func:`check_supported` (called
+  by ``dynamics.build``) refuses the case, naming each record: the engine has no model
+  with the same equations yet.
 
 ``unsupported`` chooses what happens otherwise: ``"error"`` (default: a model the reader
 does not know is a CaseFormatError listing every such record with its line; pending
@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synergrid.case.model import Case, pad_table
+from synergrid.case.psse.controls import TABLE as CONTROL_TABLE
+from synergrid.case.psse.controls import controller_tables
 from synergrid.case.psse.models import MODELS, DyrModel
 from synergrid.case.psse.network import PsseNetwork
 from synergrid.case.psse.tokens import Field, integer, number, split_fields
@@ -190,14 +192,21 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
                            if rec.model in ENGINE_MODELS]
     if rows.size:
         case.tables["mac_con"], case.origin["mac_con"] = pad_table("mac_con", rows), lines
+    numbers = {key: k + 1 for k, key in enumerate(
+        key for key, rec in machines.items() if rec.model in ENGINE_MODELS)}
+    converted = []
     for rec in controllers:
         machine = machines.get((rec.bus, rec.id))
         if machine is not None and machine.model == "GENCLS":
             warnings.warn(f"{file}:{rec.line}: {rec.model} on the classical machine at bus "
                           f"{rec.bus} left out", stacklevel=2)
             data.dropped.append(rec)
+        elif machine is not None and rec.model in CONTROL_TABLE:
+            converted.append(rec)
         else:
             _pending(rec, unsupported, data)
+    for table, (rows, lines) in controller_tables(converted, numbers).items():
+        case.tables[table], case.origin[table] = rows, lines
     missing = sorted(set(info.generators) - set(machines))
     if missing:
         warnings.warn(f"{file}: no machine model for generator(s) "
