@@ -213,3 +213,19 @@ def test_default_torque_follows_the_file_format():
     assert build(cases.load("smib")).torque == "power"
     with pytest.raises(SimulationError, match="torque='fast'"):
         build(cases.load("smib"), torque="fast")
+
+
+def test_cli_runs_genrou_with_a_torque_choice_and_names_bad_data(tmp_path, capsys):
+    from synergrid.cli import main
+
+    raw = str(DATA / "psse" / "kundur.raw")
+    dyr = DATA / "psse" / "kundur_genrou.dyr"
+    assert main(["simulate", raw, "--dyr", str(dyr), "--torque", "speed", "--method", "rk4",
+                 "--t-end", "0.1"]) == 0
+    assert "4 machines" in capsys.readouterr().out
+    bad = tmp_path / "bad.dyr"                        # Xl = X''d = 0.25 (the reader allows it)
+    bad.write_text(dyr.read_text().replace("0.25000      0.60000E-01", "0.25000      0.25000", 1))
+    assert main(["simulate", raw, "--dyr", str(bad), "--t-end", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "GENROU needs Xl < X''d < X'd < Xd" in err and "bad.dyr:1" in err
+    assert "Traceback" not in err

@@ -87,6 +87,8 @@ class Case:
     psse : PsseNetwork or None
         For a case read from PSS/E RAW/DYR files, the map from PSS/E identifiers (circuit
         IDs, generator IDs, DYR records) to the tables (:mod:`synergrid.case.psse`).
+    sources : the file of a table's ``origin`` lines where it is not ``source`` (the DYR
+        file for the machine and controller tables of a PSS/E case).
     """
 
     name: str
@@ -97,6 +99,7 @@ class Case:
     origin: dict[str, list[int]] = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     psse: object | None = None
+    sources: dict[str, str] = field(default_factory=dict)
 
     @property
     def basrad(self) -> float:
@@ -126,7 +129,8 @@ class Case:
     def where(self, name: str, row: int) -> str:
         """``"(table row N (file:line))"`` for messages about row ``row`` (0-based) of ``name``."""
         line = self.line_of(name, row)
-        src = f" ({self.source}:{line})" if self.source and line else ""
+        file = self.sources.get(name, self.source)
+        src = f" ({file}:{line})" if file and line else ""
         return f"({name} row {row + 1}{src})"
 
     # Named shortcuts for the matrices everyone uses.

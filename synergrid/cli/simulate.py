@@ -43,6 +43,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pst-compat", action="store_true",
                    help="reproduce PST's modelling quirks (e.g. the unlimited field voltage "
                         "of smpexc with TA = TB = 0)")
+    p.add_argument("--torque", choices=("power", "speed"), default=None,
+                   help="swing-equation torque convention: power treated as torque (PST) "
+                        "or T = P/omega (PSS/E, PowerFactory); default: the file format's")
     p.add_argument("--csv", metavar="OUT", help="write the trajectories as CSV "
                    "(t, delta_<n>, omega_<n>, Efd_<n>, vex_<n>, Vt_<n>, Pe_<n>, Qe_<n>)")
     p.add_argument("--plot", metavar="OUT.png", help="draw angles, speeds, voltages and power "
@@ -65,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.simulate import simulate
 
     print(scenario.describe())
-    result = simulate(case, scenario, method=args.method,
+    result = simulate(case, scenario, method=args.method, torque=args.torque,
                       pst_compat=True if args.pst_compat else None,
                       ignore=("load_con",) if args.loads == "impedance" else ())
     print(f"{case.name}, method {args.method}{', PST-compatible models' if args.pst_compat else ''}")

@@ -192,6 +192,7 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
                            if rec.model in ENGINE_MODELS]
     if rows.size:
         case.tables["mac_con"], case.origin["mac_con"] = pad_table("mac_con", rows), lines
+        case.sources["mac_con"] = file
     numbers = {key: k + 1 for k, key in enumerate(
         key for key, rec in machines.items() if rec.model in ENGINE_MODELS)}
     converted = []
@@ -207,6 +208,7 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
             _pending(rec, unsupported, data)
     for table, (rows, lines) in controller_tables(converted, numbers).items():
         case.tables[table], case.origin[table] = rows, lines
+        case.sources[table] = file
     missing = sorted(set(info.generators) - set(machines))
     if missing:
         warnings.warn(f"{file}: no machine model for generator(s) "
