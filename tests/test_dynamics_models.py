@@ -179,7 +179,8 @@ def test_inconsistent_device_data_is_reported():
     no_exc = kundur.with_table("exc_con", kundur.exc_con.array[[0, 2, 3]])
     with pytest.raises(SimulationError, match="machine 2 has a PSS .* but no exciter"):
         build(no_exc)
-    weak = kundur.with_table("tg_con", np.where(np.arange(10) == 4, 0.5, kundur.tg_con.array))
+    tg = kundur.tg_con.array
+    weak = kundur.with_table("tg_con", np.where(np.arange(tg.shape[1]) == 4, 0.5, tg))
     with pytest.raises(SimulationError, match=r"governor of machine 1 .* outside \[0, T_max"):
         build(weak)
     with pytest.raises(SimulationError, match="unknown model 'fancy'"):
