@@ -86,14 +86,17 @@ def main() -> int:
     t = np.asarray(r.t)
     ts = np.asarray(ss.dae.ts.t)
     keep = np.r_[np.diff(ts) > 0, True]
-    rows_by_bus = {}
+    # ANDES's machines by (bus, n-th at that bus), both programs keeping the DYR order
+    slots, seen = {}, {}
     for gen in (ss.GENCLS, ss.GENROU):
         for k, b in enumerate(gen.bus.v):
-            rows_by_bus[int(b)] = (gen.delta.a[k], gen.omega.a[k])
+            n = seen[int(b)] = seen.get(int(b), -1) + 1
+            slots[int(b), n] = (gen.delta.a[k], gen.omega.a[k])
     buses = case.mac_con.bus.astype(int)
+    ours = [(int(b), int(np.sum(buses[:i] == b))) for i, b in enumerate(buses)]
     x = ss.dae.ts.x[keep]
-    ang = np.column_stack([np.interp(t, ts[keep], x[:, rows_by_bus[b][0]]) for b in buses])
-    spd = np.column_stack([np.interp(t, ts[keep], x[:, rows_by_bus[b][1]]) for b in buses])
+    ang = np.column_stack([np.interp(t, ts[keep], x[:, slots[key][0]]) for key in ours])
+    spd = np.column_stack([np.interp(t, ts[keep], x[:, slots[key][1]]) for key in ours])
     d = r.delta[:, 0]
     dang = np.degrees(np.abs((d - d[:, :1]) - (ang - ang[:, :1]))).max()
     dspd = np.abs(r.omega[:, 0] - spd).max()
