@@ -229,3 +229,22 @@ def test_cli_runs_genrou_with_a_torque_choice_and_names_bad_data(tmp_path, capsy
     err = capsys.readouterr().err
     assert "GENROU needs Xl < X''d < X'd < Xd" in err and "bad.dyr:1" in err
     assert "Traceback" not in err
+
+
+def test_readme_psse_scenarios_run(capsys):
+    """The README's PSS/E commands: kundur_full (its EXDC2 exciters left out with a
+    warning) and the k2a files, each with its scenario from examples/psse/."""
+    from synergrid.cli import main
+
+    ex = DATA.parent.parent / "examples" / "psse"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["simulate", str(DATA / "psse" / "kundur.raw"), "--dyr",
+                     str(DATA / "psse" / "kundur_full.dyr"), "--unsupported", "drop", "--loads",
+                     "impedance", "--scenario", str(ex / "kundur_fault.toml"), "--method", "rk4",
+                     "--t-end", "2"]) == 0
+        assert "line 8-9 (circuit 1) tripped" in capsys.readouterr().out
+        assert main(["simulate", str(DATA / "powerfactory" / "k2a.raw"), "--dyr",
+                     str(DATA / "powerfactory" / "k2a.dyr"), "--loads", "impedance",
+                     "--scenario", str(ex / "k2a_fault.toml"), "--method", "rk4"]) == 0
+        assert "[0] completed" in capsys.readouterr().out
