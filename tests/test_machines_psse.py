@@ -100,11 +100,14 @@ def test_flat_run_stays_flat(model, torque, tmp_path):
         assert np.abs(sig - sig[0]).max() < 1e-9
 
 
-def test_steady_state_is_the_phasor_diagram():
-    """Unsaturated GENROU (kundur: S(1.0) = 0): the rotor lies on E_Q = V + (r_a + j X_q) I
+@pytest.mark.parametrize("model", ["genrou", "gensal"])
+def test_steady_state_is_the_phasor_diagram(model, tmp_path):
+    """Unsaturated machines (kundur: S(1.0) = 0): the rotor lies on E_Q = V + (r_a + j X_q) I
     and E_fd = |E_Q| + (X_d - X_q) I_d; the engine's terminal P, Q, V at t = 0 are the
     power flow's."""
-    case, op = psse_case("kundur")
+    text = (DATA / "psse" / "kundur_genrou.dyr").read_text()
+    case, op = psse_case("kundur", text if model == "genrou" else as_gensal(text), tmp_path)
+    assert set(case.psse.dyr.machine_models) == {model}
     s = build(case, op, torque="speed")
     p = s.mac_p[0]
     bus = op.index.positions(case.mac_con.bus, case=case, table="mac_con")

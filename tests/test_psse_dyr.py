@@ -119,9 +119,10 @@ def test_gencls_becomes_the_classical_machine_and_runs_flat(data_dir, tmp_path):
 def test_models_the_engine_lacks_are_refused_by_name_and_line(data_dir):
     case = load_case(data_dir / "psse" / "npcc.raw", dyr=data_dir / "psse" / "npcc_full.dyr")
     dyr = case.psse.dyr
-    # 21 GENCLS and 27 GENROU machines run; 27 TGOV1 and 24 IEEEX1 on GENROU machines wait
+    # 21 GENCLS and 27 GENROU machines and the 27 TGOV1 of the latter run; 24 IEEEX1 wait
     assert len(case.mac_con) == 48 and dyr.machine_models.count("genrou") == 27
-    assert len(dyr.pending) == 27 + 24 and {r.model for r in dyr.pending} == {"TGOV1", "IEEEX1"}
+    assert len(case.tg_con) == 27
+    assert len(dyr.pending) == 24 and {r.model for r in dyr.pending} == {"IEEEX1"}
     classical = {(b, "1") for b, m in zip(case.mac_con.bus, dyr.machine_models)
                  if m == "classical"}
     assert dyr.dropped and all((r.bus, r.id) in classical for r in dyr.dropped)  # GENCLS governors
@@ -153,7 +154,8 @@ def test_drop_leaves_unknown_models_out_with_a_warning_naming_each(data_dir):
     assert "TOGGLE (a record without a bus number) is not a model" in text
     assert "ESST3A at bus" in text and "no machine model for generator(s)" not in text
     assert case.psse.dyr.machine_models == ["genrou"] * 5       # the five GENROU machines run
-    assert len(case.psse.dyr.dropped) == 13                        # their 13 controllers do not
+    assert len(case.tg_con) == 3                                   # with their 3 TGOV1
+    assert len(case.psse.dyr.dropped) == 10                        # their 10 other controllers not
 
 
 def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
@@ -164,7 +166,7 @@ def test_cli_simulate_runs_gencls_and_refuses_the_rest(data_dir, capsys):
     assert main(["simulate", str(data_dir / "psse" / "npcc.raw"), "--dyr",
                  str(data_dir / "psse" / "npcc_full.dyr"), "--t-end", "0.5"]) == 2
     err = capsys.readouterr().err
-    assert "TGOV1 at line" in err and "not yet supported" in err and "Traceback" not in err
+    assert "IEEEX1 at line" in err and "not yet supported" in err and "Traceback" not in err
     assert main(["simulate", raw, "--dyr", str(data_dir / "psse" / "kundur_full.dyr")]) == 2
     assert "TOGGLE" in capsys.readouterr().err
 
