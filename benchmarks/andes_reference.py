@@ -92,12 +92,14 @@ def _tds(andes, raw: Path, dyr: Path, out: Path, t_end: float = 10.0, dt: float 
     _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, ss.GENCLS)
 
 
-#: GENROU-only time-domain references: (RAW, DYR it is cut from, faulted bus, line
-#: (i, j) whose first circuit trips when the fault clears).  Every other DYR record is left
-#: out, so both programs run GENROU machines with constant field voltage and mechanical
-#: power: the models are the same.
+#: Time-domain references on models both programs share: (RAW, DYR it is cut from,
+#: faulted bus, line (i, j) whose first circuit trips when the fault clears).  Every DYR
+#: record of another model is left out: with GENROU alone field voltage and mechanical
+#: power are constant; the second set adds the TGOV1 governors.
 GENROU_RUNS = (("kundur.raw", "kundur_full.dyr", 8, (8, 9)),
                ("ieee14.raw", "ieee14.dyr", 4, (4, 5)))
+#: Suffix of the DYR and CSV files -> the DYR models kept.
+MODEL_SETS = {"genrou": ("GENROU",), "genrou_tgov1": ("GENROU", "TGOV1")}
 #: The event and the step of those runs: fault at T_FAULT, cleared at T_CLEAR, T_END, DT.
 T_FAULT, T_CLEAR, T_END, DT = 1.0, 1.1, 20.0, 0.005
 #: Fault reactance (pu, system base): ANDES's default; its Newton iteration fails on a
@@ -105,10 +107,10 @@ T_FAULT, T_CLEAR, T_END, DT = 1.0, 1.1, 20.0, 0.005
 XF = 1e-4
 
 
-def genrou_only(dyr: Path, out: Path) -> None:
-    """Write the GENROU records of ``dyr`` (unchanged) to ``out``."""
+def keep_models(dyr: Path, out: Path, models: tuple[str, ...]) -> None:
+    """Write the records of ``dyr`` whose model is one of ``models`` (unchanged) to ``out``."""
     records = dyr.read_text().split("/")
-    keep = [r.strip("\n") for r in records if "'GENROU'" in r]
+    keep = [r for r in records if any(f"'{m}'" in r for m in models)]
     out.write_text("".join(f"{r.strip()}  /\n" for r in keep))
 
 
@@ -170,9 +172,10 @@ def main() -> int:
     _tds(andes, PSSE / "kundur.raw", PSSE / "kundur_gencls.dyr", REF / "kundur_gencls_tds.csv")
     for raw, dyr, bus, line in GENROU_RUNS:
         stem = Path(raw).stem
-        genrou_only(PSSE / dyr, PSSE / f"{stem}_genrou.dyr")
-        _tds_genrou(andes, PSSE / raw, PSSE / f"{stem}_genrou.dyr", bus, line,
-                    REF / f"{stem}_genrou_tds.csv")
+        for suffix, models in MODEL_SETS.items():
+            keep_models(PSSE / dyr, PSSE / f"{stem}_{suffix}.dyr", models)
+            _tds_genrou(andes, PSSE / raw, PSSE / f"{stem}_{suffix}.dyr", bus, line,
+                        REF / f"{stem}_{suffix}_tds.csv")
     stamp = datetime.date.today().isoformat()
     (REF / "README.md").write_text(
         "# ANDES power-flow references\n\n"
@@ -190,7 +193,7 @@ def main() -> int:
         "speed (pu) of the GENCLS machine at each generator bus.\n\n"
         "`<case>_genrou_tds.csv` (kundur, ieee14): the RAW file with `<case>_genrou.dyr` "
         "(the GENROU records of the case's DYR file, nothing else: constant field voltage "
-        f"and mechanical power), a fault (ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
+        "and mechanical power; `<case>_genrou_tgov1*` keep the TGOV1 records too), a fault (ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
         f"{T_FAULT} s cleared at {T_CLEAR} s by tripping the first circuit of the line named "
         f"in `GENROU_RUNS` (`Toggle`), TDS to {T_END} s at the fixed step {DT} s; columns as "
         "above, for the GENROU machines.\n")

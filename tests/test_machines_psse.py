@@ -29,10 +29,11 @@ DATA = Path(__file__).resolve().parent / "data"
 ANDES_RUNS = {"kundur": (8, (8, 9, 1)), "ieee14": (4, (4, 5, 1))}
 
 
-def psse_case(stem: str, dyr_text: str | None = None, tmp_path: Path | None = None):
-    """``<stem>.raw`` with ``<stem>_genrou.dyr`` (or ``dyr_text``), ANDES's branch
+def psse_case(stem: str, dyr_text: str | None = None, tmp_path: Path | None = None,
+              suffix: str = "genrou"):
+    """``<stem>.raw`` with ``<stem>_<suffix>.dyr`` (or ``dyr_text``), ANDES's branch
     regularisation added, and its power flow without reactive limits (ANDES's)."""
-    dyr = DATA / "psse" / f"{stem}_genrou.dyr"
+    dyr = DATA / "psse" / f"{stem}_{suffix}.dyr"
     if dyr_text is not None:
         dyr = tmp_path / f"{stem}.dyr"
         dyr.write_text(dyr_text)
@@ -62,20 +63,23 @@ def fault_scenario(bus: int, line: tuple, t_end: float = 20.0, dt: float = 0.005
         Event(t=1.1, kind="clear_fault", bus=bus), Event(t=1.1, kind="trip_line", line=line)))
 
 
+@pytest.mark.parametrize("suffix", ["genrou", "genrou_tgov1"])
 @pytest.mark.parametrize("stem", list(ANDES_RUNS))
-def test_genrou_trajectories_equal_andes(stem):
+def test_genrou_trajectories_equal_andes(stem, suffix):
     """Fault (x_f = 1e-4 pu) at t = 1 s cleared at 1.1 s by a line trip, 20 s at 5 ms,
-    constant-impedance loads, constant E_fd and P_m (the DYR files hold only the GENROU
-    records), torque="power" (ANDES's GENROU: T_m - T_e with T_e = psi x I).  ANDES's
-    implicit trapezoidal rule against our RK4: targets 0.5 deg and 1e-4 pu (issue 10);
-    measured 0.008 deg / 3e-6 pu (kundur, no saturation) and 0.013 deg / 6e-6 pu
-    (ieee14, saturated: S(1.0) = 0.09, S(1.2) = 0.38)."""
+    constant-impedance loads, the DYR's GENROU records alone (constant E_fd and P_m) or
+    with its TGOV1 governors, torque="power" (ANDES's GENROU: T_m - T_e with
+    T_e = psi x I).  ANDES's implicit trapezoidal rule against our RK4: targets 0.5 deg
+    and 1e-4 pu (issue 10); measured 0.008 deg / 3e-6 pu (kundur, no saturation) and
+    0.013 deg / 6e-6 pu (ieee14, saturated: S(1.0) = 0.09, S(1.2) = 0.38); with TGOV1
+    0.007 deg / 3e-6 pu and 0.012 deg / 6e-6 pu."""
     bus, line = ANDES_RUNS[stem]
-    case, op = psse_case(stem)
+    case, op = psse_case(stem, suffix=suffix)
     assert set(case.psse.dyr.machine_models) == {"genrou"}
+    assert case.has("tg_con") == (suffix == "genrou_tgov1")
     r = simulate(build(case, op, ignore=("load_con",), torque="power"),
                  fault_scenario(bus, line), method="rk4")
-    ref = np.genfromtxt(DATA / "andes" / f"{stem}_genrou_tds.csv", delimiter=",", names=True)
+    ref = np.genfromtxt(DATA / "andes" / f"{stem}_{suffix}_tds.csv", delimiter=",", names=True)
     keep = np.r_[np.diff(ref["t"]) > 0, True]        # ANDES stores event times twice
     t, tr = np.asarray(r.t), ref["t"][keep]
     buses = case.mac_con.bus.astype(int).tolist()
