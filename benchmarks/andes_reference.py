@@ -193,7 +193,8 @@ def main() -> int:
         "speed (pu) of the GENCLS machine at each generator bus.\n\n"
         "`<case>_genrou_tds.csv` (kundur, ieee14): the RAW file with `<case>_genrou.dyr` "
         "(the GENROU records of the case's DYR file, nothing else: constant field voltage "
-        "and mechanical power; `<case>_genrou_tgov1*` keep the TGOV1 records too), a fault (ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
+        "and mechanical power; `<case>_genrou_tgov1*` keep the TGOV1 records too), a fault "
+        f"(ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
         f"{T_FAULT} s cleared at {T_CLEAR} s by tripping the first circuit of the line named "
         f"in `GENROU_RUNS` (`Toggle`), TDS to {T_END} s at the fixed step {DT} s; columns as "
         "above, for the GENROU machines.\n")

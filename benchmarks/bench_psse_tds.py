@@ -103,7 +103,8 @@ def main() -> int:
     ratio = t_andes / t_ours
     rows = [("synergrid (RK4, compiled, warm)", seconds(t_ours)),
             ("ANDES (implicit trapezoidal)", seconds(t_andes)),
-            ("ratio", f"{ratio:.0f}x (target >= {TARGET:.0f}x: {verdict(ratio, TARGET, 'higher')})"),
+            ("ratio", f"{ratio:.0f}x (target >= {TARGET:.0f}x: "
+                      f"{verdict(ratio, TARGET, 'higher')})"),
             ("max relative angle difference", f"{dang:.3f} deg (issue 10: <= 0.5 deg)"),
             ("max speed difference", f"{dspd:.1e} pu (issue 10: <= 1e-4 pu)")]
     print_table(f"NPCC time domain, {len(buses)} machines, {T_END:g} s at {DT * 1e3:g} ms, "

@@ -179,7 +179,8 @@ def test_energy_integral_of_each_torque_convention(torque):
     case = smib_lossless()
     s = build(case, models={1: "classical", 2: "classical"}, torque=torque)
     sc = Scenario(t_end=3.0, dt=0.001, events=(
-        Event(t=0.1, kind="fault", bus=2, impedance=0.1j), Event(t=0.25, kind="clear_fault", bus=2)))
+        Event(t=0.1, kind="fault", bus=2, impedance=0.1j),
+        Event(t=0.25, kind="clear_fault", bus=2)))
     r = simulate(s, sc, method="rk4")
     after = np.asarray(r.t) > 0.25 + 1e-9
     p = s.mac_p[0, 0]
