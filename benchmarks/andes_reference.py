@@ -89,7 +89,7 @@ def _tds(andes, raw: Path, dyr: Path, out: Path, t_end: float = 10.0, dt: float 
     cfg = ss.TDS.config
     cfg.tf, cfg.tstep, cfg.fixt, cfg.shrinkt, cfg.no_tqdm = t_end, dt, 1, 0, 1
     ss.TDS.run()
-    _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, ss.GENCLS)
+    _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, (ss.GENCLS,))
 
 
 #: Time-domain references on models both programs share: (RAW, DYR it is cut from,
@@ -114,34 +114,66 @@ def keep_models(dyr: Path, out: Path, models: tuple[str, ...]) -> None:
     out.write_text("".join(f"{r.strip()}  /\n" for r in keep))
 
 
-def _tds_genrou(andes, raw: Path, dyr: Path, bus: int, line: tuple[int, int],
-                out: Path) -> None:
-    """ANDES's run of a bolted fault at ``bus`` cleared by tripping ``line``."""
+#: NPCC reference: the GENCLS, GENROU and TGOV1 records of npcc_full.dyr (a TGOV1 on a
+#: GENCLS machine left out: the engine's classical machine takes no governor), a fault at
+#: bus 2 cleared at NPCC_CLEAR by tripping line 2-33 (cleared at 1.1 s the case, without
+#: its IEEEX1 exciters, loses synchronism), stored every NPCC_EVERY-th step.
+NPCC_BUS, NPCC_LINE, NPCC_CLEAR, NPCC_EVERY = 2, (2, 33), 1.05, 10
+
+
+def npcc_same_models(out: Path) -> None:
+    """The records of npcc_full.dyr that both programs run with the same equations."""
+    records = [r.split() for r in (PSSE / "npcc_full.dyr").read_text().split("/")]
+    records = [r for r in records if len(r) > 2 and r[1] in ("'GENCLS'", "'GENROU'", "'TGOV1'")]
+    classical = {(r[0], r[2]) for r in records if r[1] == "'GENCLS'"}
+    out.write_text("".join(" ".join(r) + " /\n" for r in records
+                           if r[1] != "'TGOV1'" or (r[0], r[2]) not in classical))
+
+
+def fault_system(andes, raw: Path, dyr: Path, bus: int, line: tuple[int, int],
+                 t_clear: float = T_CLEAR):
+    """ANDES's system of ``raw`` + ``dyr`` with a fault at ``bus`` from T_FAULT to
+    ``t_clear``, when the first circuit of ``line`` trips; power flow solved, TDS set to
+    T_END at the fixed step DT (call ``TDS.run()``)."""
     ss = andes.load(str(raw), addfile=str(dyr), default_config=True, no_output=True,
                     setup=False)
     idx = next(i for i, b1, b2 in zip(ss.Line.idx.v, ss.Line.bus1.v, ss.Line.bus2.v)
                if {b1, b2} == set(line))
-    ss.add("Fault", {"bus": bus, "tf": T_FAULT, "tc": T_CLEAR, "xf": XF, "rf": 0.0})
-    ss.add("Toggle", {"model": "Line", "dev": idx, "t": T_CLEAR})
+    ss.add("Fault", {"bus": bus, "tf": T_FAULT, "tc": t_clear, "xf": XF, "rf": 0.0})
+    ss.add("Toggle", {"model": "Line", "dev": idx, "t": t_clear})
     ss.setup()
     ss.PFlow.config.tol = 1e-12
     ss.PFlow.run()
     cfg = ss.TDS.config
     cfg.tf, cfg.tstep, cfg.fixt, cfg.shrinkt, cfg.no_tqdm = T_END, DT, 1, 0, 1
-    ss.TDS.run()
-    _write_tds(out, ss.dae.ts.t, ss.dae.ts.x, ss.GENROU)
+    return ss
 
 
-def _write_tds(out: Path, times, x, gen) -> None:
-    """Rotor angles (deg) and speeds (pu) of the machines of ``gen``, one row per time."""
-    delta, omega = x[:, gen.delta.a], x[:, gen.omega.a]
-    buses = list(gen.bus.v)
+def machine_columns(gens) -> list[tuple[str, int, int]]:
+    """(name, delta address, omega address) of every machine of the ANDES models ``gens``,
+    named by bus, with ``_2``, ``_3`` ... for further machines at the same bus."""
+    out, seen = [], {}
+    for gen in gens:
+        for k, b in enumerate(gen.bus.v):
+            n = seen[int(b)] = seen.get(int(b), 0) + 1
+            out.append((f"{int(b)}" + (f"_{n}" if n > 1 else ""), gen.delta.a[k], gen.omega.a[k]))
+    return out
+
+
+def _write_tds(out: Path, times, x, gens, every: int = 1) -> None:
+    """Rotor angles (deg) and speeds (pu) of the machines of ``gens``, one row per time
+    (of every ``every``-th stored step)."""
+    cols = machine_columns(gens)
     with open(out, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["t"] + [f"delta_deg_{b}" for b in buses] + [f"omega_pu_{b}" for b in buses])
+        w.writerow(["t"] + [f"delta_deg_{n}" for n, _, _ in cols]
+                   + [f"omega_pu_{n}" for n, _, _ in cols])
         for k, t in enumerate(times):
-            w.writerow([f"{t:.10g}"] + [f"{v * 180 / 3.141592653589793:.12g}" for v in delta[k]]
-                       + [f"{v:.12g}" for v in omega[k]])
+            if k % every:
+                continue
+            w.writerow([f"{t:.10g}"]
+                       + [f"{x[k, a] * 180 / 3.141592653589793:.12g}" for _, a, _ in cols]
+                       + [f"{x[k, a]:.12g}" for _, _, a in cols])
 
 
 def main() -> int:
@@ -174,8 +206,15 @@ def main() -> int:
         stem = Path(raw).stem
         for suffix, models in MODEL_SETS.items():
             keep_models(PSSE / dyr, PSSE / f"{stem}_{suffix}.dyr", models)
-            _tds_genrou(andes, PSSE / raw, PSSE / f"{stem}_{suffix}.dyr", bus, line,
-                        REF / f"{stem}_{suffix}_tds.csv")
+            ss = fault_system(andes, PSSE / raw, PSSE / f"{stem}_{suffix}.dyr", bus, line)
+            ss.TDS.run()
+            _write_tds(REF / f"{stem}_{suffix}_tds.csv", ss.dae.ts.t, ss.dae.ts.x, (ss.GENROU,))
+    npcc_same_models(PSSE / "npcc_same.dyr")
+    ss = fault_system(andes, PSSE / "npcc.raw", PSSE / "npcc_same.dyr", NPCC_BUS, NPCC_LINE,
+                      NPCC_CLEAR)
+    ss.TDS.run()
+    _write_tds(REF / "npcc_same_tds.csv", ss.dae.ts.t, ss.dae.ts.x, (ss.GENCLS, ss.GENROU),
+               NPCC_EVERY)
     stamp = datetime.date.today().isoformat()
     (REF / "README.md").write_text(
         "# ANDES power-flow references\n\n"
@@ -197,7 +236,12 @@ def main() -> int:
         f"(ANDES `Fault`, xf = {XF} pu, rf = 0) at t = "
         f"{T_FAULT} s cleared at {T_CLEAR} s by tripping the first circuit of the line named "
         f"in `GENROU_RUNS` (`Toggle`), TDS to {T_END} s at the fixed step {DT} s; columns as "
-        "above, for the GENROU machines.\n")
+        "above, for the GENROU machines.\n\n"
+        "`npcc_same_tds.csv`: npcc.raw with `../psse/npcc_same.dyr` (the GENCLS, GENROU and "
+        "TGOV1 records of npcc_full.dyr, a TGOV1 on a GENCLS machine left out), the same kind "
+        f"of fault at bus {NPCC_BUS} cleared at {NPCC_CLEAR} s by tripping line "
+        f"{NPCC_LINE[0]}-{NPCC_LINE[1]} circuit 1, the same step, every {NPCC_EVERY}th step "
+        "stored; a second machine at a bus is named `<bus>_2`.\n")
     print(f"wrote {len(solved)} references to {REF} and the PSS/E files to {PSSE}")
     return 0
 

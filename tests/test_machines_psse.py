@@ -256,3 +256,34 @@ def test_readme_psse_scenarios_run(capsys):
                      str(DATA / "powerfactory" / "k2a.dyr"), "--loads", "impedance",
                      "--scenario", str(ex / "k2a_fault.toml"), "--method", "rk4"]) == 0
         assert "[0] completed" in capsys.readouterr().out
+
+
+def test_npcc_trajectories_equal_andes():
+    """ANDES's NPCC case, 48 machines (21 GENCLS, 27 GENROU with TGOV1; its IEEEX1 exciters
+    left out in both programs), fault at bus 2 from 1 s to 1.05 s cleared by tripping line
+    2-33, 20 s at 5 ms (tests/data/andes/README.md; ANDES's rows every 50 ms, ours
+    interpolated to them).  Targets 0.5 deg / 1e-4 pu; measured 0.014 deg / 1.5e-5 pu."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        case = load_case(DATA / "psse" / "npcc.raw", dyr=DATA / "psse" / "npcc_same.dyr")
+    case.tables["line"][:, 2:4] += 1e-8
+    op = powerflow(case, enforce_q_limits=False, tol=1e-10)
+    sc = Scenario(t_end=20.0, dt=0.005, events=(
+        Event(t=1.0, kind="fault", bus=2, impedance=1e-4j),
+        Event(t=1.05, kind="clear_fault", bus=2), Event(t=1.05, kind="trip_line", line=(2, 33, 1))))
+    r = simulate(build(case, op, ignore=("load_con",), torque="power"), sc, method="rk4")
+    ref = np.genfromtxt(DATA / "andes" / "npcc_same_tds.csv", delimiter=",", names=True)
+    tr = ref["t"][np.r_[True, np.diff(ref["t"]) > 0]]
+    rows = np.searchsorted(ref["t"], tr)
+    buses = case.mac_con.bus.astype(int)
+    assert len(buses) == 48 and len(case.tg_con) == 27
+    names = [f"{b}" + (f"_{n + 1}" if n else "")
+             for b, n in ((b, int(np.sum(buses[:i] == b))) for i, b in enumerate(buses))]
+    t = np.asarray(r.t)
+    ours = np.column_stack([np.interp(tr, t, np.degrees(r.delta[:, 0, i])) for i in range(48)])
+    speed = np.column_stack([np.interp(tr, t, r.omega[:, 0, i]) for i in range(48)])
+    angle = np.column_stack([ref[f"delta_deg_{n}"][rows] for n in names])
+    w_ref = np.column_stack([ref[f"omega_pu_{n}"][rows] for n in names])
+    rel = (ours - ours[:, :1]) - (angle - angle[:, :1])
+    assert np.abs(rel).max() < 0.1 and np.abs(speed - w_ref).max() < 5e-5
+    assert np.abs((angle - angle[:, :1]) - (angle[0] - angle[0, 0])).max() > 5.0
