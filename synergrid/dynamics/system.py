@@ -103,6 +103,7 @@ class System:
     controllers: tuple = ()
     ctl: ctlhost.ControllerArrays | None = None
     params: dict | None = None
+    torque: str = "power"
     _networks: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -144,10 +145,11 @@ class System:
         return net
 
     def with_params(self, params: dict | None = None, *, controllers=None,
-                    pst_compat: bool | None = None, ignore: tuple[str, ...] = ()) -> "System":
+                    pst_compat: bool | None = None, ignore: tuple[str, ...] = (),
+                    torque: str | None = None) -> "System":
         """This system rebuilt with other batch ``params`` (and/or ``controllers``,
-        ``pst_compat``), None keeping the current ones; same case, operating point and
-        machine models.
+        ``pst_compat``, ``torque``), None keeping the current ones; same case, operating
+        point and machine models.
 
         The reduced networks already built are shared with the new system when its network
         is the same one (same formulation, source admittances, load admittances and retained
@@ -160,7 +162,8 @@ class System:
                     pst_compat=self.pst_compat if pst_compat is None else bool(pst_compat),
                     params=self.params if params is None else params, ignore=ignore,
                     models=models,
-                    controllers=self.controllers if controllers is None else controllers)
+                    controllers=self.controllers if controllers is None else controllers,
+                    torque=self.torque if torque is None else torque)
         same = new.pst_compat == self.pst_compat and all(
             np.array_equal(getattr(new, name), getattr(self, name))
             for name in ("source_bus", "source_y", "load_admittance", "retained"))
@@ -227,7 +230,7 @@ class System:
 
 def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None,
           batch: int | None = None, models: dict | None = None,
-          ignore: tuple[str, ...] = (), controllers=()) -> System:
+          ignore: tuple[str, ...] = (), controllers=(), torque: str | None = None) -> System:
     """Build the :class:`System` of ``case`` at operating point ``op`` (solved if None).
 
     Parameters
@@ -246,6 +249,10 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     controllers : controllers of :mod:`synergrid.control` (synergetic, sliding-mode, PSS,
         SVC damping), each attached to its own generator or SVC; their parameters vary
         over the batch as ``params={"<key>.<name>": (B,) array}``, e.g. ``"syn2.alpha"``.
+    torque : the swing equation's convention, ``"power"`` (powers treated as torques,
+        PST) or ``"speed"`` (T = P/omega, PSS/E and PowerFactory); None: ``"speed"`` for
+        a case read from PSS/E files, ``"power"`` otherwise (docs/models.md, "Torque
+        convention").
 
     Without ``op``, the load flow is solved with every ``shc_con`` SVC that asks for it
     (column 8 = 1) holding its V_ref (:func:`~synergrid.dynamics.svc.svc_operating_point`).
@@ -283,7 +290,8 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         model[mac_rows[int(number)]] = machines.MODEL_CODES[name]
     _check_models(case, model)
     ib = np.zeros(nmac, dtype=bool) if pst_compat else case.ibus_con.astype(bool)
-    mp = machines.machine_parameters(case, model, ib, over["mac_con"], B, pst_compat)
+    torque = default_torque(case) if torque is None else torque
+    mp = machines.machine_parameters(case, model, ib, over["mac_con"], B, pst_compat, torque)
     xm, vex0, vt0 = machines.init_machines(case, op, model, mp, pst_compat)
 
     exc_mac = _device_machines(case, "exc_con", mac_rows)
@@ -343,6 +351,9 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
     elo, ehi = exciters.state_limits(ep)
     lo[:, off_exc:off_pss] = elo.reshape(B, -1)
     hi[:, off_exc:off_pss] = ehi.reshape(B, -1)
+    glo, ghi = governors.state_limits(tp)
+    lo[:, off_tg:off_svc] = glo.reshape(B, -1)
+    hi[:, off_tg:off_svc] = ghi.reshape(B, -1)
     slo, shi = svc.state_limits(sp_)
     lo[:, off_svc:off_ind] = slo.reshape(B, -1)
     hi[:, off_svc:off_ind] = shi.reshape(B, -1)
@@ -368,7 +379,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         ind_bus=ind_bus, retained=retained, retained_loads=rloads,
         v_retained0=(op.V * np.exp(1j * op.theta))[retained],
         u_exc=np.zeros((B, nexc)), u_svc=np.zeros((B, nsvc)), params=params,
-        ctl=ctlhost.empty(B))
+        ctl=ctlhost.empty(B), torque=torque)
     if controllers:
         ctl = ctlhost.attach(system, controllers, ctl_params, initial_stage(system))
         nz = ctl.z0.shape[1]
@@ -403,6 +414,12 @@ def initial_stage(system) -> tuple:
 #: Column of the machine parameter array holding the constant field voltage of machines
 #: without an exciter (appended by :func:`build`).
 VEX0 = machines.NP
+
+
+def default_torque(case) -> str:
+    """The torque convention of the program a case comes from: PSS/E's for RAW/DYR files,
+    PST's otherwise."""
+    return "speed" if getattr(case, "psse", None) is not None else "power"
 
 
 def _drop_ignored(case, ignore: tuple[str, ...]):
