@@ -304,6 +304,10 @@ def _moved(r: Chapter5Run) -> float:
     return float(np.nanmax(np.abs(s.K / s.K0 - 1.0))) if s.K.size else 0.0
 
 
+#: A relative ITAE difference below which RL and the fixed gains count as equal.
+NEGLIGIBLE = 0.01
+
+
 def _compare(r_rl: Chapter5Run, other: Chapter5Run, r_fix: Chapter5Run,
              text: str) -> tuple[str, str]:
     """Verdict and reason of "RL beats ``other``" on ITAE (5.34)."""
@@ -316,12 +320,16 @@ def _compare(r_rl: Chapter5Run, other: Chapter5Run, r_fix: Chapter5Run,
             reason += ("; the fixed-gain synergetic run loses it too, so the supervisor is not "
                        "the cause (docs/control.md, OC2)")
         return "differs", reason
+    if other is r_fix and r_rl.ok and r_fix.ok and \
+            abs(1.0 - r_rl.itae / r_fix.itae) < NEGLIGIBLE:
+        # a change this small flips sign with the step and horizon (quick vs full runs):
+        # it neither confirms nor refutes "RL is better", so it does not reproduce the claim
+        change = 100 * (r_rl.itae / r_fix.itae - 1.0)
+        return ("differs",
+                f"RL and the fixed gains are within {100 * NEGLIGIBLE:g} % (ITAE {change:+.2g} "
+                f"%): the agents move K by at most {rel:.2g} % of nominal, because each step "
+                "is |dP_e| at the sample instant")
     if won:
-        if other is r_fix and r_rl.ok and r_fix.ok and 1.0 - r_rl.itae / r_fix.itae < 0.01:
-            return ("reproduced in order only",
-                    f"RL is better by {100 * (1.0 - r_rl.itae / r_fix.itae):.2g} % only: the "
-                    f"agents move K by at most {rel:.2g} % of nominal, because each step is "
-                    "|dP_e| at the sample instant")
         return "reproduced", ""
     if r_rl.ok:
         return "differs", (f"RL does not improve on {text} here; the agents move K by at most "
