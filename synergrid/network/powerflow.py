@@ -43,7 +43,6 @@ import scipy.sparse.linalg as spla
 from synergrid.case.model import Case
 from synergrid.case.validate import validate
 from synergrid.errors import PowerFlowError
-from synergrid.network.sparselu import StaticLU
 from synergrid.network.taps import solve_with_taps
 from synergrid.network.ybus import BusIndex, branch_admittances, ybus
 
@@ -154,8 +153,8 @@ class Jacobian:
     """Sparse power-flow Jacobian of one Y-bus for one set of bus types.
 
     Unknowns ``x = [theta[pvpq], V[pq]]``, equations ``[P[pvpq], Q[pq]]``.  The sparsity
-    pattern, its CSC ordering and its :class:`StaticLU` analysis are fixed at
-    construction, so each evaluation is a few vector operations over the nonzeros of Y:
+    pattern and its CSC ordering are fixed at construction, so each evaluation is a few
+    vector operations over the nonzeros of Y:
 
         dS_i/dtheta_k = -j V_i conj(Y_ik V_k)  (+ j V_i conj(I_i) on the diagonal),
         dS_i/d|V_k|   = V_i conj(Y_ik e_k)  (+ conj(I_i) e_i on the diagonal),  e_k = exp(j theta_k).
@@ -182,7 +181,6 @@ class Jacobian:
         self.perm = np.lexsort((rows, cols))          # CSC order: by column, then row
         self.indices = rows[self.perm]
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.size))])
-        self.lu = StaticLU(self.indices, cols[self.perm], self.size)
 
     def values(self, V: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """The nonzeros of the Jacobian at (V, theta), in the CSC order of the pattern."""
@@ -209,16 +207,13 @@ class Jacobian:
     def solve(self, V: np.ndarray, theta: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
         """J(V, theta)^-1 rhs, or ``None`` when J is singular.
 
-        The pattern's :class:`StaticLU` does the work; where it meets a small pivot, SuperLU
-        with partial pivoting takes over for that solve.
+        SuperLU (scipy's ``splu``, partial pivoting) factorises it: the solve runs once per
+        Newton step, a fraction of a millisecond on the largest built-in case.
         """
-        values = self.values(V, theta)
-        x = self.lu.solve(values, rhs)
-        if x is None:
-            try:
-                x = spla.splu(self._matrix(values)).solve(rhs)
-            except RuntimeError:         # SuperLU: "Factor is exactly singular"
-                return None
+        try:
+            x = spla.splu(self._matrix(self.values(V, theta))).solve(rhs)
+        except RuntimeError:         # SuperLU: "Factor is exactly singular"
+            return None
         return x if np.all(np.isfinite(x)) else None
 
 
