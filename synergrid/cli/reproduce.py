@@ -2,7 +2,10 @@
 
 ``synergrid reproduce c3-smib c3-9bus`` runs two studies, ``--all`` every study of the
 inventory (``--list`` prints it), ``--quick`` the coarser settings that keep every
-verdict, ``--resume`` keeps the studies an earlier (interrupted) run completed.  Each
+verdict, ``--resume`` keeps the studies an earlier (interrupted) run completed, and
+``--retune`` re-tunes each study's tuned gains with the PSO before its comparison (the
+dissertation's budget, 20 particles x 50 iterations; with ``--quick`` 6 x 5), writing
+them beside the seed's in ``retuned_gains.csv`` and result.json.  Each
 study writes ``<out>/<study>/`` (figures, CSV tables and traces, result.json); the report
 (``report.md``, ``report.html``) is then rebuilt from every result.json in ``<out>``.  A
 study whose module is not installed, or that fails, is reported in one line and marked
@@ -27,6 +30,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                                                           "out/reproduce)")
     p.add_argument("--resume", action="store_true",
                    help="keep the studies that already ran to the end at these settings")
+    p.add_argument("--retune", action="store_true",
+                   help="re-run the PSO for the study's tuned gains (synergetic, PSS, SVC "
+                        "damping) on its own scenario and J, then compare with them; "
+                        "checkpointed, continued by --resume")
     p.add_argument("--list", action="store_true", help="print the inventory and exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -50,14 +57,17 @@ def run(args: argparse.Namespace) -> int:
         started = time.perf_counter()
         try:
             r = reproduce(name, out_dir=args.out, quick=args.quick,
-                          progress=not args.no_progress, resume=args.resume)
+                          progress=not args.no_progress, resume=args.resume,
+                          retune=args.retune)
         except SynergridError as exc:                 # StudyUnavailable included
             where = "" if str(exc).startswith(f"study {name} ") else f"{name}: "
             print(f"synergrid reproduce: {where}{exc}", file=sys.stderr)
             failed += 1
             continue
         verdicts = ", ".join(f"{c['id']}: {c['verdict']}" for c in r.claims)
-        print(f"{name} ({time.perf_counter() - started:.1f} s): {verdicts}")
+        gains = {"retuned": " [retuned gains]", "ignored": " [--retune ignored: nothing "
+                 "tuned]"}.get(r.retuned.get("status"), "")
+        print(f"{name} ({time.perf_counter() - started:.1f} s){gains}: {verdicts}")
     md, html = write_report(args.out)
     print(f"report: {md} and {html}")
     return 1 if failed else 0

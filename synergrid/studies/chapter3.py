@@ -31,6 +31,7 @@ import numpy as np
 from synergrid.analysis import objectives
 from synergrid.studies.reproduce.result import (StudyOutput, claim, save_both, value_verdict,
                                                 write_csv, write_traces)
+from synergrid.studies.reproduce.retune import Retuning, Target, with_gains
 from synergrid.tuning.objective import DT, METHOD
 
 #: The dissertation's J (3.70) of the SMIB (§9.3), in :data:`SMIB_CONTROLLERS` order.
@@ -139,14 +140,65 @@ def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Faul
     return Run(plant, fault, label, text, ok, terms, r if keep else None, rel1)
 
 
-def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = SMIB_PLANTS,
-              progress=None) -> list[Run]:
-    """Every SMIB plant x fault reading x controller; the results of the first fault
-    reading (the plotted ones) are kept."""
+def smib_configurations() -> dict:
+    """The SMIB's tuned configuration (the synergetic controller, §9.2 gains) on the
+    plant the gains are tuned on (appendix A's SVC at bus 2), by key."""
     from synergrid.control import SynergeticExciterController
+    from synergrid.studies.comparison import Configuration
     from synergrid.studies.demo import SMIB_GAINS, smib_case
 
     syn = SynergeticExciterController(machine=1, variant="B", output="B", **SMIB_GAINS)
+    return {"syn": Configuration("synergetic", (syn,), case=smib_case(svc=True))}
+
+
+def wscc9_configurations() -> dict:
+    """The 9-bus tuned configurations by key: the adaptive synergetic controllers (§9.2)
+    and the case's PSO-tuned PSSs as controllers (the same devices as its ``pss_con``)."""
+    from synergrid import cases
+    from synergrid.control import LeadLagPSS, SynergeticExciterController
+    from synergrid.studies.comparison import Configuration
+
+    case = cases.load("wscc9")
+    syn = tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
+                for m, g in WSCC9_GAINS.items())
+    pss = tuple(LeadLagPSS.from_case(case, int(m)) for m in case.pss_con.machine)
+    return {"syn": Configuration("synergetic", syn), "pss": Configuration("PSS", pss)}
+
+
+def retuning_smib() -> Retuning:
+    """``reproduce c3-smib --retune``: α, K, k_c of the synergetic controller (variant B
+    has no adaptation) on the reported plant and fault reading, J of eq 3.70."""
+    from synergrid.studies.demo import smib_case
+
+    return Retuning((Target("syn", ("syn1",), params={"syn": ("alpha", "K", "kc")}),),
+                    smib_configurations, lambda: smib_case(svc=True),
+                    lambda quick: _scenario("smib", SMIB_FAULTS[0]),
+                    options={"t_final": T_FINAL},
+                    note="Tuned on the first plant and fault reading; the runs of the "
+                         "9-bus system in the weights table keep the seed's gains.")
+
+
+def retuning_wscc9() -> Retuning:
+    """``reproduce c3-9bus --retune``: the three synergetic controllers and the three PSSs
+    (K, Tw, T1-T4: the case's T3, T4 differ from T1, T2, so nothing is tied), J of eq 3.76
+    summed over the generators, on the bus-6 end fault."""
+    from synergrid import cases
+
+    return Retuning((Target("syn", ("syn1", "syn2", "syn3")),
+                     Target("pss", ("pss1", "pss2", "pss3"))),
+                    wscc9_configurations, lambda: cases.load("wscc9"),
+                    lambda quick: _scenario("wscc9", WSCC9_FAULTS[0]),
+                    options={"t_final": T_FINAL})
+
+
+def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = SMIB_PLANTS,
+              progress=None, gains=None) -> list[Run]:
+    """Every SMIB plant x fault reading x controller; the results of the first fault
+    reading (the plotted ones) are kept.  ``gains``: tuned gains by configuration key
+    (:func:`retuning_smib`) instead of the seed's."""
+    from synergrid.studies.demo import smib_case
+
+    (syn,) = with_gains(smib_configurations(), gains)["syn"].controllers
     runs = []
     for plant in plants:
         case = smib_case(svc=plant.svc)
@@ -161,21 +213,23 @@ def smib_runs(faults: Sequence[Fault] = SMIB_FAULTS, plants: Sequence[Plant] = S
 
 
 def wscc9_runs(faults: Sequence[Fault] = WSCC9_FAULTS, plants: Sequence[Plant] = WSCC9_PLANTS,
-               progress=None) -> list[Run]:
-    """Every 9-bus plant x fault end x controller (PSS, synergetic)."""
+               progress=None, gains=None) -> list[Run]:
+    """Every 9-bus plant x fault end x controller (PSS, synergetic).  ``gains``: tuned gains
+    by configuration key (:func:`retuning_wscc9`); tuned PSSs run as controllers on the
+    case without its ``pss_con``, the seed's as the case's table."""
     from synergrid import cases
-    from synergrid.control import SynergeticExciterController
 
     case = cases.load("wscc9")
     bare = case.copy()
     bare.tables.pop("pss_con")
-    syn = tuple(SynergeticExciterController(machine=m, variant="A", output="B", **g)
-                for m, g in WSCC9_GAINS.items())
+    configs = with_gains(wscc9_configurations(), gains)
+    pss = (bare, configs["pss"].controllers) if "pss" in (gains or {}) else (case, ())
     runs = []
     for plant in plants:
         for f, fault in enumerate(faults):
             sc = _scenario("wscc9", fault)
-            for label, c, ctl in (("PSS", case, ()), ("synergetic", bare, syn)):
+            for label, c, ctl in (("PSS",) + pss,
+                                  ("synergetic", bare, configs["syn"].controllers)):
                 runs.append(_simulate(c, ctl, plant, sc, label, fault, f == 0))
                 _tick(progress)
     return runs
@@ -257,13 +311,15 @@ def _weights_claim(table: Sequence[dict]) -> dict:
 
 
 # ---------------------------------------------------------------------- studies
-def run_smib(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
+def run_smib(*, out_dir, quick: bool = False, progress: bool = True,
+             gains=None) -> StudyOutput:
     """c3-smib: every plant and fault reading; claims at the decided weights.  ``quick``
-    changes nothing: the 56 runs (the 9-bus ones for the weights table) take seconds."""
+    changes nothing: the 56 runs (the 9-bus ones for the weights table) take seconds.
+    ``gains``: tuned gains (:func:`retuning_smib`) instead of the seed's."""
     out_dir = Path(out_dir)
     total = len(SMIB_PLANTS) * len(SMIB_FAULTS) * 3 + len(WSCC9_PLANTS) * len(WSCC9_FAULTS) * 2
     with _bar(total, "c3-smib", progress) as bar:
-        smib = smib_runs(progress=bar)
+        smib = smib_runs(progress=bar, gains=gains)
         wscc9 = wscc9_runs(progress=bar)
     w = objectives.ISE_WEIGHTS
     weights_txt = f"k = ({w[0]:g}, {w[1]:g}, {w[2]:g}), t_f = {T_FINAL:g} s"
@@ -336,12 +392,13 @@ def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
             "'weights')")
 
 
-def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True) -> StudyOutput:
+def run_wscc9(*, out_dir, quick: bool = False, progress: bool = True,
+              gains=None) -> StudyOutput:
     """c3-9bus: PSS against synergetic, both plants and fault ends; Table 3.2.  ``quick``
-    changes nothing (8 runs)."""
+    changes nothing (8 runs).  ``gains``: tuned gains (:func:`retuning_wscc9`)."""
     out_dir = Path(out_dir)
     with _bar(len(WSCC9_PLANTS) * len(WSCC9_FAULTS) * 2, "c3-9bus", progress) as bar:
-        runs = wscc9_runs(progress=bar)
+        runs = wscc9_runs(progress=bar, gains=gains)
     w = objectives.ISE_WEIGHTS
     weights_txt = f"k = ({w[0]:g}, {w[1]:g}, {w[2]:g}), t_f = {T_FINAL:g} s"
     reported = {"PSS": list(TABLE_3_2["PSS"]), "synergetic": list(TABLE_3_2["synergetic"])}
@@ -583,5 +640,6 @@ def _worst(verdicts: Sequence[str]) -> str:
 
 
 __all__ = ["run_toy", "run_smib", "run_wscc9", "smib_runs", "wscc9_runs", "weight_table",
+           "smib_configurations", "wscc9_configurations", "retuning_smib", "retuning_wscc9",
            "Plant", "Fault", "Run", "SMIB_PLANTS", "SMIB_FAULTS", "WSCC9_PLANTS",
            "WSCC9_FAULTS", "WEIGHT_CANDIDATES", "SMIB_REPORTED", "TABLE_3_2", "WSCC9_GAINS"]

@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 from synergrid.studies import comparison as C
+from synergrid.studies.reproduce.retune import Retuning, Target, with_gains, without_adaptation
 
 #: Table 3.3: generator -> (alpha, Gamma1, Gamma2, K, k_c).
 SYNERGETIC_GAINS = {1: (65.0, 23.25, 31.0, 0.895, 3.5), 2: (53.5, 61.3, 28.5, 0.705, 1.75),
@@ -33,8 +34,10 @@ READINGS = ["M1", "M3", "M5", "M6", "M9", "N1", "P2"]
 QUICK_HORIZON = 3.0
 
 
-def configurations() -> dict[str, C.Configuration]:
-    """Exciter only, PSS (Table 3.4), synergetic (Table 3.3) and synergetic with Γ = 0."""
+def configurations(gains: dict | None = None) -> dict[str, C.Configuration]:
+    """Exciter only, PSS (Table 3.4), synergetic (Table 3.3) and synergetic with Γ = 0;
+    ``gains`` (by key) replace the tables' values, the Γ = 0 run taking the tuned
+    synergetic gains with the adaptation off."""
     from synergrid.control import LeadLagPSS, SynergeticExciterController
 
     def synergetic(adaptive: bool) -> tuple:
@@ -46,30 +49,57 @@ def configurations() -> dict[str, C.Configuration]:
     pss = tuple(LeadLagPSS(machine=m, K=K, Tw=Tw, T1=T1, T2=T2, T3=T1, T4=T2,
                            vmax=PSS_LIMIT, vmin=-PSS_LIMIT)
                 for m, (K, Tw, T1, T2) in PSS_GAINS.items())
-    return {"exciter": C.Configuration("exciter only"),
-            "pss": C.Configuration("PSS (PSO-tuned, Table 3.4)", pss),
-            "syn": C.Configuration("synergetic (Table 3.3)", synergetic(True)),
-            "syn_g0": C.Configuration("synergetic, Γ = 0", synergetic(False))}
+    configs = with_gains({"exciter": C.Configuration("exciter only"),
+                          "pss": C.Configuration("PSS (PSO-tuned, Table 3.4)", pss),
+                          "syn": C.Configuration("synergetic (Table 3.3)", synergetic(True)),
+                          "syn_g0": C.Configuration("synergetic, Γ = 0", synergetic(False))},
+                         gains)
+    if "syn" in (gains or {}):
+        configs["syn_g0"] = without_adaptation(configs["syn"], configs["syn_g0"].label)
+    return configs
 
 
-def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> C.StudyResult:
-    """The comparison on both plants; figures and tables in ``out_dir``.
-
-    ``quick``: a 3 s horizon (J over it) instead of the objectives' t_f; the order of the
-    configurations is decided in the first swings.
-    """
-    from tqdm.auto import tqdm
-
+def retuning() -> Retuning:
+    """What ``reproduce c3-50m --retune`` tunes (docs/theory.md §6 ranges): the synergetic
+    controllers and the PSSs (K, Tw, T1, T2 with T3 = T1, T4 = T2, as Table 3.4) of
+    generators 1, 2, 5, 6, on the one-axis plant, J of eq 3.76 over the study's horizon
+    (the quick one with ``--quick``: the retune follows the comparison it serves)."""
     from synergrid import cases
+
+    pss = tuple(f"pss{m}" for m in PSS_GAINS)
+    ties = {f"{d}.{a}": f"{d}.{b}" for d in pss for a, b in (("T3", "T1"), ("T4", "T2"))}
+    return Retuning((Target("syn", tuple(f"syn{m}" for m in SYNERGETIC_GAINS)),
+                     Target("pss", pss, params={"pss": ("K", "Tw", "T1", "T2")}, ties=ties)),
+                    configurations, lambda: cases.load("ieee50"), scenario)
+
+
+def scenario(quick: bool):
+    """The line 6-9 fault of ``examples/scenarios/ieee50.toml`` up to the objectives' t_f,
+    or :data:`QUICK_HORIZON` with ``quick``."""
     from synergrid.analysis.objectives import T_FINAL
     from synergrid.simulate import load_scenario
     from synergrid.studies.demo import scenario_path
 
+    return load_scenario(scenario_path("ieee50")).until(QUICK_HORIZON if quick else T_FINAL)
+
+
+def run(*, out_dir: Path, quick: bool = False, progress: bool = True,
+        gains: dict | None = None) -> C.StudyResult:
+    """The comparison on both plants; figures and tables in ``out_dir``.
+
+    ``quick``: a 3 s horizon (J over it) instead of the objectives' t_f; the order of the
+    configurations is decided in the first swings.  ``gains``: tuned gains by
+    configuration key (``reproduce --retune``, :func:`retuning`).
+    """
+    from tqdm.auto import tqdm
+
+    from synergrid import cases
+
     started = time.perf_counter()
     out = Path(out_dir)
     case = cases.load("ieee50")
-    sc = load_scenario(scenario_path("ieee50")).until(QUICK_HORIZON if quick else T_FINAL)
-    configs = configurations()
+    sc = scenario(quick)
+    configs = configurations(gains)
     res = C.StudyResult("c3-50m")
     with tqdm(total=len(C.PLANTS) * len(configs), desc="c3-50m", disable=not progress,
               leave=False) as bar:
@@ -131,4 +161,4 @@ def _figures(out: Path, plant: str, runs: list, traces: C.Traces) -> list[Path]:
     return files
 
 
-__all__ = ["run", "configurations", "SYNERGETIC_GAINS", "PSS_GAINS"]
+__all__ = ["run", "retuning", "scenario", "configurations", "SYNERGETIC_GAINS", "PSS_GAINS"]

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from synergrid.studies import comparison as C
+from synergrid.studies.reproduce.retune import Retuning, Target, with_gains, without_adaptation
 
 STUDIES = ("c3-tas-I", "c3-tas-II")
 #: The controlled generators and the tie line of Fig 3.23 (both 101-13 circuits at 101).
@@ -41,33 +42,57 @@ CASE_II_CANDIDATES = ("kundur-ch5-oc2-scenario2", "kundur-ch5-oc2-scenario1")
 READINGS = ["M1", "M3", "M5", "M6", "M9", "N2"]
 
 
-def run(study: str, *, out_dir: Path, quick: bool = False,
-        progress: bool = True) -> C.StudyResult:
+def run(study: str, *, out_dir: Path, quick: bool = False, progress: bool = True,
+        gains: dict | None = None) -> C.StudyResult:
     """Run ``study`` ("c3-tas-I" or "c3-tas-II"), write figures and tables to ``out_dir``.
 
     ``quick`` changes nothing here (every run is one short simulation); it is accepted so
     that every study has the same signature.  ``progress`` shows a bar over the runs.
+    ``gains``: tuned synergetic gains (``reproduce --retune``, :func:`retuning`); the
+    Γ = 0 run then takes them with the adaptation off.
     """
     if study not in STUDIES:
         from synergrid.errors import SynergridError
         raise SynergridError(f"unknown study {study!r}; one of {', '.join(STUDIES)}")
     started = time.perf_counter()
     out = Path(out_dir)
-    res = (_case_one if study == "c3-tas-I" else _case_two)(out, progress)
+    res = (_case_one if study == "c3-tas-I" else _case_two)(out, progress,
+                                                            configurations(gains))
     res.seconds = time.perf_counter() - started
     return res
 
 
-def configurations() -> dict[str, C.Configuration]:
-    """PSS, synergetic (chapter-3 gains) and synergetic with Γ = 0, by key."""
+def configurations(gains: dict | None = None) -> dict[str, C.Configuration]:
+    """PSS, synergetic (chapter-3 gains, or the tuned ``gains`` by key) and synergetic with
+    Γ = 0, by key."""
     from synergrid.studies.demo import kundur_configurations
 
     demo = {run.label: run for run in kundur_configurations()}
     syn = demo["synergetic (chapter 3)"].controllers
-    return {"pss": C.Configuration("PSS (GA-tuned)", pss=True),
-            "syn": C.Configuration("synergetic (chapter 3)", syn),
-            "syn_g0": C.Configuration("synergetic, Γ = 0",
-                                      demo["synergetic, no adaptation"].controllers)}
+    configs = with_gains({"pss": C.Configuration("PSS (GA-tuned)", pss=True),
+                          "syn": C.Configuration("synergetic (chapter 3)", syn),
+                          "syn_g0": C.Configuration("synergetic, Γ = 0",
+                                                    demo["synergetic, no adaptation"]
+                                                    .controllers)}, gains)
+    if "syn" in (gains or {}):
+        configs["syn_g0"] = without_adaptation(configs["syn"], configs["syn_g0"].label)
+    return configs
+
+
+def retuning(study: str) -> Retuning:
+    """What ``reproduce STUDY --retune`` tunes: the synergetic controllers of generators 2
+    and 3 (docs/theory.md §6 ranges), on the one-axis plant, J of eq 3.76; case II on the
+    first candidate definition (chapter 5's OC2 scenario II).  The PSS is GA-tuned in the
+    dissertation and the case's; it is not retuned."""
+    from synergrid import cases
+
+    one = study == "c3-tas-I"
+    return Retuning((Target("syn", tuple(f"syn{m}" for m in CONTROLLED)),), configurations,
+                    (lambda: cases.load("kundur")) if one else oc2_case,
+                    lambda quick: scenario("kundur" if one else CASE_II_CANDIDATES[0]),
+                    note="The GA-tuned PSS is the case's, not retuned"
+                         + ("" if one else "; tuned on case II's first candidate "
+                            f"definition, {CASE_II_CANDIDATES[0]}") + ".")
 
 
 def oc2_case():
@@ -96,11 +121,10 @@ def _bar(total: int, progress: bool, desc: str):
     return tqdm(total=total, desc=desc, disable=not progress, leave=False)
 
 
-def _case_one(out: Path, progress: bool) -> C.StudyResult:
+def _case_one(out: Path, progress: bool, configs: dict) -> C.StudyResult:
     from synergrid import cases
 
     case, sc = cases.load("kundur"), scenario("kundur")
-    configs = configurations()
     res = C.StudyResult("c3-tas-I")
     with _bar(2 * len(C.PLANTS), progress, "c3-tas-I") as bar:
         for plant, model in C.PLANTS.items():
@@ -131,9 +155,8 @@ def _case_one(out: Path, progress: bool) -> C.StudyResult:
     return res
 
 
-def _case_two(out: Path, progress: bool) -> C.StudyResult:
+def _case_two(out: Path, progress: bool, configs: dict) -> C.StudyResult:
     case = oc2_case()
-    configs = configurations()
     res = C.StudyResult("c3-tas-II")
     chosen = {}
     with _bar(len(C.PLANTS) * (len(CASE_II_CANDIDATES) + 2), progress, "c3-tas-II") as bar:
@@ -238,4 +261,4 @@ def _control_figure(out, runs, traces) -> list[Path]:
                     "generators 2 and 3, case II", panels, traces)
 
 
-__all__ = ["run", "STUDIES", "configurations", "oc2_case", "scenario", "CASE_II_CANDIDATES"]
+__all__ = ["run", "retuning", "STUDIES", "configurations", "oc2_case", "scenario", "CASE_II_CANDIDATES"]

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from synergrid.studies import comparison as C
+from synergrid.studies.reproduce.retune import Retuning, Target, with_gains
 
 STUDIES = ("c4-smib-fault", "c4-smib-pgen", "c4-tas-svc")
 #: Table 4.2 (docs/theory.md §9.2).
@@ -57,18 +58,20 @@ READINGS_SMIB = ["M1", "M3", "M6", "M8", "M9", "M10"]
 READINGS_TAS = ["M1", "M3", "M5", "M6", "M9", "M10"]
 
 
-def run(study: str, *, out_dir: Path, quick: bool = False,
-        progress: bool = True) -> C.StudyResult:
+def run(study: str, *, out_dir: Path, quick: bool = False, progress: bool = True,
+        gains: dict | None = None) -> C.StudyResult:
     """Run ``study`` (one of :data:`STUDIES`); figures and tables in ``out_dir``.
 
     ``quick`` changes nothing here (every run is one short simulation); it is accepted so
-    that every study has the same signature.  ``progress`` shows a bar over the runs."""
+    that every study has the same signature.  ``progress`` shows a bar over the runs.
+    ``gains``: tuned gains by configuration key (``reproduce --retune``, :func:`retuning`)
+    replacing the seed's."""
     if study not in STUDIES:
         from synergrid.errors import SynergridError
         raise SynergridError(f"unknown study {study!r}; one of {', '.join(STUDIES)}")
     started = time.perf_counter()
     res = {"c4-smib-fault": _smib_fault, "c4-smib-pgen": _smib_pgen,
-           "c4-tas-svc": _tas_svc}[study](Path(out_dir), quick, progress)
+           "c4-tas-svc": _tas_svc}[study](Path(out_dir), quick, progress, gains)
     res.seconds = time.perf_counter() - started
     return res
 
@@ -110,6 +113,30 @@ def tas_configurations() -> dict[str, C.Configuration]:
             "coordinated": C.Configuration("coordinated synergetic + SVC (bus 101)",
                                            synergetic(TAS_SVC_GAINS) + (damping,)),
             "pss": C.Configuration("PSS (GA-tuned)", pss=True, case=kundur)}
+
+
+def retuning(study: str) -> Retuning:
+    """What ``reproduce STUDY --retune`` tunes (docs/theory.md §6 ranges): on the SMIB the
+    SVC damping controller alone, the synergetic controller alone (α, K, k_c: the
+    chapter-3 law has no adaptation) and the coordinated pair, each on the study's fault
+    and J (eq 4.26); c4-smib-pgen the coordinated pair at the case's generation; on the
+    two-area system the synergetic controllers without the SVC and the coordinated set
+    with the SVC damping controller at bus 101.  The PSSs are the case's, not tuned."""
+    from synergrid import cases
+
+    if study == "c4-tas-svc":
+        return Retuning((Target("syn", ("syn2", "syn3")),
+                         Target("coordinated", ("syn2", "syn3", "svcd101"))),
+                        tas_configurations, lambda: cases.load("kundur_svc"),
+                        lambda quick: _scenario("kundur_svc"),
+                        note="The GA-tuned PSS is the case's, not retuned.")
+    smib = (Target("svc", ("svcd2",)), Target("syn", ("syn1",),
+                                              params={"syn": ("alpha", "K", "kc")}))
+    return Retuning(((smib if study == "c4-smib-fault" else ())
+                     + (Target("coordinated", ("syn1", "svcd2")),)),
+                    smib_configurations, lambda: cases.load("smib_svc"),
+                    lambda quick: _scenario("smib_svc"), options={"svc_bus": 2},
+                    note="The PSS (eq 3.72) is the case's, not retuned.")
 
 
 def generation_case(level: float):
@@ -165,11 +192,11 @@ def _best_claim(res, plant, runs, best, text, dissertation, readings,
         "reproduced" if wins else "differs", reason + C.rest_note(runs.values()), readings))
 
 
-def _smib_fault(out: Path, quick: bool, progress: bool) -> C.StudyResult:
+def _smib_fault(out: Path, quick: bool, progress: bool, gains) -> C.StudyResult:
     from synergrid import cases
 
     case, sc = cases.load("smib_svc"), _scenario("smib_svc")
-    configs = smib_configurations()
+    configs = with_gains(smib_configurations(), gains)
     res = C.StudyResult("c4-smib-fault")
     res.runs = _compare(case, sc, configs, list(C.PLANTS), {"svc_bus": 2}, progress,
                         res.study)
@@ -195,11 +222,11 @@ def _smib_fault(out: Path, quick: bool, progress: bool) -> C.StudyResult:
     return res
 
 
-def _smib_pgen(out: Path, quick: bool, progress: bool) -> C.StudyResult:
+def _smib_pgen(out: Path, quick: bool, progress: bool, gains) -> C.StudyResult:
     from tqdm.auto import tqdm
 
     sc = _scenario("smib_svc")
-    config = smib_configurations()["coordinated"]
+    config = with_gains(smib_configurations(), gains)["coordinated"]
     plants = list(C.PLANTS)
     res = C.StudyResult("c4-smib-pgen")
     with tqdm(total=len(plants) * len(LEVELS), desc=res.study, disable=not progress,
@@ -253,12 +280,12 @@ def _decay_ratio(result) -> float:
     return float(dw[late].max() / dw.max())
 
 
-def _tas_svc(out: Path, quick: bool, progress: bool) -> C.StudyResult:
+def _tas_svc(out: Path, quick: bool, progress: bool, gains) -> C.StudyResult:
     from synergrid import cases
     from synergrid.analysis.objectives import tie_line_power
 
     case, sc = cases.load("kundur_svc"), _scenario("kundur_svc")
-    configs = tas_configurations()
+    configs = with_gains(tas_configurations(), gains)
     res = C.StudyResult("c4-tas-svc")
     res.runs = _compare(case, sc, configs, list(C.PLANTS), None, progress, res.study)
     for plant in C.PLANTS:
@@ -300,5 +327,5 @@ def _tables(out: Path, runs: dict, traces: C.Traces) -> list[Path]:
                                           for row in C.j_table({key: r})])]
 
 
-__all__ = ["run", "STUDIES", "smib_configurations", "tas_configurations", "generation_case",
+__all__ = ["run", "retuning", "STUDIES", "smib_configurations", "tas_configurations", "generation_case",
            "LEVELS"]

@@ -20,19 +20,27 @@ from synergrid.errors import SynergridError
 from synergrid.studies.reproduce.registry import STUDIES, Study, StudyUnavailable, get, names
 from synergrid.studies.reproduce.report import write_report
 from synergrid.studies.reproduce.result import (NOT_RUN, VERDICTS, StudyResult, normalise,
-                                                read_result, write_result)
+                                                read_result, write_csv, write_result)
+from synergrid.studies.reproduce.retune import ignored
+from synergrid.studies.reproduce.retune import retune as retune_gains
 
 #: Where ``synergrid reproduce`` writes by default.
 OUT_DIR = Path("out/reproduce")
 
 
 def reproduce(name: str, *, out_dir: str | Path = OUT_DIR, quick: bool = False,
-              progress: bool = True, resume: bool = False) -> StudyResult:
+              progress: bool = True, resume: bool = False, retune: bool = False,
+              budget: tuple[int, int] | None = None) -> StudyResult:
     """Run study ``name`` and write ``<out_dir>/<name>/result.json``.
 
-    ``quick`` uses the study's coarser settings (each keeps every verdict).  ``resume``
-    returns the study's existing result instead, if it ran to the end at the same
-    settings (so an interrupted ``--all`` run goes on where it stopped).  A study whose
+    ``quick`` uses the study's coarser settings (each keeps every verdict).  ``retune``
+    re-tunes the study's tuned gains with the PSO on its own scenario and J
+    (:mod:`.retune`; a quick budget with ``quick``, or ``budget`` = (particles,
+    iterations)) and runs the comparison with them; ``retuned_gains.csv`` and result.json's
+    ``retuned`` hold them beside the seed's.  A study without tuned gains ignores it and
+    says so in ``retuned``.  ``resume`` returns the study's existing result instead, if it
+    ran to the end at the same settings (so an interrupted ``--all`` run goes on where it
+    stopped), and continues an interrupted retune from its checkpoints.  A study whose
     module is not installed raises :class:`StudyUnavailable` (a study that fails raises
     its :class:`~synergrid.errors.SynergridError`); its result.json then says "not run"
     with the reason, so the report never shows a verdict for it.
@@ -42,18 +50,36 @@ def reproduce(name: str, *, out_dir: str | Path = OUT_DIR, quick: bool = False,
     done = folder / "result.json"
     if resume and done.is_file():
         previous = read_result(done)
-        if previous.status == "ok" and previous.quick == quick:
+        if previous.status == "ok" and previous.quick == quick and \
+                (previous.retuned.get("status") == "retuned") == retune:
             return previous
     folder.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
+    retuned: dict = {}
     try:
-        out = study.load()(out_dir=folder, quick=quick, progress=progress)
+        declaration = study.declaration() if retune else None
+        gains = None
+        if retune and declaration is None:
+            retuned = ignored(f"--retune ignored: {study.no_retune}")
+        elif retune:
+            tuned = retune_gains(declaration, folder, quick=quick, resume=resume,
+                                 progress=progress, budget=budget)
+            gains = tuned.gains
+            retuned = {**tuned.summary(), "note": declaration.note,
+                       "table": write_csv(folder / "retuned_gains.csv", tuned.rows).name}
+        out = study.load()(out_dir=folder, quick=quick, progress=progress, gains=gains)
     except SynergridError as exc:
         write_result(StudyResult(study=study.name, title=study.title, chapter=study.chapter,
                                  status=NOT_RUN, quick=quick, error=str(exc)), folder)
         raise
     result = normalise(study.name, study.title, study.chapter, out, quick=quick,
                        seconds=time.perf_counter() - started)
+    result.retuned = retuned
+    if retuned.get("status") == "retuned":
+        result.controllers += (" -- the tuned gains retuned by the PSO (retuned_gains.csv), "
+                               "not the seed's")
+    if retuned.get("table"):
+        result.tables.append(str(folder / retuned["table"]))
     result.figures = [_relative(p, folder) for p in result.figures]
     result.tables = [_relative(p, folder) for p in result.tables]
     write_result(result, folder)

@@ -67,12 +67,12 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
                       "RATIO_TOLERANCE of synergrid.studies.reproduce.result and the order "
                       "as reported), reproduced in order only, differs, new result (beyond "
                       "the dissertation), not run.")]
-    front = [("study", "chapter", "claim", "verdict")]
+    front = [("study", "chapter", "claim", "verdict", "gains")]
     for r in results:
         if r.status != "ok":
-            front.append((r.study, r.chapter, "", NOT_RUN))
+            front.append((r.study, r.chapter, "", NOT_RUN, ""))
         for c in r.claims:
-            front.append((r.study, r.chapter, c["id"], c["verdict"]))
+            front.append((r.study, r.chapter, c["id"], c["verdict"], gains_reading(r)))
     doc.append(Block("table", rows=front))
     for r in results:
         doc.append(Block("h2", f"{r.study}: {r.title} (chapter {r.chapter})" if r.title
@@ -89,12 +89,43 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
             rows.append((f"{c['id']}: {c['claim']}", fmt(c["dissertation"]), fmt(c["ours"]),
                          c["verdict"], c["reason"], "; ".join(c["readings"])))
         doc.append(Block("table", rows=rows))
+        doc += _retuned_blocks(r)
         if r.tables:
             doc.append(Block("p", "Tables: " + ", ".join(f"{r.study}/{t}" for t in r.tables)))
         for f in r.figures:
             if f.endswith(".svg"):
                 doc.append(Block("figure", text=Path(f).stem, path=Path(r.study) / f))
     return doc
+
+
+def gains_reading(r: StudyResult) -> str:
+    """How a study's tuned gains were obtained: "seed", "retuned" or "seed (--retune
+    ignored)"."""
+    status = r.retuned.get("status")
+    return {"retuned": "retuned", "ignored": "seed (--retune ignored)"}.get(status, "seed")
+
+
+def _retuned_blocks(r: StudyResult) -> list[Block]:
+    """The paragraph and table of a retuned study (tuned gains beside the seed's), or the
+    note of a study that ignored --retune."""
+    info = r.retuned
+    if info.get("status") == "ignored":
+        return [Block("p", f"Gains: {info['reason']}.")]
+    if info.get("status") != "retuned":
+        return []
+    b = info["budget"]
+    runs = "; ".join(f"{t['configuration']} ({', '.join(t['devices'])}, {t['plant']}): J "
+                     f"seed {fmt(t['J_seed'])}, swarm start {fmt(t['J_start'])}, retuned "
+                     f"{fmt(t['J_tuned'])} after {t['iterations']} iterations"
+                     for t in info["targets"])
+    text = (f"Gains: retuned by the PSO ({b['particles']} particles x {b['iterations']} "
+            f"iterations, seed {b['seed']}) on the study's own scenario and J; the claims "
+            f"above use the retuned gains. {runs}. {info.get('note', '')}").strip()
+    rows = [("configuration", "parameter", "seed", "retuned", "range")]
+    rows += [(g["configuration"], g["parameter"], fmt(g["seed"]), fmt(g["retuned"]),
+              f"tied to {g['tied_to']}" if g.get("tied_to") else
+              f"[{fmt(g['min'])}, {fmt(g['max'])}]") for g in info["gains"]]
+    return [Block("p", text), Block("table", rows=rows)]
 
 
 def write_report(out_dir: str | Path) -> tuple[Path, Path]:

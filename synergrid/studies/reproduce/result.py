@@ -63,9 +63,10 @@ class StudyResult:
     quick: bool = False
     seconds: float = 0.0
     error: str = ""
+    retuned: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+        return {k: _plain(getattr(self, k)) for k in self.__dataclass_fields__}
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "StudyResult":
