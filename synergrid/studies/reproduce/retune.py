@@ -192,19 +192,19 @@ def retune(retuning: Retuning, folder: str | Path, *, quick: bool = False,
     """Tune every target of ``retuning`` with the PSO; checkpoints in ``folder/retune/``.
 
     ``resume`` continues each target's checkpointed run (a finished one returns its
-    result at once); otherwise each run starts afresh.  ``budget`` (particles,
-    iterations) replaces the full or quick one.
+    result at once) if it was started with the same budget and parameters; otherwise
+    each run starts afresh.  ``budget`` (particles, iterations) replaces the full or
+    quick one.
     """
     from synergrid.tuning import pso
     from synergrid.tuning import resume as pso_resume
-    from synergrid.tuning.checkpoint import state_path
 
     particles, iterations = budget or (BUDGET_QUICK if quick else BUDGET_FULL)
     gains, rows, targets = {}, [], []
     for target in retuning.targets:
         fn, space, seed = objective(retuning, target, quick)
         directory = Path(folder) / CHECKPOINTS / target.key
-        if resume and state_path(directory).is_file():
+        if resume and _same_run(directory, particles, iterations, space):
             res = pso_resume(str(directory), fn, progress=progress)
         else:
             res = pso(fn, space.bounds, particles=particles, tmax=iterations, seed=SEED,
@@ -227,6 +227,22 @@ def retune(retuning: Retuning, folder: str | Path, *, quick: bool = False,
                   "tied_to": src}
                  for name, src in space.ties.items()]
     return Retuned(gains, rows, targets, (particles, iterations))
+
+
+def _same_run(directory: Path, particles: int, iterations: int, space) -> bool:
+    """Whether ``directory`` holds the checkpoint of a run with this budget and space."""
+    from synergrid.tuning.checkpoint import read_state, state_path
+    from synergrid.tuning.errors import TuningError
+
+    if not state_path(directory).is_file():
+        return False
+    try:
+        settings = read_state(directory)["settings"]
+    except (TuningError, KeyError):
+        return False
+    return (settings.get("particles") == particles and settings.get("tmax") == iterations
+            and settings.get("names") == space.names
+            and settings.get("bounds") == space.bounds.tolist())
 
 
 __all__ = ["Target", "Retuning", "Retuned", "retune", "with_gains", "apply_gains",
