@@ -179,6 +179,8 @@ def test_gains_for_an_unknown_configuration_or_device_are_clear_errors():
         apply_gains(configs["coordinated"].controllers, {"syn7.alpha": 2.0})
     tuned = with_gains(configs, {"svc": {"svcd2.KS": 5.0}})
     assert tuned["svc"].controllers[0].KS == 5.0 and configs["svc"].controllers[0].KS != 5.0
+    assert tuned["svc"].label == configs["svc"].label + " (retuned)"
+    assert tuned["syn"] == configs["syn"]
     from synergrid.studies.reproduce.retune import Retuning, space_for
 
     with pytest.raises(SynergridError, match="pss1 is not a tunable controller"):

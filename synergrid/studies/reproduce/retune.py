@@ -134,14 +134,15 @@ def space_for(target: Target, configuration):
 
 def with_gains(configurations: Mapping, gains: Mapping[str, Mapping[str, float]] | None) -> dict:
     """``configurations`` (key -> Configuration) with the tuned ``gains`` (key -> {device.param:
-    value}) put into their controllers; None leaves them as they are (the seed's gains)."""
+    value}) put into their controllers and "(retuned)" added to their labels; None leaves
+    them as they are (the seed's gains)."""
     out = dict(configurations)
     for key, values in (gains or {}).items():
         if key not in out:
             raise SynergridError(f"tuned gains for {key!r}, a configuration the study does not "
                                  f"have ({', '.join(out)})")
-        out[key] = dataclasses.replace(out[key], controllers=apply_gains(out[key].controllers,
-                                                                         values))
+        out[key] = dataclasses.replace(out[key], label=f"{out[key].label} (retuned)",
+                                       controllers=apply_gains(out[key].controllers, values))
     return out
 
 
