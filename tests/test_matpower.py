@@ -89,8 +89,25 @@ def test_generators_are_summed_per_bus_and_status_is_honoured():
     assert (bus.Pl[2], bus.Ql[2], bus.G[2], bus.B[2]) == (0.8, 0.2, 0.1, 0.4)
     line = case.line
     assert line.from_bus.tolist() == [1, 2, 3]  # the out-of-service branch 1-3 is dropped
-    assert (line.tap.tolist(), line.phase.tolist()) == ([1, 0.95, 1], [0, 3, 0])
+    assert (line.tap.tolist(), line.phase.tolist()) == ([1, 0.95, 1], [0, -3, 0])
     assert case.origin["line"] == [17, 18, 20]
+
+
+def test_phase_shifter_admittances_follow_matpower_s_convention():
+    """The Y-bus of the branch with ratio 0.95 and SHIFT 3 deg, built in the test from
+    MATPOWER's makeYbus formulas (complex ratio N = t e^{+j SHIFT}: Y_ff = (y + jb/2)/|N|^2,
+    Y_ft = -y/conj(N), Y_tf = -y/N), equals the network's."""
+    from synergrid.network.ybus import ybus
+
+    case = parse_matpower(TINY, source="tiny.m")
+    Y = ybus(case).toarray()
+    y, b = 1.0 / (0.01 + 0.1j), 0.02
+    N = 0.95 * np.exp(1j * np.deg2rad(3.0))
+    i, k = 1, 2                       # buses 2 and 3, in bus-row order
+    assert Y[i, k] == pytest.approx(-y / np.conj(N), abs=1e-12)
+    assert Y[k, i] == pytest.approx(-y / N, abs=1e-12)
+    line_12 = y + 0.5j * b            # bus 2 also ends the 1-2 line
+    assert Y[i, i] == pytest.approx(line_12 + (y + 0.5j * b) / abs(N) ** 2, abs=1e-12)
 
 
 def test_isolated_bus_is_an_error():

@@ -110,5 +110,7 @@ def _branches(branch: np.ndarray) -> np.ndarray:
     out = np.zeros((branch.shape[0], 10))
     out[:, 0:5] = branch[:, 0:5]
     out[:, 5] = np.where(branch[:, 8] == 0, 1.0, branch[:, 8])
-    out[:, 6] = branch[:, 9]
+    # MATPOWER's complex ratio is t e^{+j SHIFT} with Y_ft = -y/conj(ratio); PST's stamp
+    # (network.ybus) has Y_ft = -y e^{-j phase}/t: the same branch has phase = -SHIFT.
+    out[:, 6] = -branch[:, 9]
     return pad_table("line", out)
