@@ -17,13 +17,13 @@ from synergrid.studies.demo import (ANGLE_REFERENCE, CHAPTER3_GAINS, SYNERGETIC_
                                     scenario_path)
 
 # 1. The case without its conventional PSS, and the chapter-3 synergetic controllers on
-#    generators 2 and 3 (math.md 9.2): variant A, output mode B (the defaults).
+#    generators 2 and 3 (docs/theory.md §9.2): variant A, output mode B (the defaults).
 case = cases.load("kundur")
 case.tables.pop("pss_con")
 controllers = [SynergeticExciterController(machine=m, **gains)
                for m, gains in CHAPTER3_GAINS.items()]
 
-# 2. Every machine one-axis (math.md M6); the controllers are blocks of the System.
+# 2. Every machine one-axis (docs/theory.md §10 M6); the controllers are blocks of the System.
 system = build(case, controllers=controllers, models={n: "one_axis" for n in (1, 2, 3, 4)})
 
 # 3. The fault of examples/scenarios/kundur.toml, with a step small enough for the stiff
