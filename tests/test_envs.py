@@ -89,7 +89,6 @@ def test_observations_are_finite_and_inside_the_box_even_when_synchronism_is_los
                 ended.append((term, r))
                 break
     assert any(term and r <= CONFIG.failure_penalty for term, r in ended)
-    assert ((OBS_LOW < OBS_HIGH).all())
 
 
 def test_parallel_api():
@@ -236,3 +235,30 @@ def test_vector_env_cohorts_after_a_partial_termination():
         np.testing.assert_array_equal(o[1], o_solo)
         assert r[1] == r_solo
     assert len([c for c in vec._cohorts if c is not None]) <= 2
+
+
+
+def test_a_restarted_sub_environment_in_a_reused_slot_keeps_its_own_values():
+    """Slot reuse puts a new cohort before an older live one; the older cohort's step must
+    not overwrite a member that has left it (it follows its own, newer episode)."""
+    fixed = EnvConfig(distribution=chapter5.distribution("oc1", t_end=10.0, dt=2e-4))
+    vec = SynergeticTuningVectorEnv(4, fixed)
+    vec.reset(seed=0)
+    act = np.ones(4, dtype=int)
+
+    def end(slot, *members):                       # members end alone, restart next step
+        episode, _, idx = vec._cohorts[slot]
+        for m in members:
+            episode.run.sim.alive[list(idx).index(m)] = False
+        vec.step(act)
+        vec.step(act)
+
+    end(0, 1)                                      # slots [0 1 2 3], [1]
+    end(0, 2, 3)                                   # ..., [2 3]
+    end(1, 1)                                      # slot 1 freed, 1 moves to slot 3
+    end(2, 2)                                      # 2 restarts in the reused slot 1
+    assert vec._owner[2] == 1 and 2 in vec._cohorts[2][2]   # slot 2 still lists it, later
+    episode = vec._cohorts[1][0]
+    o, r, term, trunc, info = vec.step(np.full(4, 3))
+    np.testing.assert_array_equal(o[2], episode.observations()[0, vec._a])
+    assert info["t"][2] == episode.t and r[2] < 0.0

@@ -69,10 +69,14 @@ class SynergeticTuningVectorEnv(VectorEnv):
             episode, drivers, idx = cohort
             acts = drive(episode, {self._a: actions[idx]}, drivers)
             obs, r, term, trunc = episode.step(acts)
-            self._obs[idx] = obs[:, self._a]
-            reward[idx] = r[:, self._a]
-            terminated[idx] = term
-            truncated[idx] = trunc
+            # only the members this cohort still owns: one that restarted into a newer
+            # cohort (which may sit in an earlier, reused slot) keeps that cohort's values
+            mine = self._owner[idx] == c
+            own = idx[mine]
+            self._obs[own] = obs[mine, self._a]
+            reward[own] = r[mine, self._a]
+            terminated[own] = term[mine]
+            truncated[own] = trunc[mine]
         if restart.any():
             self._start(restart, None)
         self._pending = terminated | truncated
