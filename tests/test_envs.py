@@ -89,6 +89,9 @@ def test_observations_are_finite_and_inside_the_box_even_when_synchronism_is_los
                 ended.append((term, r))
                 break
     assert any(term and r <= CONFIG.failure_penalty for term, r in ended)
+    space = env.observation_space
+    assert (space.low == OBS_LOW).all() and (space.high == OBS_HIGH).all()
+    assert ((space.low < space.high).all())
 
 
 def test_parallel_api():
