@@ -36,6 +36,7 @@ def build_system(args: argparse.Namespace):
     """The System the options describe."""
     from synergrid.case import load_case
     from synergrid.dynamics import build
+    from synergrid.dynamics.machines import uniform_models
 
     case = load_case(args.case)
     controllers = ()
@@ -50,10 +51,7 @@ def build_system(args: argparse.Namespace):
                                  f"{', '.join(smallsignal.CASES)}, not for {case.name}")
         controllers = next(c.controllers for c in smallsignal.configurations(case.name)
                            if c.controllers)
-    models = None
-    if args.model:
-        ib = case.ibus_con.astype(bool)
-        models = {int(n): args.model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    models = uniform_models(case, args.model) if args.model else None
     return build(case, models=models, controllers=controllers,
                  pst_compat=getattr(args, "pst_compat", False))
 

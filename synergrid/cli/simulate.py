@@ -137,9 +137,9 @@ def tuned_configuration(case, path: str):
 def machine_models(case, model: str | None) -> dict[int, str] | None:
     """``build(models=...)``: every machine that is not classical as ``model`` (None: the
     case file's models)."""
-    if model is None:
-        return None
-    return {int(n): model for n, xd in zip(case.mac_con.number, case.mac_con.xd) if xd > 0}
+    from synergrid.dynamics.machines import uniform_models
+
+    return None if model is None else uniform_models(case, model)
 
 
 def choose_scenario(case, args: argparse.Namespace):

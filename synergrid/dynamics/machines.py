@@ -67,6 +67,14 @@ def default_models(case) -> np.ndarray:
     return np.where(mac.xd == 0.0, CLASSICAL, np.where(mac.xdpp == 0.0, TWO_AXIS, SUBTRANSIENT))
 
 
+def uniform_models(case, model: str) -> dict[int, str]:
+    """``build(models=...)`` giving ``model`` to every machine that has a field winding
+    (x_d > 0) and is not an infinite bus; the others keep their classical model."""
+    mac = case.mac_con
+    ib = case.ibus_con.astype(bool) if case.has("ibus_con") else np.zeros(len(mac), bool)
+    return {int(n): model for n, xd, fixed in zip(mac.number, mac.xd, ib) if xd > 0 and not fixed}
+
+
 def saturation_coefficients(S10: np.ndarray, S12: np.ndarray) -> tuple[np.ndarray, ...]:
     """PST's saturation quadratic A e^2 + B e + C through (0.8, 0.8), (1, 1+S10), (1.2, 1.2(1+S12))."""
     M = np.array([[0.64, 0.8, 1.0], [1.0, 1.0, 1.0], [1.44, 1.2, 1.0]])

@@ -29,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from synergrid.analysis import objectives
+from synergrid.dynamics.machines import uniform_models
 from synergrid.studies.reproduce.result import (StudyOutput, claim, save_both, value_verdict,
                                                 write_csv, write_traces)
 from synergrid.studies.reproduce.retune import Retuning, Target, with_gains
@@ -125,9 +126,7 @@ def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Faul
     from synergrid.dynamics import build
     from synergrid.simulate import simulate
 
-    ib = case.ibus_con.astype(bool)
-    models = None if plant.model is None else \
-        {int(n): plant.model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    models = None if plant.model is None else uniform_models(case, plant.model)
     r = simulate(build(case, controllers=controllers, models=models), scenario,
                  method=METHOD, progress=False)
     status = r.status[0]

@@ -29,8 +29,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
+from synergrid.learning.plant import oc2_case
 from synergrid.studies import comparison as C
 from synergrid.studies.reproduce.retune import Retuning, Target, with_gains, without_adaptation
 
@@ -93,17 +92,6 @@ def retuning(study: str) -> Retuning:
                     note="The GA-tuned PSS is the case's, not retuned"
                          + ("" if one else "; tuned on case II's first candidate "
                             f"definition, {CASE_II_CANDIDATES[0]}") + ".")
-
-
-def oc2_case():
-    """Chapter 5's operating condition 2: ``kundur`` with the second 13-101 circuit
-    removed before the fault (docs/scenarios.md)."""
-    from synergrid import cases
-
-    case = cases.load("kundur")
-    rows = [r for r in range(len(case.line))
-            if {int(case.line.from_bus[r]), int(case.line.to_bus[r])} == {13, 101}]
-    return case.with_table("line", np.delete(case.line.array, rows[1], axis=0))
 
 
 def scenario(name: str):

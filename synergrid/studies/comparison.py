@@ -24,12 +24,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from synergrid.dynamics.machines import uniform_models
 from synergrid.errors import SynergridError
+from synergrid.studies.reproduce.result import RATIO_TOLERANCE, VERDICTS
 
-#: The verdicts a claim can have.
-VERDICTS = ("reproduced", "reproduced in order only", "differs", "new result")
-#: A reported number counts as reproduced when ours is within this relative distance.
-RTOL = 0.25
 #: Points per plotted line, about (the fine-step runs have far more).
 PLOT_POINTS = 2000
 #: Largest speed deviation (pu) before the first event for a run to count as at rest there.
@@ -113,13 +111,13 @@ def claim(id: str, text: str, dissertation: str, ours: str, verdict: str, reason
 
 
 def ordering_verdict(values: Mapping[str, float], order: Sequence[str],
-                     reported: Mapping[str, float] | None = None,
-                     rtol: float = RTOL) -> tuple[str, str]:
+                     reported: Mapping[str, float] | None = None) -> tuple[str, str]:
     """Verdict of "J is smallest for order[0], then order[1], ...".
 
     ``values``: our J per label (a lost run scores the objectives' penalty, so it sorts
     last); ``reported``: the dissertation's numbers where it gives them.  "reproduced"
-    when the order holds and every reported number agrees within ``rtol``; "reproduced in
+    when the order holds and every reported number agrees within the report's ratio
+    tolerance (:data:`~synergrid.studies.reproduce.result.RATIO_TOLERANCE`); "reproduced in
     order only" when the order holds and a number does not; "differs" otherwise.
     Returns the verdict and the reason, both from the numbers.
     """
@@ -129,7 +127,7 @@ def ordering_verdict(values: Mapping[str, float], order: Sequence[str],
     if not holds:
         return "differs", f"our order is {ranked}"
     off = [k for k, v in (reported or {}).items()
-           if abs(values[k] - v) > rtol * abs(v)]
+           if not 1.0 / RATIO_TOLERANCE <= values[k] / v <= RATIO_TOLERANCE]
     if off:
         ratios = ", ".join(f"{k} {values[k] / reported[k]:.2f}x" for k in off)
         return "reproduced in order only", (f"the order holds ({ranked}); our J against the "
@@ -140,9 +138,7 @@ def ordering_verdict(values: Mapping[str, float], order: Sequence[str],
 def one_axis(case, model: str = "one_axis") -> dict[int, str]:
     """``build(models=...)``: every machine that is not classical or an infinite bus as
     ``model``."""
-    ib = case.ibus_con.astype(bool) if case.has("ibus_con") else np.zeros(len(case.mac_con), bool)
-    return {int(n): model for n, xd, fixed in zip(case.mac_con.number, case.mac_con.xd, ib)
-            if xd > 0 and not fixed}
+    return uniform_models(case, model)
 
 
 def objective_for(case, scenario, configuration: Configuration, *, models=None,
@@ -317,4 +313,4 @@ __all__ = ["Configuration", "Run", "StudyResult", "Traces", "claim", "ordering_v
            "one_axis", "objective_for", "run_configuration", "figure", "save_pair", "write_text",
            "write_rows", "j_table", "relative_angle", "control_signal", "rest_note",
            "angle_readings", "VERDICTS",
-           "PLANTS", "RTOL"]
+           "PLANTS"]

@@ -34,6 +34,7 @@ import numpy as np
 
 from synergrid.analysis import objectives
 from synergrid.control import SynergeticExciterController
+from synergrid.dynamics.machines import uniform_models
 from synergrid.learning.plant import CHAPTER5_GAINS
 from synergrid.tuning import objective
 
@@ -174,9 +175,7 @@ def compare(case, scenario: str | Path, runs: list[DemoRun], *,
     bare = case.copy()
     bare.tables.pop("pss_con", None)
     sc = load_scenario(scenario)
-    ib = case.ibus_con.astype(bool)
-    models = None if model is None else \
-        {int(n): model for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    models = None if model is None else uniform_models(case, model)
     machines = None if controlled is None else list(controlled)
     for run in runs:
         started = time.perf_counter()

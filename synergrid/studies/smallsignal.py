@@ -30,14 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
+from synergrid.dynamics.machines import uniform_models
 from synergrid.errors import SynergridError
+from synergrid.studies.chapter3 import WSCC9_GAINS
 
-#: The seed's 9-bus gains (docs/theory.md §9.2): generator -> alpha, Gamma1, Gamma2, K, k_c.
-WSCC9_GAINS: dict[int, dict[str, float]] = {
-    1: {"alpha": 9.0, "gamma1": 1.0, "gamma2": 15.0, "K": 0.15, "kc": 1.5},
-    2: {"alpha": 9.0, "gamma1": 4.0, "gamma2": 18.0, "K": 0.015, "kc": 1.5},
-    3: {"alpha": 7.0, "gamma1": 3.0, "gamma2": 21.0, "K": 0.015, "kc": 1.5},
-}
 #: The main fault of each case (the dissertation's scenario, docs/scenarios.md), cleared
 #: by tripping the faulted line.
 MAIN_FAULT = {"smib": "2-3@2", "wscc9": "6-9@6", "kundur": "3-101@3"}
@@ -142,8 +138,7 @@ def analyse(name: str, cfg: Configuration, settings: dict) -> None:
     if not cfg.with_pss:
         case = case.copy()
         case.tables.pop("pss_con", None)
-    ib = case.ibus_con.astype(bool)
-    models = {int(n): "one_axis" for n, fixed in zip(case.mac_con.number, ib) if not fixed}
+    models = uniform_models(case, "one_axis")
     system = build(case, models=models, controllers=cfg.controllers)
     cfg.modal = modes(system)
     cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], progress=False, **settings)

@@ -81,13 +81,14 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
             doc.append(Block("p", f"Not run: {r.error}"))
             continue
         mode = "quick settings" if r.quick else "full settings"
-        doc.append(Block("p", f"System: {r.system}. Scenario: {r.scenario}. "
-                              f"Controllers: {r.controllers}. Run at {mode} in "
-                              f"{fmt(r.seconds)} s."))
+        described = [f"{what}: {text}." for what, text in (
+            ("System", r.system), ("Scenario", r.scenario), ("Controllers", r.controllers))
+            if text]
+        doc.append(Block("p", " ".join(described + [f"Run at {mode} in {fmt(r.seconds)} s."])))
         rows = [("claim", "dissertation", "ours", "verdict", "reason", "readings")]
         for c in r.claims:
             rows.append((f"{c['id']}: {c['claim']}", fmt(c["dissertation"]), fmt(c["ours"]),
-                         c["verdict"], c["reason"], "; ".join(c["readings"])))
+                         c["verdict"], c["reason"], fmt(c["readings"])))
         doc.append(Block("table", rows=rows))
         doc += _retuned_blocks(r)
         if r.tables:
