@@ -192,16 +192,21 @@ def driving_point_susceptance(system, net, i: int) -> np.ndarray:
     base = system.mac_p[:, i, machines.MPOT]
     if m == 0:
         return net.Y[i, i].imag * base
-    for b in range(B):
-        shunt = system.retained_loads.ylv.conjugate().astype(complex)
+    free = ~np.asarray(net.fixed, dtype=bool)
+    loads = system.retained_loads.ylv.conjugate().astype(complex)
+    Y22_loads = net.Y22[np.ix_(free, free)] + np.diag(loads[free])
+    # only the SVCs' initial susceptances can differ over the batch
+    for b in range(B if system.svc_bus.size else 1):
+        shunt = np.zeros_like(loads)
         for k in range(system.svc_bus.size):
             o = int(system.offsets[3]) + svc.NS * k
             shunt[system.svc_ret[k]] += 1j * svc.susceptance(system.svc_p[b, k], system.x0[b], o)
-        free = ~np.asarray(net.fixed, dtype=bool)
-        Y22 = net.Y22[np.ix_(free, free)] + np.diag(shunt[free])
+        Y22 = Y22_loads + np.diag(shunt[free])
         schur = net.Y[i, i] - net.Y12[i, free] @ np.linalg.solve(Y22, net.Y21[free, i])
-        out[b] = schur.imag * base[b]
-    return out
+        out[b] = schur.imag
+    if not system.svc_bus.size:
+        out[:] = out[0]
+    return out * base
 
 
 def _station_svc(system, c) -> int:

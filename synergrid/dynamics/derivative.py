@@ -26,9 +26,6 @@ from synergrid.dynamics.system import NSIG, evaluate
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
 
-#: Position of the non-conforming-load tolerance in :meth:`System.static`.
-_PST_TOL = 9
-
 
 class Derivative:
     """``f(x, u)`` of batch element ``b`` of ``system`` on the network of ``topology``."""
@@ -39,8 +36,7 @@ class Derivative:
                                   f"{system.batch_size})")
         self.system = system
         self.b = b
-        static = system.static()
-        self._S = static[:_PST_TOL] + (0.0,) + static[_PST_TOL + 1:]
+        self._S = system.static(nc_tolerance=0.0)     # derivatives need the tight solve
         self._P = system.element(b)
         self.network = system.network(topology)
         self._net = self.network.arrays()

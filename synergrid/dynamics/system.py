@@ -171,11 +171,15 @@ class System:
             new._networks = self._networks
         return new
 
-    def static(self) -> tuple:
-        """The batch-independent arrays :func:`evaluate` needs, as one tuple."""
+    def static(self, nc_tolerance: float | None = None) -> tuple:
+        """The batch-independent arrays :func:`evaluate` needs, as one tuple.
+
+        ``nc_tolerance``: the non-conforming-load solve's tolerance (None: PST's loose one
+        under ``pst_compat``, else 0, a tight solve)."""
+        if nc_tolerance is None:
+            nc_tolerance = PST_NC_TOLERANCE if self.pst_compat else 0.0
         return (self.models, self.exc_mac, self.exc_pss, self.pss_mac, self.tg_mac,
-                self.offsets, self.salient, self.svc_ret, self.ind_bus.size,
-                PST_NC_TOLERANCE if self.pst_compat else 0.0,
+                self.offsets, self.salient, self.svc_ret, self.ind_bus.size, nc_tolerance,
                 self.ctl.static(int(self.offsets[3]), int(self.offsets[5])))
 
     def element(self, b: int) -> tuple:
