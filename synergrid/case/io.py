@@ -44,7 +44,7 @@ def load_case(source: str | os.PathLike, *, dyr: str | os.PathLike | None = None
     if str(source) not in builtin.names():
         raise SynergridError(f"{source!r} is neither a case file nor a built-in case"
                              f"{_builtin_hint()}")
-    return validate(builtin.load(str(source)))
+    return builtin.load(str(source))             # validated by the catalogue
 
 
 def _builtin_hint() -> str:

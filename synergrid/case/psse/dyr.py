@@ -237,8 +237,7 @@ def _machine_choice(rec: DyrRecord, unsupported: str, data: DyrData) -> DyrRecor
 
 def _pending(rec: DyrRecord, unsupported: str, data: DyrData) -> None:
     if unsupported == "error":
-        if rec not in data.pending:
-            data.pending.append(rec)
+        data.pending.append(rec)                 # each record arrives here once
         return
     warnings.warn(f"{rec.file}:{rec.line}: {rec.model} at bus {rec.bus} is not supported by "
                   "the engine yet; left out", stacklevel=4)

@@ -108,8 +108,9 @@ class PsseNetwork:
                                 file=self.raw_file)
         row = rows[0]
         pair = {i, j}
-        same = [k for k in range(len(case.line))
-                if {int(case.line.from_bus[k]), int(case.line.to_bus[k])} == pair]
+        line = case.line                          # one Table view, not one per row
+        ends = zip(line.from_bus.astype(int).tolist(), line.to_bus.astype(int).tolist())
+        same = [k for k, (f, t) in enumerate(ends) if {f, t} == pair]
         return i, j, same.index(row) + 1
 
 
