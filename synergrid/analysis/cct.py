@@ -326,18 +326,13 @@ def _resume(path, settings: dict, n: int, t_max: float) -> dict:
 def _save(path, settings: dict, state: dict) -> None:
     """Write the search state through a temporary file renamed over ``path``."""
     import json
-    import os
-    import tempfile
-    from pathlib import Path
 
-    path = Path(path)
+    from synergrid._io import write_atomic
+
     data = {"settings": settings,
             "state": {k: [None if isinstance(v, float) and math.isnan(v) else v
                           for v in state[k].tolist()] for k in _STATE}}
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh)
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(data))
 
 
 def automatic_step(system, method: str = "rk4") -> float:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -25,6 +24,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from synergrid.dynamics.machines import uniform_models
+from synergrid._io import write_atomic
 from synergrid.errors import SynergridError
 from synergrid.studies.reproduce.result import RATIO_TOLERANCE, VERDICTS
 
@@ -271,11 +271,7 @@ def write_text(path: Path, text: str) -> Path:
     ``os.replace``)."""
     path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        write_atomic(path, text)
     except OSError as exc:
         raise SynergridError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path

@@ -8,11 +8,10 @@ leaves half a scenario behind.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from synergrid import _toml
+from synergrid._io import write_atomic
 from synergrid.errors import SimulationError
 from synergrid.simulate.scenario.timeline import Scenario
 
@@ -37,12 +36,8 @@ def load_scenario(path: str | Path) -> Scenario:
 def dump_scenario(scenario: Scenario, path: str | Path) -> None:
     """Write ``scenario`` as TOML to ``path`` (atomically: temporary file, then rename)."""
     p = Path(path)
-    text = scenario.to_toml()
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
+        write_atomic(p, scenario.to_toml())
     except OSError as exc:
         raise SimulationError(f"cannot write scenario file: {exc.strerror or exc}",
                               device=str(p)) from None

@@ -21,14 +21,13 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from synergrid._io import write_atomic
 from synergrid.errors import SynergridError
 
 #: The verdicts a claim can have.
@@ -148,22 +147,6 @@ def normalise(study: str, title: str, chapter: str, out, *, quick: bool,
                        scenario=str(getattr(out, "scenario", "")),
                        controllers=str(getattr(out, "controllers", "")),
                        quick=quick, seconds=round(seconds, 1))
-
-
-def write_atomic(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and
-    os.replace, so a reader never sees a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def write_result(result: StudyResult, directory: str | Path) -> Path:
