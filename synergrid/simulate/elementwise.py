@@ -32,9 +32,7 @@ from synergrid.dynamics.controllers import line_status
 from synergrid.errors import SimulationError
 from synergrid.simulate.integrator import IND_OUT, METHODS, N_OUT, RUNNING, run_segment
 from synergrid.simulate.scenario import uniform_steps
-
-#: Steps per compiled call (the scratch output buffers hold this many rows).
-CHUNK = 400
+from synergrid.simulate.stepping import CHUNK, _pm_offsets   # chunk: rows of the scratch buffers
 
 
 @dataclass
@@ -122,8 +120,6 @@ def simulate_each(system, scenarios, *, method: str = "rk4", angle_limit: float 
 
 def _plan(scenario, case, nmac: int) -> list:
     """(Segment, mechanical-power offsets in force) for every segment of ``scenario``."""
-    from synergrid.simulate.stepping import _pm_offsets
-
     segments = scenario.segments(case)
     return list(zip(segments, _pm_offsets(scenario, case, segments, nmac)))
 
