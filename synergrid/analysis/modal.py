@@ -317,7 +317,8 @@ class ModalResult:
     (``left @ right = I``); ``participation[i, k] = left[k, i] right[i, k]`` (complex, the
     sum over states is 1; docs/analysis.md, "Modes"); ``frequency`` (Hz) = |Im lambda|/2 pi;
     ``damping`` = -Re lambda/|lambda| (1 for a zero mode); ``kind`` is "zero",
-    "inter-area", "local", "control" or "machine" (flux and stator dynamics); ``shape``
+    "inter-area", "local", "frequency" (a real speed mode: the machines move together),
+    "control" or "machine" (flux and stator dynamics); ``shape``
     (n_machines, n_modes) the speed components of the right eigenvectors, each column
     scaled so that its largest entry is 1 at 0 degrees.
     """

@@ -149,11 +149,9 @@ class Plant:
                 if a not in keys:
                     raise SynergridError(f"agent {a!r} is not a controller of the plant "
                                          f"({', '.join(keys)})")
-            c0 = controllers[0]
-            params = {f"{c0.key}.alpha": np.full(batch, c0.alpha)} if batch > 1 else None
             self._systems[key] = build(case, controllers=controllers,
                                        models=machine_models(case, self.config.plant),
-                                       params=params)
+                                       batch=batch)
         return self._systems[key]
 
     def __getstate__(self):
@@ -166,9 +164,8 @@ class Episode:
 
     Holds the agents' gains and last observations; :meth:`step` applies one action per
     agent and element, runs to the next instant and returns observations, rewards,
-    terminated and truncated flags.  The agents named in ``acting`` take actions; the
-    others keep their nominal gains or, with ``driver``, are driven by it
-    (``driver(agent_index, obs) -> action``).
+    terminated and truncated flags.  Which agents act and what drives the others is
+    :func:`synergrid.envs.policies.drive`'s job.
     """
 
     def __init__(self, config: EnvConfig, system, scenario):
