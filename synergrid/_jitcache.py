@@ -66,3 +66,63 @@ def configure() -> None:
     config = sys.modules.get("numba.core.config")
     if config is not None:
         config.CACHE_DIR = folder
+
+
+def kernel(function=None, **options):
+    """``njit(cache=True, **options)`` for a kernel that compiled code calls.
+
+    numba gives every compiled function a CPython wrapper (which unboxes every array of
+    every named-tuple argument) and a C wrapper, and optimises and emits both, even for a
+    function that is only ever called, and inlined, from other compiled code: about a
+    fifth of a cold start (docs/performance.md, "Cold start").  A kernel is compiled
+    without them.  A call from Python goes to a twin of the same function compiled the
+    usual way on first use (its own cache files, so the two never share a compilation),
+    which is what tests and host-side callers get; the kernel itself only runs inside
+    compiled callers.
+    """
+    if function is None:
+        return lambda f: kernel(f, **options)
+    dispatcher = _kernel_class()(function, targetoptions={
+        "nopython": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True, **options})
+    dispatcher.enable_caching()
+    return dispatcher
+
+
+def _python_twin(dispatcher):
+    """The function of ``dispatcher`` compiled with its wrappers, under another qualified
+    name (numba's cache files are named by it)."""
+    import types
+
+    from numba import njit
+
+    f = dispatcher.py_func
+    twin = types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__,
+                              f.__closure__)
+    twin.__qualname__ = f"{f.__qualname__}_from_python"
+    twin.__kwdefaults__, twin.__module__, twin.__doc__ = f.__kwdefaults__, f.__module__, \
+        f.__doc__
+    options = {k: v for k, v in dispatcher.targetoptions.items()
+               if k not in ("nopython", "no_cpython_wrapper", "no_cfunc_wrapper")}
+    return njit(cache=True, **options)(twin)
+
+
+_KERNEL_CLASS = None
+
+
+def _kernel_class():
+    """numba's dispatcher class with Python calls routed to the twin (built on first use,
+    so importing synergrid does not import numba)."""
+    global _KERNEL_CLASS
+    if _KERNEL_CLASS is None:
+        from numba.core.registry import CPUDispatcher
+
+        class Kernel(CPUDispatcher):
+            _twin = None
+
+            def __call__(self, *args, **kwargs):
+                if self._twin is None:
+                    self._twin = _python_twin(self)
+                return self._twin(*args, **kwargs)
+
+        _KERNEL_CLASS = Kernel
+    return _KERNEL_CLASS

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices import control_laws as laws
 from synergrid.devices import exciters, machines, svc
 from synergrid.devices.pss import columns as pss_columns
@@ -285,7 +286,7 @@ def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     return int(hits[0]), sig, y, row
 
 
-@njit(cache=True)
+@kernel
 def _bus_voltage(r: int, net: Network, E: np.ndarray, Vr: np.ndarray) -> complex:
     R1, R2 = net.R, net.R2
     acc = 0j
@@ -336,7 +337,7 @@ def gather(c: int, C: ControllerStatic, x: np.ndarray, sig: np.ndarray, mac_p: n
         m[laws.M_SIGNAL] = x[machines.NS * signal[c, 1] + machines.OMEGA]
 
 
-@njit(cache=True)
+@kernel
 def run(C: ControllerStatic, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
         mac_p: np.ndarray, svc_p: np.ndarray, net: Network, W: Work, u_exc: np.ndarray,
         u_svc: np.ndarray) -> None:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices import exciters, induction, machines, svc
 from synergrid.engine.protocol import (EFD, IND_P, IND_Q, MAX_STAGES, NSIG, PE, PM, QE, VEX, VT,
                                        BatchState, Element, Method, Out, Outputs, SegmentData,
@@ -37,7 +38,7 @@ from synergrid.engine.stage import evaluate
 from synergrid.network.reduction import add_columns
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _record(k: int, b: int, x: np.ndarray, sig: np.ndarray, vs: np.ndarray,
             O: Outputs) -> None:
     """Row ``k`` of element ``b`` of the machine and PSS outputs of ``O``.  It and its
@@ -60,7 +61,7 @@ def _record(k: int, b: int, x: np.ndarray, sig: np.ndarray, vs: np.ndarray,
         O.pss[k, b, q] = vs[q]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _record_devices(k: int, b: int, x: np.ndarray, ind_sig: np.ndarray, ctl_out: np.ndarray,
                     svc_p: np.ndarray, svc_ret, off_svc: int, off_ind: int,
                     O: Outputs) -> None:
@@ -80,7 +81,7 @@ def _record_devices(k: int, b: int, x: np.ndarray, ind_sig: np.ndarray, ctl_out:
         out_ctl[k, b, c, 1] = ctl_out[c, 1]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _record_voltages(k: int, b: int, E: np.ndarray, Vr: np.ndarray, R1: np.ndarray,
                      R2: np.ndarray, O: Outputs) -> None:
     """Row ``k`` of element ``b`` of the bus voltages (``W.E``, ``W.Vr``, ``net.R``,
@@ -94,7 +95,7 @@ def _record_voltages(k: int, b: int, E: np.ndarray, Vr: np.ndarray, R1: np.ndarr
         add_columns(R2, Vr, v)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _check(x: np.ndarray, nmac: int, ref: int, weights: np.ndarray, angle_limit: float) -> int:
     """RUNNING, DIVERGED (non-finite, |omega - 1| > 0.5) or LOST_SYNCHRONISM (StatusCode)."""
     for k in range(x.size):
@@ -132,7 +133,7 @@ def _pst_final_efd(S: Static, exc_p: np.ndarray, x: np.ndarray, k: int, b: int,
             out_m[k, b, i, Out.EFD] = out_m[k - 1, b, i, Out.EFD]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _copy(dst: np.ndarray, src: np.ndarray) -> None:
     """``dst[:] = src`` for arrays of one size, as a plain loop: the slice assignment's
     shape check compiles an error-message formatter that costs seconds of JIT."""
@@ -140,7 +141,7 @@ def _copy(dst: np.ndarray, src: np.ndarray) -> None:
         dst[j] = src[j]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def element(A, b: int) -> Element:
     """Batch element ``b`` of the :class:`~synergrid.engine.protocol.BatchParams` ``A``
     (what ``System.element(b)`` gives, without leaving compiled code)."""

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices import exciters, governors, induction, machines, pss, svc
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
@@ -23,7 +23,7 @@ from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM
 from synergrid.network.reduction import solve_currents, solve_network
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray, dx: np.ndarray,
              sig: np.ndarray, vs: np.ndarray, vs_hold: np.ndarray, use_hold: bool,
              early: bool, W: Work) -> int:
@@ -147,7 +147,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
 # (Static): numba prunes the ``is None`` branch at compile time, so a case without them
 # compiles none of their kernels.
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _induction_sources(nind, off_ind: int, x: np.ndarray, E: np.ndarray, nmac: int) -> None:
     """The induction machines' emfs, sources ``nmac`` on, from their states."""
     if nind is not None:
@@ -156,7 +156,7 @@ def _induction_sources(nind, off_ind: int, x: np.ndarray, E: np.ndarray, nmac: i
             E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _retained_solve(tolerance, svc_ret, net: Network, E: np.ndarray, sal: np.ndarray,
                     sal_c: np.ndarray, dirs: np.ndarray, x: np.ndarray, svc_p: np.ndarray,
                     off_svc: int, P: Element, W: Work) -> int:
@@ -176,7 +176,7 @@ def _retained_solve(tolerance, svc_ret, net: Network, E: np.ndarray, sal: np.nda
                          W.z, W.F, W.Ee, W.low, tolerance, P.brk)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _controllers(C, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
                  mac_p: np.ndarray, svc_p: np.ndarray, net: Network, W: Work,
                  u_exc: np.ndarray, u_svc: np.ndarray) -> bool:
@@ -189,7 +189,7 @@ def _controllers(C, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarra
     return True
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _svc_rates(svc_ret, svc_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_svc: int,
                Vr: np.ndarray, u_svc: np.ndarray) -> None:
     """The SVCs' state rates, if the case has SVCs (``svc_ret`` not None)."""
@@ -198,7 +198,7 @@ def _svc_rates(svc_ret, svc_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_sv
             svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _induction_rates(nind, ind_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_ind: int,
                      I: np.ndarray, nmac: int, ind_sig: np.ndarray) -> None:
     """The induction machines' state rates and signals, if the case has any (``nind``

@@ -39,8 +39,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.model import Case
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
@@ -279,7 +279,7 @@ PST_NC_TOLERANCE = 1e-5
 NEWTON_ITERATIONS = 30
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def dense_solve(M: np.ndarray, rhs: np.ndarray, n: int) -> None:
     """Solve ``M[:n, :n] x = rhs[:n]`` in place (Gaussian elimination, partial pivoting);
     ``rhs`` receives x and ``M`` is overwritten."""
@@ -304,7 +304,7 @@ def dense_solve(M: np.ndarray, rhs: np.ndarray, n: int) -> None:
         rhs[r] = acc / M[r, r]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """``out += A v``, one column of ``A`` at a time: each ``out[r]`` still receives its
     terms in column order (the rounding of a row-by-row sum), while the sweep down a
@@ -316,7 +316,7 @@ def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
             out[r] += A[r, j] * vj
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                    dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
     """Source currents ``I = Y_red E_eff`` with the exact saliency correction (eq. N-2).
@@ -349,7 +349,7 @@ def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
             I[i] += Y[i, ib] * extra
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _ellipse(u: float) -> tuple[float, float]:
     """The quarter ellipse e(u) = sqrt(1 - (u - 1)^2) of PSS/E's low-voltage load currents
     (0 at u = 0, 1 with zero slope at u = 1; docs/models.md eq. L-2) and de/du."""
@@ -357,7 +357,7 @@ def _ellipse(u: float) -> tuple[float, float]:
     return e, (1.0 - u) / e
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
                    low: bool, brk: np.ndarray) -> tuple[complex, complex, complex]:
     """Current a non-conforming load injects at voltage V, and its Wirtinger derivatives.
@@ -400,7 +400,7 @@ def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
     return -q * V, -q - 0.5 * dq * mag, -0.5 * dq * V * V / mag
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_network(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                   dirs: np.ndarray, Bsh: np.ndarray, SP: np.ndarray, SI: np.ndarray,
                   ylv: np.ndarray, V: np.ndarray, I: np.ndarray, J: np.ndarray,
