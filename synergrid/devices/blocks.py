@@ -24,13 +24,14 @@ State conventions (docs/models.md, "Blocks"):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from synergrid._jitcache import kernel
 
 #: Time constants below this (s) are treated as zero, as PST's index functions do.
 T_MIN = 0.001
 
 
-@njit(cache=True)
+@kernel
 def clip(v: float, lo: float, hi: float) -> float:
     """``v`` limited to ``[lo, hi]`` (a windup limiter on an algebraic signal)."""
     if v > hi:
@@ -40,7 +41,7 @@ def clip(v: float, lo: float, hi: float) -> float:
     return v
 
 
-@njit(cache=True)
+@kernel
 def lag(x: float, u: float, gain: float, T: float) -> tuple[float, float]:
     """First-order lag ``gain/(1 + sT)``: (output, state rate); algebraic when ``T < T_MIN``."""
     if T < T_MIN:
@@ -48,7 +49,7 @@ def lag(x: float, u: float, gain: float, T: float) -> tuple[float, float]:
     return x, (gain * u - x) / T
 
 
-@njit(cache=True)
+@kernel
 def leadlag(x: float, u: float, T1: float, T2: float) -> tuple[float, float]:
     """Lead-lag ``(1 + s T1)/(1 + s T2)``: (output, state rate); unit gain when ``T2 < T_MIN``."""
     if T2 < T_MIN:
@@ -57,14 +58,14 @@ def leadlag(x: float, u: float, T1: float, T2: float) -> tuple[float, float]:
     return a * u + x, ((1.0 - a) * u - x) / T2
 
 
-@njit(cache=True)
+@kernel
 def washout(x: float, u: float, Tw: float) -> tuple[float, float]:
     """Washout ``s Tw/(1 + s Tw)``: (output, state rate) (docs/theory.md §5.1)."""
     y = u - x
     return y, y / Tw
 
 
-@njit(cache=True)
+@kernel
 def nonwindup(x: float, rate: float, lo: float, hi: float) -> float:
     """The rate of a non-windup limited state: zero while beyond a limit and pushing outwards."""
     if x >= hi and rate > 0.0:
@@ -74,7 +75,7 @@ def nonwindup(x: float, rate: float, lo: float, hi: float) -> float:
     return rate
 
 
-@njit(cache=True)
+@kernel
 def pst_limit(x: np.ndarray, k: int, rate: float, lo: float, hi: float,
               zero_lo: bool, zero_hi: bool) -> tuple[float, float]:
     """PST's derivative-stage limiter on ``x[k]``: clamp it in place, zero an outward rate

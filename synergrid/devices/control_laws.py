@@ -19,8 +19,8 @@ states the decisions on the open points (M1-M11) and ``docs/control.md`` their s
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.pss import conventional  # the lead-lag law is the PSS device's kernel
 
 # ---------------------------------------------------------------------------------------
@@ -78,14 +78,14 @@ NZ = 3
 # pss_con device (synergrid.devices.pss.columns) and run its kernel.
 
 
-@njit(cache=True)
+@kernel
 def macro_variable(alpha: float, D: float, H: float, w0: float, x1: float, x2: float,
                    x3: float) -> float:
     """phi = (d/dt + alpha)^2 x1 along (3.40)-(3.41), docs/theory.md eq (3.47)/(5.12)."""
     return alpha * alpha * x1 + w0 * (2.0 * alpha - D / (2.0 * H)) * x2 - w0 / (2.0 * H) * x3
 
 
-@njit(cache=True)
+@kernel
 def reaching(phi: float, K: float, eta: float, eps: float, mode: float) -> float:
     """The rate -phi' the law imposes: phi/K (2.2), eta sgn(phi) (3.24) or eta sat(phi/eps)."""
     if mode == REACH_SYNERGETIC:
@@ -100,20 +100,20 @@ def reaching(phi: float, K: float, eta: float, eps: float, mode: float) -> float
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def pseudo_reactive_power(qe: float, eqp: float, bii: float) -> float:
     """Q~_e = -Q_e - B_ii E'_q^2, docs/theory.md §1.4 (variant B)."""
     return -qe - bii * eqp * eqp
 
 
-@njit(cache=True)
+@kernel
 def svc_driving_point(x1n: float, x2n: float, bsvc: float) -> float:
     """B_11 of the SMIB+SVC network, -(1 - X2 B)/x'_ds with x'_ds = X1 + X2 - X1 X2 B (§3.1)."""
     xds = x1n + x2n - x1n * x2n * bsvc
     return -(1.0 - x2n * bsvc) / xds
 
 
-@njit(cache=True)
+@kernel
 def field_law(p: np.ndarray, m: np.ndarray, x1: float, dhat: float) -> tuple[float, float]:
     """u_f of the synergetic (or sliding-mode) law for given x1 and estimate d^: (u_f, phi).
 
@@ -143,7 +143,7 @@ def field_law(p: np.ndarray, m: np.ndarray, x1: float, dhat: float) -> tuple[flo
     return uf, phi
 
 
-@njit(cache=True)
+@kernel
 def synergetic(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple[float, float]:
     """The adaptive synergetic (or sliding-mode) exciter law: (u_f, phi), adaptation rates in dz.
 
@@ -166,7 +166,7 @@ def synergetic(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> t
     return uf, phi
 
 
-@njit(cache=True)
+@kernel
 def requested_output(p: np.ndarray, uf: float) -> float:
     """Mode A: E_fd = k_c u_f + bias; mode B: V_s = u_f - u_f0 (before the limits, 2.6)."""
     if p[OUTPUT] == OUTPUT_A:
@@ -174,18 +174,18 @@ def requested_output(p: np.ndarray, uf: float) -> float:
     return uf - p[UF0]
 
 
-@njit(cache=True)
+@kernel
 def clip(y: float, lo: float, hi: float) -> float:
     return hi if y > hi else max(y, lo)
 
 
-@njit(cache=True)
+@kernel
 def synergetic_output(p: np.ndarray, uf: float) -> float:
     """The requested output (:func:`requested_output`) limited to [OUTMIN, OUTMAX]."""
     return clip(requested_output(p, uf), p[OUTMIN], p[OUTMAX])
 
 
-@njit(cache=True)
+@kernel
 def projected_rate(c: float, rate: float, bound: float) -> float:
     """The rate of an estimate kept in [-bound, bound], docs/theory.md eq (R.4).
 
@@ -208,7 +208,7 @@ def projected_rate(c: float, rate: float, bound: float) -> float:
     return rate
 
 
-@njit(cache=True)
+@kernel
 def deliverable(p: np.ndarray, m: np.ndarray) -> tuple[float, float]:
     """The output range of the robust law, docs/theory.md eq (R.2): [OUTMIN, OUTMAX] in
     mode A; in mode B the same shifted by TRACK (V_T - V_T0).  At TRACK = 1 the type-0
@@ -222,7 +222,7 @@ def deliverable(p: np.ndarray, m: np.ndarray) -> tuple[float, float]:
     return p[OUTMIN] + shift, p[OUTMAX] + shift
 
 
-@njit(cache=True)
+@kernel
 def robust(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple[float, float]:
     """The robust adaptive synergetic law, docs/theory.md §2.7: (output, phi), rates in dz.
 
@@ -254,13 +254,13 @@ def robust(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple
     return out, phi
 
 
-@njit(cache=True)
+@kernel
 def leadlag(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple[float, float]:
     """Gain, washout and two lead-lag stages on the configured input (docs/theory.md §5.1, §3.4)."""
     return conventional.evaluate(p, z, dz, 0, m[M_SIGNAL]), 0.0
 
 
-@njit(cache=True)
+@kernel
 def evaluate(kind: int, p: np.ndarray, m: np.ndarray, z: np.ndarray,
              dz: np.ndarray) -> tuple[float, float]:
     """Dispatch one controller of ``kind``: (output, phi)."""

@@ -31,8 +31,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.machine_columns import (EDP, EQP, NS, OMEGA, PSAT_A, PSAT_B, PSIKD,
                                                 PSIKQ, RA, TDOP, TDOPP, TORQUE, TORQUE_SPEED,
                                                 TQOP, TQOPP, XD, XDP, XDPP, XL, XQ, XQP)
@@ -52,7 +52,7 @@ def saturation_ab(S10: np.ndarray, S12: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 # Stage kernels: compiled without reference counting (docs/performance.md).
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def se(p: np.ndarray, psi: float) -> float:
     """S_e(psi) = B (psi - A)^2 / psi above A, else 0 (PSS/E's quadratic)."""
     a = p[PSAT_A]
@@ -61,7 +61,7 @@ def se(p: np.ndarray, psi: float) -> float:
     return p[PSAT_B] * (psi - a) ** 2 / psi
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def fluxes(p: np.ndarray, x: np.ndarray, o: int) -> tuple[float, float]:
     """(psi''_d, psi''_q) of the machine whose states start at ``o``."""
     gd1 = (p[XDPP] - p[XL]) / (p[XDP] - p[XL])
@@ -70,7 +70,7 @@ def fluxes(p: np.ndarray, x: np.ndarray, o: int) -> tuple[float, float]:
             gq1 * x[o + EDP] + (1.0 - gq1) * x[o + PSIKQ])
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def source(p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
     """Machine-frame source (E_d, E_q) behind r_a + j X''_d: speed times (psi''_q, psi''_d)
     under the ``"speed"`` convention, (psi''_q, psi''_d) under ``"power"``."""
@@ -80,7 +80,7 @@ def source(p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
     return s * psiq, s * psid
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def field_current(p: np.ndarray, x: np.ndarray, i: int, Id: float) -> float:
     """X_ad I_fd of machine ``i`` (machine base): what E_fd balances in steady state."""
     o = NS * i
@@ -92,7 +92,7 @@ def field_current(p: np.ndarray, x: np.ndarray, i: int, Id: float) -> float:
     return eqp + (p[XD] - p[XDP]) * (gd1 * Id + gd2 * (eqp - x[o + PSIKD])) + psid * sat
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def flux_rates(p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int, Id: float, Iq: float,
                efd: float) -> None:
     """Rates of E'_q, E'_d, psi_kd, psi_kq of machine ``i`` (the four equations above)."""

@@ -17,15 +17,15 @@ with psi''_d, g_d1, g_d2 and S_e as for GENROU (S_e evaluated at E'_q, not |psi'
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.genrou import se
 from synergrid.devices.machine_columns import (EQP, NS, OMEGA, PSAT_A, PSAT_B, PSIKD, PSIKQ,
                                                 RA, TDOP, TDOPP, TORQUE, TORQUE_SPEED, TQOPP,
                                                 XD, XDP, XDPP, XL, XQ)
 
 
-@njit(cache=True)
+@kernel
 def source(p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
     """Machine-frame source (E_d, E_q) = s (psi''_q, psi''_d) behind r_a + j X''_d."""
     o = NS * i
@@ -35,7 +35,7 @@ def source(p: np.ndarray, x: np.ndarray, i: int) -> tuple[float, float]:
     return s * x[o + PSIKQ], s * psid
 
 
-@njit(cache=True)
+@kernel
 def field_current(p: np.ndarray, x: np.ndarray, i: int, Id: float) -> float:
     """X_ad I_fd of machine ``i`` (machine base)."""
     o = NS * i
@@ -45,7 +45,7 @@ def field_current(p: np.ndarray, x: np.ndarray, i: int, Id: float) -> float:
     return eqp * (1.0 + se(p, eqp)) + (p[XD] - p[XDP]) * (gd1 * Id + gd2 * (eqp - x[o + PSIKD]))
 
 
-@njit(cache=True)
+@kernel
 def flux_rates(p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int, Id: float, Iq: float,
                efd: float) -> None:
     """Rates of E'_q, psi_kd and psi''_q of machine ``i``."""

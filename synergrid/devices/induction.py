@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.errors import SimulationError
 
 NS = 3
@@ -129,7 +129,7 @@ def _running_slip(v: float, demand: float, rs, xs, Xm, rr, xr, where: str) -> fl
     return float(brentq(lambda s: power(s) - demand, 0.0, sign * peak, xtol=1e-15, rtol=1e-15))
 
 
-@njit(cache=True)
+@kernel
 def rates(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, cur: complex) -> tuple:
     """Rates of the machine whose states start at ``x[o]`` (eqs. I-1..I-3); ``cur`` is the
     current it injects into the network (system base).  Returns (T_e, P, Q) with P + jQ

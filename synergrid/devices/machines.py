@@ -30,8 +30,8 @@ psi_kd, psi_kq); states a model does not use keep a zero rate.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices import genrou, gensal
 from synergrid.devices.machine_columns import (  # noqa: F401 (the layout, re-exported)
     CLASSICAL, D, D1, DELTA, EDP, EQP, GENROU, GENSAL, H, INF, MODEL_CODES, MODEL_NAMES, MPOT,
@@ -254,7 +254,7 @@ def _init_psse(models: np.ndarray, p: np.ndarray, V: np.ndarray, Ig: np.ndarray,
 
 
 # Stage kernels: compiled without reference counting (docs/performance.md).
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def source(model: int, p: np.ndarray, x: np.ndarray, i: int,
            psse=True) -> tuple[float, float]:
     """Machine-frame source (E_d,src, E_q,src) behind x_net of machine ``i`` (eq. M-1).
@@ -278,7 +278,7 @@ def source(model: int, p: np.ndarray, x: np.ndarray, i: int,
     return 0.0, x[o + EQP]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def esat(p: np.ndarray, eqp: float) -> float:
     """PST's saturated E'_q: quadratic through (0.8, 0.8), (1, 1+S10), (1.2, 1.2(1+S12))
     (eq. M-6)."""
@@ -288,7 +288,7 @@ def esat(p: np.ndarray, eqp: float) -> float:
     return p[SAT_A] * eqp * eqp + p[SAT_B] * eqp + p[SAT_C]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
                   pst_st3: bool, psse=True) -> float:
     """Field current of machine ``i`` (machine base): the term E_fd balances in (M-3)..(M-5).
@@ -320,7 +320,7 @@ def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
     return sat + (p[XD] - p[XDP]) / k8 * k10 * (eqp - x[o + PSIKD]) + (p[XD] - p[XDP]) * k9 * Id
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
           Id: float, Iq: float, Te: float, vex: float, pm: float, psse=True) -> None:
     """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap power

@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, nonwindup, pst_limit
 from synergrid.errors import SimulationError
 
@@ -215,7 +216,7 @@ def susceptance(p: np.ndarray, x: np.ndarray, o: int) -> float:
     return 1.0 / p[XC] - (2.0 * (math.pi - a) + math.sin(2.0 * a)) / (math.pi * p[XL])
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, v: float, u: float) -> None:
     """Rates of the SVC whose states start at ``x[o]``, for bus voltage ``v`` and the
     supplementary input ``u`` (eqs. S-1, S-2)."""

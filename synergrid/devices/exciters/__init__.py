@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import EXCITER_TYPES
 from synergrid.devices.blocks import lag
 from synergrid.devices.exciters import dc, esst3a, exst1, ieeet2, scrx, smpexc, st3
@@ -169,7 +170,7 @@ def efd_state(p: np.ndarray) -> bool:
     return dc.efd_is_state(p)
 
 
-@njit(cache=True)
+@kernel
 def uses_field_current(p: np.ndarray) -> bool:
     """Whether the exciter needs its machine's field current at every stage."""
     for code in FIELD_CURRENT_CODES:
@@ -178,7 +179,7 @@ def uses_field_current(p: np.ndarray) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
              vs: float, vs_vex: float, vd: float, vq: float, idg: float, iqg: float,
              ifd: float, psse=True) -> tuple[float, float]:

@@ -19,8 +19,8 @@ the stored V_R clamped afterwards.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup, pst_limit
 from synergrid.devices.exciters.base import (COMPAT, EFD, HEAD, KA, LL, RF, TA, TB, TC, TYPE, VR,
@@ -151,12 +151,12 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     regulator_limits(p, lo, hi, (p[..., TA] >= T_MIN) & (p[..., BUSFED] == 0))
 
 
-@njit(cache=True)
+@kernel
 def efd_is_state(p: np.ndarray) -> bool:
     return p[TE] >= T_MIN
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vt: float,
              vs: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx``."""

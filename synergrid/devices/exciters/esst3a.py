@@ -17,8 +17,8 @@ feedback V_G closes no algebraic loop; T_M must be > 0.  With T_A = 0 V_R is cli
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup
 from synergrid.devices.exciters import rectifier
@@ -82,12 +82,12 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     hi[..., VM] = p[..., VMMAX]
 
 
-@njit(cache=True)
+@kernel
 def efd_is_state(p: np.ndarray) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vs: float,
              vd: float, vq: float, idg: float, iqg: float, ifd: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx``.  The limited states

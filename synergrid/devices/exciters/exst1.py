@@ -17,8 +17,8 @@ no rate feedback.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, lag, leadlag, leadlag_init
 from synergrid.devices.exciters.base import (HEAD, KA, LL, RF, TA, TB, TC, VR, VREF,
@@ -67,12 +67,12 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     """No state is limited (the output limiter is algebraic)."""
 
 
-@njit(cache=True)
+@kernel
 def efd_is_state(p: np.ndarray) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vt: float,
              vs: float, ifd: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx``.  With T_A > 0, E_fd

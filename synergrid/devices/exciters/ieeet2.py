@@ -16,8 +16,8 @@ saturation function serves here too.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, nonwindup
 from synergrid.devices.exciters import dc
@@ -83,7 +83,7 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     regulator_limits(p, lo, hi)
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float,
              vs: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx`` (eq. E-14)."""

@@ -10,7 +10,8 @@ initialisation (:func:`supply_voltage`, :func:`rectifier_factor`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from synergrid._jitcache import kernel
 
 #: Rectifier regulation F_EX(I_N) breakpoints (IEEE 421.5, PST ``exc_st3``).
 IN_LOW, IN_HIGH = 0.433, 0.75
@@ -51,7 +52,7 @@ def rectified_supply(kpr, kpi, ki, xl, kc, vt, it, ifd, pst_init: bool = False,
     return ve, ve * rectifier_factor(i_n, pst_init, slope)
 
 
-@njit(cache=True)
+@kernel
 def source_voltage(kpr: float, kpi: float, ki: float, xl: float, vd: float, vq: float,
                    idg: float, iqg: float) -> float:
     """V_E (eq. E-8) from the machine-frame terminal voltage and current (machine base)."""
@@ -61,7 +62,7 @@ def source_voltage(kpr: float, kpi: float, ki: float, xl: float, vd: float, vq: 
     return np.sqrt(re * re + im * im)
 
 
-@njit(cache=True)
+@kernel
 def regulation(kc: float, ifd: float, ve: float, slope: float) -> float:
     """F_EX(I_N) with I_N = K_C I_fd/V_E (eq. E-9); 0 when V_E vanishes."""
     i_n = kc * ifd / ve if ve > 1e-6 else 2.0

@@ -14,8 +14,8 @@ is algebraic (a clip); I_fd is the machine's field current (the crowbar branch n
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup
 from synergrid.devices.exciters.base import (HEAD, KA, LL, TA, TB, TC, VR, VREF, VRMAX,
@@ -64,7 +64,7 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     regulator_limits(p, lo, hi)
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vt: float,
              vs: float, ifd: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx`` (eq. E-13)."""

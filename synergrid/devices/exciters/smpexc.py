@@ -11,8 +11,8 @@ supplementary input ``vs_vex`` while only the reported E_fd is clipped.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup, pst_limit
 from synergrid.devices.exciters.base import (COMPAT, EFD, HEAD, KA, LL, TA, TB, TC, VREF, VRMAX,
@@ -51,12 +51,12 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     hi[..., EFD] = np.where(on, p[..., VRMAX], np.inf)
 
 
-@njit(cache=True)
+@kernel
 def efd_is_state(p: np.ndarray) -> bool:
     return p[TA] >= T_MIN
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vs: float,
              vs_vex: float) -> tuple[float, float]:
     """(E_fd, field voltage applied to the machine); the rates into ``dx``."""

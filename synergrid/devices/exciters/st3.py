@@ -11,8 +11,8 @@ clamped after its rate (PST's order) and the initial rectifier factor keeps PST'
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup, pst_limit
 from synergrid.devices.exciters import rectifier
@@ -71,12 +71,12 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     hi[..., VR] = p[..., VRMAX]
 
 
-@njit(cache=True)
+@kernel
 def efd_is_state(p: np.ndarray) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, vs: float,
              vd: float, vq: float, idg: float, iqg: float, ifd: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx``."""

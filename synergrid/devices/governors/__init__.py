@@ -18,8 +18,8 @@ type drives the mechanical power (machine base) of its own machine from its roto
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import TG_CON
 from synergrid.devices.governors import hygov, ieeeg1, ieesgo, tgov1, thermal
 from synergrid.devices.governors.columns import BATCH_COLUMNS, NP, PREF, TYPE
@@ -92,7 +92,7 @@ def init_governors(case, p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float,
              psse=True) -> float:
     """Rates of the governor whose states start at ``x[o]`` (its unused slots: 0);

@@ -22,8 +22,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, lag, nonwindup
 from synergrid.devices.governors.columns import (AT, DT, PREF, QNL, RINV, TEMP_DROOP, TF,
                                                   TMAX, TR, TS, TW, UC, UO, VMIN)
@@ -72,7 +72,7 @@ def init(p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> float:
     """Rates of the HYGOV whose states start at ``x[o]``; returns P_m (eq (12.12))."""
     dw = w - 1.0

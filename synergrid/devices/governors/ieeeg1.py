@@ -22,8 +22,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, lag, leadlag, nonwindup
 from synergrid.devices.governors.columns import (KT1, PREF, RINV, T1, T2, TMAX, TS, TT1, UC,
                                                   UO, VMIN)
@@ -66,7 +66,7 @@ def init(p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> float:
     """Rates of the IEEEG1 whose states start at ``x[o]``; returns P_m (eq (12.8))."""
     droop, dx[o + LL] = leadlag(x[o + LL], p[RINV] * (w - 1.0), p[T2], p[T1])

@@ -22,8 +22,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import clip, lag, leadlag, leadlag_init
 from synergrid.devices.governors.columns import KT1, PREF, RINV, T1, T2, TMAX, TS, TT1, VMIN
 
@@ -57,7 +57,7 @@ def init(p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> float:
     """Rates of the IEESGO whose states start at ``x[o]``; returns P_m (eq. G-3)."""
     y, dx[o + CTRL] = lag(x[o + CTRL], w - 1.0, p[RINV], p[T1])

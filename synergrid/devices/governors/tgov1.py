@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import lag, lag_init, leadlag, leadlag_init, nonwindup
 from synergrid.devices.governors.columns import DT, PREF, RINV, T3, TC, TMAX, TS, VMIN
 
@@ -49,7 +49,7 @@ def init(p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> float:
     """Rates of the TGOV1 whose states start at ``x[o]``; returns P_m (machine base).
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import clip, lag, lag_init, leadlag, leadlag_init
 from synergrid.devices.governors.columns import PREF, RINV, T3, T4, T5, TC, TMAX, TS, WF
 
@@ -47,7 +47,7 @@ def init(p: np.ndarray, pm0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> float:
     """Rates of the governor whose states start at ``x[o]``; returns P_m (machine base)."""
     demand = clip(p[PREF] + (p[WF] - w) * p[RINV], 0.0, p[TMAX])

@@ -18,8 +18,8 @@ speed, electrical power on the machine base, terminal voltage); the type picks i
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import PSS_CON, input_refusal
 from synergrid.devices.parameters import fill_columns, padded_state_names
 from synergrid.devices.pss import conventional, ieeest, st2cut, stab2a
@@ -88,7 +88,7 @@ def init_pss(p: np.ndarray, pe0: np.ndarray, vt0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float, pe: float,
              vt: float, psse=True) -> float:
     """Rates of the PSS whose states start at ``x[o]`` (its unused slots: 0) and its

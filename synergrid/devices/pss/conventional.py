@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, leadlag, washout, washout_init
 from synergrid.devices.pss.columns import K, T1, T2, T3, T4, TW, TYPE, VMAX, VMIN
 
@@ -50,7 +50,7 @@ def input_signal(p: np.ndarray, w: np.ndarray, pe: np.ndarray) -> np.ndarray:
     return np.where(p[..., TYPE] == POWER, pe, w)
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, u: float) -> float:
     """Rates of the PSS whose states start at ``x[o]``; returns its limited output V_s."""
     y1, dx[o + WO] = washout(x[o + WO], u, p[TW])

@@ -21,8 +21,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, washout, washout_init
 from synergrid.devices.pss import conventional, psse
 from synergrid.devices.pss.columns import (A1, A2, A3, A4, A5, A6, CUT_HI, CUT_LO, FD1, FN,
@@ -69,7 +69,7 @@ def init(p: np.ndarray, pe0: np.ndarray, vt0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def filter_stage(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, u: float) -> float:
     """The filter F(s) in canonical form from ``x[o]`` (eq (12.1)): rates, and its output."""
     n = int(p[FN])
@@ -87,7 +87,7 @@ def filter_stage(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, u: float)
     return x[o] + p[A5] * z1 + p[A6] * z2
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float, pe: float,
              vt: float) -> float:
     """Rates of the IEEEST whose states start at ``x[o]``; returns its output (eq (12.2))."""

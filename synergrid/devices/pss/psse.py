@@ -10,7 +10,8 @@ and 0 (no input) for ST2CUT's second input; the reader refuses the others by lin
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from synergrid._jitcache import kernel
 
 #: Input codes the engine runs.
 SPEED, POWER = 1, 3
@@ -21,7 +22,7 @@ def signal0(code: np.ndarray, pe0: np.ndarray) -> np.ndarray:
     return np.where(code == POWER, pe0, 0.0)
 
 
-@njit(cache=True)
+@kernel
 def signal(code: float, w: float, pe: float) -> float:
     """Input ``code``'s signal: the speed deviation w - 1, the electrical power, or 0."""
     if code == SPEED:
@@ -40,7 +41,7 @@ def cutoff_window(vcu: np.ndarray, vcl: np.ndarray, base: np.ndarray | float = 0
     return lo, hi
 
 
-@njit(cache=True)
+@kernel
 def cutoff(vs: float, vt: float, lo: float, hi: float) -> float:
     """The output ``vs`` while the terminal voltage is inside [lo, hi], else 0 (eq (12.4))."""
     if vt < lo or vt > hi:

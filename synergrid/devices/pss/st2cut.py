@@ -21,8 +21,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, lag, lag_init, leadlag, washout
 from synergrid.devices.pss import conventional, psse
 from synergrid.devices.pss.columns import (CUT_HI, CUT_LO, INPUT, INPUT2, K, K2, T1, T2, T3,
@@ -56,7 +56,7 @@ def init(p: np.ndarray, pe0: np.ndarray, vt0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float, pe: float,
              vt: float) -> float:
     """Rates of the ST2CUT whose states start at ``x[o]``; returns its output (eq (12.5))."""

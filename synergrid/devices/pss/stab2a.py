@@ -18,8 +18,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.tables import PSS_CON
 from synergrid.devices.blocks import T_MIN, clip, lag, washout, washout_init
 from synergrid.devices.pss.columns import K, T3, T5, TW, VMAX, VMIN
@@ -45,7 +45,7 @@ def init(p: np.ndarray, pe0: np.ndarray, vt0: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, pe: float) -> float:
     """Rates of the STAB2A whose states start at ``x[o]``; returns its output (eq. P-2)."""
     y, dx[o + W1] = washout(x[o + W1], pe, p[TW])
