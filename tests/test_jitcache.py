@@ -50,3 +50,26 @@ def test_a_cache_folder_the_user_chose_is_respected(tmp_path):
     code = "import synergrid, numba; print(numba.config.CACHE_DIR)"
     assert _cache_dir_seen(tmp_path, code, NUMBA_CACHE_DIR=str(tmp_path / "mine")) == \
         str(tmp_path / "mine")
+
+
+_KERNEL_CALLS = """
+import pickle
+from numba import njit
+from synergrid.devices.blocks import clip
+assert clip(2.0, 0.0, 1.0) == 1.0 and clip(-1.0, 0.0, 1.0) == 0.0   # from Python: the twin
+assert clip._twin is not None and not clip.signatures                # the kernel not compiled
+caller = njit(lambda v: clip(v, 0.0, 1.0))
+assert caller(3.0) == 1.0                                            # from compiled code
+(cres,) = clip.overloads.values()
+lib = cres.library
+print(lib.get_pointer_to_function(cres.fndesc.llvm_cpython_wrapper_name) == 0,
+      lib.get_pointer_to_function(cres.fndesc.llvm_func_name) != 0,
+      pickle.loads(pickle.dumps(clip))(5.0, 0.0, 1.0))
+"""
+
+
+def test_a_kernel_has_no_python_wrapper_and_python_calls_run_its_twin(tmp_path):
+    """``_jitcache.kernel``: compiled callers get the function without its CPython
+    wrapper (the cold start); a call from Python runs a twin compiled with one, so it
+    never reaches the wrapper-less code; a kernel pickles by reference."""
+    assert _cache_dir_seen(tmp_path, _KERNEL_CALLS) == "True True 1.0"
