@@ -76,9 +76,8 @@ def run(args: argparse.Namespace) -> int:
         _check_plot_target(args.plot)
     if args.rtol is not None and args.method != "radau":
         raise SynergridError(f"--rtol is an option of --method radau, not of {args.method}")
-    check_times(args)
     case = load_case_from(args)
-    scenario = choose_scenario(case, args)
+    scenario = choose_scenario(case, args)      # checks --t-end, --dt and --rtol
 
     from synergrid.dynamics import build
     from synergrid.simulate import simulate
