@@ -28,6 +28,7 @@ from synergrid.engine.protocol import ID, IQ, VD, VQ, VT
 from synergrid.simulate import simulate
 from synergrid.simulate.scenario import Scenario
 from test_exciters_psse import FIRST_LINE, kundur_with, lag_limited, quadratic_fit
+from test_exciters_psse import test_small_step_follows_the_block_diagram  # noqa: F401
 from test_machines_psse import andes_deviation
 from test_psse_controls import run_block
 from test_psse_models_order import assert_fourth_order
@@ -103,19 +104,11 @@ def test_reference_is_the_diagrams_steady_state(system):
     assert p[exciters.TB] == p[exciters.TC] == 0.0
 
 
-def test_small_step_follows_the_block_diagram(system):
-    """(b) A 10 mV drop of V_t, no limit reached: the engine's E_fd equals the diagram's."""
-    diagram, _, p, x0, lo, hi, f = exciter_alone(system)
-    vt0 = diagram.y0[0]
-
-    def vt_of(t):
-        return vt0 - 0.01
-
-    t, efd = run_block(f, x0, lo, hi, vt_of, 1.0)
-    ref = diagram.solve(vt_of, t)
-    change = np.abs(ref - ref[0]).max()
-    assert change > 1e-3
-    assert np.abs(efd - ref).max() < 1e-5 * change
+@pytest.fixture(scope="module")
+def alone(system):
+    """This module's exciter for the small-step test of tests/test_exciters_psse.py,
+    collected here too (imported above): (b) a 10 mV drop of V_t, no limit reached."""
+    return exciter_alone(system)
 
 
 def test_regulator_limit_is_non_windup(system):

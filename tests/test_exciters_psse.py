@@ -241,9 +241,16 @@ def test_initial_reference_is_the_diagrams_steady_state(system):
     assert p[exciters.VREF] == pytest.approx(diagram.vref, abs=1e-9)
 
 
-def test_small_step_follows_the_block_diagram(system):
+@pytest.fixture(scope="module")
+def alone(system):
+    """:func:`exciter_alone` of this module's system (tests/test_exciter_ieeet1.py has its
+    own, and collects the test below with it)."""
+    return exciter_alone(system)
+
+
+def test_small_step_follows_the_block_diagram(alone):
     """(b) A 10 mV drop of V_t, no limit reached: the engine's E_fd equals the diagram's."""
-    diagram, _, p, x0, lo, hi, f = exciter_alone(system)
+    diagram, _, p, x0, lo, hi, f = alone
     vt0 = diagram.y0[0]
 
     def vt_of(t):
