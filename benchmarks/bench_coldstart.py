@@ -125,12 +125,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--top", type=int, default=15, help="kernels listed (by own time)")
     parser.add_argument("--repeat", type=int, default=1,
                         help="cold+warm pairs per tree (the best is reported; default 1)")
-    parser.add_argument("--baseline", type=Path, metavar="TREE",
-                        help="another synergrid checkout to time in the same run, interleaved")
+    parser.add_argument("--baseline", type=Path, metavar="TREE", action="append", default=[],
+                        help="another synergrid checkout to time in the same run, interleaved "
+                             "(may be given more than once)")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     trees = {"this": HERE}
-    if args.baseline is not None:
-        trees["baseline"] = args.baseline.resolve()
+    for k, tree in enumerate(args.baseline):
+        trees[f"baseline{k + 1}" if len(args.baseline) > 1 else "baseline"] = tree.resolve()
     load0 = os.getloadavg()[0]
     runs: dict[str, list[dict]] = {tag: [] for tag in trees}
     with tempfile.TemporaryDirectory(prefix="synergrid-cold-") as tmp:
@@ -151,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         wall = min(r["cold_wall"] for r in rs)
         cpu = min(r["cold_cpu"] for r in rs)
         _, compile_total, n = kernel_table(best[tag]["kernels"], 0)
-        name = "this tree" if tag == "this" else f"baseline {trees[tag]}"
+        name = "this tree" if tag == "this" else f"{tag} {trees[tag]}"
         out += [(f"{name}: cold, wall", f"{wall:7.2f} s   target <= {TARGET_S:g} s: "
                                         f"{verdict(wall)}"),
                 ("  cold, CPU time", f"{cpu:7.2f} s   target <= {TARGET_S:g} s: "
@@ -160,10 +161,10 @@ def main(argv: list[str] | None = None) -> int:
                 ("  warm, wall / CPU", f"{min(r['warm_wall'] for r in rs):7.2f} s / "
                                        f"{min(r['warm_cpu'] for r in rs):.2f} s   "
                                        f"({rs[0]['warm_compilations']} compilations)")]
-    if "baseline" in runs:
+    for tag in list(runs)[1:]:
         for key, label in (("cold_cpu", "CPU"), ("cold_wall", "wall")):
-            ratio = min(r[key] for r in runs["this"]) / min(r[key] for r in runs["baseline"])
-            out.append((f"this / baseline, cold {label}", f"{ratio:7.3f}"))
+            ratio = min(r[key] for r in runs["this"]) / min(r[key] for r in runs[tag])
+            out.append((f"this / {tag}, cold {label}", f"{ratio:7.3f}"))
     print_table(f"Cold start, synergrid simulate {args.case} (whole process, best of "
                 f"{max(1, args.repeat)}; load average {load0:.1f} before, {load1:.1f} after)",
                 out)
