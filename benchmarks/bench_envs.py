@@ -3,7 +3,7 @@
 ``SynergeticTuningVectorEnv(N)`` (N sub-environments as one batch of the engine, one
 compiled call per step) against ``gymnasium.vector.SyncVectorEnv`` of N
 ``SynergeticTuningEnv`` (N compiled calls per step), at N = 32, on the same work: the
-chapter-5 OC1 fault every episode (``chapter5.distribution("oc1")``, cut at
+chapter-5 OC1 fault every episode (``rl_supervisor.distribution("oc1")``, cut at
 ``--t-end`` s, step ``--dt``), one-axis plant, random discrete actions of one seeded
 stream.  Printed: the first episode (construction, System builds, numba cache load) and
 the best of ``--repeat`` later episodes, environment steps per second of both, and the
@@ -115,10 +115,10 @@ def main(argv: list[str] | None = None) -> int:
 
     from synergrid.envs import EnvConfig, SynergeticTuningEnv, SynergeticTuningVectorEnv
     from synergrid.engine.threads import default_threads
-    from synergrid.studies import chapter5
+    from synergrid.studies import rl_supervisor
 
     n = args.num_envs
-    config = EnvConfig.preset("chapter5", distribution=chapter5.distribution(
+    config = EnvConfig.preset("chapter5", distribution=rl_supervisor.distribution(
         "oc1", t_end=args.t_end, dt=args.dt))
     actions = np.random.default_rng(0).integers(0, 6, size=(int(args.t_end / 0.5) + 1, n))
     batched = SynergeticTuningVectorEnv(n, config)

@@ -50,20 +50,20 @@ def _work(results) -> str:
 def accuracy_rows() -> list[tuple[str, str]]:
     """Section 1: J of each study's configurations, radau against rk4 at 5e-5 s."""
     from synergrid import cases
-    from synergrid.studies import chapter5
+    from synergrid.studies import rl_supervisor
     from synergrid.studies.demo import (CHAPTER3_GAINS, DemoRun, compare,
                                         kundur_configurations, scenario_path, smib_case,
                                         smib_configurations)
 
-    oc1 = [DemoRun("synergetic, Table 5.2 fixed", chapter5.table52_controllers(), False)]
+    oc1 = [DemoRun("synergetic, Table 5.2 fixed", rl_supervisor.table52_controllers(), False)]
     studies = [("c3-smib with SVC", lambda: smib_case(svc=True), "smib",
                 smib_configurations, None, "J"),
                ("c3-smib without SVC", lambda: smib_case(svc=False), "smib",
                 smib_configurations, None, "J"),
                ("two-area case I", lambda: cases.load("kundur"), "kundur",
                 kundur_configurations, tuple(CHAPTER3_GAINS), "J"),
-               ("OC1 (ITAE)", lambda: cases.load("kundur"), chapter5.SCENARIOS["oc1"][0],
-                lambda: oc1, chapter5.CONTROLLED, "itae")]
+               ("OC1 (ITAE)", lambda: cases.load("kundur"), rl_supervisor.SCENARIOS["oc1"][0],
+                lambda: oc1, rl_supervisor.CONTROLLED, "itae")]
     rows = []
     worst = {"radau, rows 5e-5": 0.0, "radau, rows 5e-4": 0.0, "rk4 5e-4": 0.0}
     for name, case_of, scenario, configurations, controlled, index in studies:
@@ -141,14 +141,14 @@ def tuning_rows(particles: int, checked: int, rows_dt: float) -> list[tuple[str,
 def env_rows(num_envs: int, t_end: float, rows_dt: float) -> list[tuple[str, str]]:
     """Section 3: the batched chapter-5 env, radau against rk4 at the envs' step."""
     from synergrid.envs import EnvConfig, SynergeticTuningVectorEnv
-    from synergrid.studies import chapter5
+    from synergrid.studies import rl_supervisor
 
     steps = int(t_end / 0.5)
     actions = np.random.default_rng(0).integers(0, 6, size=(steps + 1, num_envs))
 
     def episode(method: str, dt: float):
         env = SynergeticTuningVectorEnv(num_envs, EnvConfig(
-            distribution=chapter5.distribution("oc1", t_end=t_end, dt=dt), method=method))
+            distribution=rl_supervisor.distribution("oc1", t_end=t_end, dt=dt), method=method))
         env.reset(seed=0)
         total = np.zeros(num_envs)
         for a in actions[:steps]:

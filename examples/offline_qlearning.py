@@ -26,7 +26,7 @@ from synergrid.analysis.objectives import itae
 from synergrid.envs.core import EnvConfig, Plant, ScenarioDistribution
 from synergrid.learning import SampledRun, SupervisorConfig, rules, run_supervised
 from synergrid.simulate import load_scenario, simulate
-from synergrid.studies.chapter5 import SCENARIOS
+from synergrid.studies.rl_supervisor import SCENARIOS
 from synergrid.studies.demo import SYNERGETIC_DT, scenario_path
 
 AGENTS = ("syn2", "syn3")

@@ -21,7 +21,7 @@ from synergrid.envs.core import OBS_HIGH, OBS_LOW, SEED_DISTRIBUTION
 from synergrid.errors import SynergridError
 from synergrid.learning import run_supervised
 from synergrid.simulate import load_scenario
-from synergrid.studies import chapter5
+from synergrid.studies import rl_supervisor
 from synergrid.studies.demo import scenario_path
 
 SHORT = replace(SEED_DISTRIBUTION, t_end=3.0)
@@ -68,7 +68,7 @@ def test_same_seed_same_trajectory_other_seed_other_scenario():
 
 def test_pickled_env_continues_identically():
     env = SynergeticTuningEnv(seed_task(
-        distribution=chapter5.distribution("oc1", t_end=3.0, dt=2e-4)))
+        distribution=rl_supervisor.distribution("oc1", t_end=3.0, dt=2e-4)))
     env.reset(seed=5)
     env.step(1)
     twin = pickle.loads(pickle.dumps(env))
@@ -114,7 +114,7 @@ def test_vector_env_elements_equal_single_envs_and_autoreset_next_step(others):
     same scenario and actions, bit for bit (with the other agent fixed or driven by the
     supervisor); after its end, the next step returns its first observation of a new
     episode with reward 0, neither terminated nor truncated."""
-    fixed = seed_task(distribution=chapter5.distribution("oc1", t_end=2.0, dt=2e-4))
+    fixed = seed_task(distribution=rl_supervisor.distribution("oc1", t_end=2.0, dt=2e-4))
     n = 3
     vec = SynergeticTuningVectorEnv(n, fixed, others=others)
     assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
@@ -159,7 +159,7 @@ def direct_run(name: str, t_end: float, dt: float):
 def test_supervisor_through_the_parallel_env_reproduces_the_direct_run(name):
     direct = direct_run(name, 3.0, 2e-4)
     env = SynergeticTuningParallelEnv(seed_task(
-        distribution=chapter5.distribution(name, t_end=3.0, dt=2e-4)))
+        distribution=rl_supervisor.distribution(name, t_end=3.0, dt=2e-4)))
     obs, info = env.reset(seed=0)
     policies = {k: SupervisorPolicy(info[k]["lam0"], info[k]["K0"]) for k in env.agents}
     actions, gains, ended = [], [], None
@@ -187,7 +187,7 @@ def test_supervisor_through_the_single_env_reproduces_the_direct_run():
     """Agent syn2 through the Gymnasium env, syn3 driven by the env's own supervisor."""
     direct = direct_run("oc1", 3.0, 2e-4)
     env = SynergeticTuningEnv(seed_task(
-        distribution=chapter5.distribution("oc1", t_end=3.0, dt=2e-4)),
+        distribution=rl_supervisor.distribution("oc1", t_end=3.0, dt=2e-4)),
         others="supervisor")
     obs, info = env.reset(seed=0)
     policy = SupervisorPolicy(info["lam0"], info["K0"])
@@ -210,11 +210,12 @@ def test_supervisor_through_the_env_reproduces_the_studys_run():
     by the supervisor policy gives the study's RL run's actions and gains exactly."""
     from synergrid.learning.plant import operating_condition
 
-    study_run = chapter5._run_one(operating_condition("oc1", with_pss=True),
-                                  chapter5._scenario("oc1", False)[1], "one_axis",
-                                  chapter5.CONFIGURATIONS[3], chapter5.SYNERGETIC_DT)
+    study_run = rl_supervisor._run_one(operating_condition("oc1", with_pss=True),
+                                       rl_supervisor._scenario("oc1", False)[1], "one_axis",
+                                       rl_supervisor.CONFIGURATIONS[3],
+                                       rl_supervisor.SYNERGETIC_DT)
     s = study_run.supervised
-    env = SynergeticTuningParallelEnv(seed_task(distribution=chapter5.distribution("oc1")))
+    env = SynergeticTuningParallelEnv(seed_task(distribution=rl_supervisor.distribution("oc1")))
     obs, info = env.reset(seed=0)
     policies = {k: SupervisorPolicy(info[k]["lam0"], info[k]["K0"]) for k in env.agents}
     actions, K = [], []
@@ -231,7 +232,7 @@ def test_vector_env_cohorts_after_a_partial_termination():
     """A sub-environment that stops alone (forced here by ending its element) terminates
     with the penalty while the others go on; at the next step it restarts in a cohort of
     its own and then follows a fresh single environment bit for bit."""
-    fixed = seed_task(distribution=chapter5.distribution("oc1", t_end=2.5, dt=2e-4))
+    fixed = seed_task(distribution=rl_supervisor.distribution("oc1", t_end=2.5, dt=2e-4))
     vec = SynergeticTuningVectorEnv(3, fixed)
     vec.reset(seed=0)
     vec._cohorts[0][0].run.sim.alive[1] = False                 # element 1 "loses synchronism"
@@ -254,7 +255,7 @@ def test_vector_env_cohorts_after_a_partial_termination():
 def test_a_restarted_sub_environment_in_a_reused_slot_keeps_its_own_values():
     """Slot reuse puts a new cohort before an older live one; the older cohort's step must
     not overwrite a member that has left it (it follows its own, newer episode)."""
-    fixed = seed_task(distribution=chapter5.distribution("oc1", t_end=10.0, dt=2e-4))
+    fixed = seed_task(distribution=rl_supervisor.distribution("oc1", t_end=10.0, dt=2e-4))
     vec = SynergeticTuningVectorEnv(4, fixed)
     vec.reset(seed=0)
     act = np.ones(4, dtype=int)

@@ -70,7 +70,7 @@ def test_explicit_limits_win_and_mode_a_refuses_a_reading():
 
 def test_limited_output_stays_inside_during_a_fault():
     from synergrid.simulate import simulate
-    from synergrid.studies.chapter3_tas import scenario
+    from synergrid.studies.two_area import scenario
 
     case = cases.load("kundur")
     ctl = [dataclasses.replace(c, output_limit="pss") for c in

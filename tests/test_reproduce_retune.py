@@ -74,14 +74,14 @@ def test_the_global_best_never_worsens_and_the_comparison_uses_the_tuned_gains(r
 
 def test_the_seed_j_of_the_retune_is_the_comparisons_seed_j(retuned):
     from synergrid import cases
-    from synergrid.studies import chapter4
+    from synergrid.studies import svc_coordination
     from synergrid.studies import comparison as C
 
     _, r = retuned
     (target,) = r.retuned["targets"]
     case = cases.load("smib_svc")
-    run = C.run_configuration(case, chapter4._scenario("smib_svc"),
-                              chapter4.smib_configurations()["coordinated"],
+    run = C.run_configuration(case, svc_coordination._scenario("smib_svc"),
+                              svc_coordination.smib_configurations()["coordinated"],
                               models=C.one_axis(case, "one_axis"), options={"svc_bus": 2})
     assert target["J_seed"] == pytest.approx(float(run.J[0]), rel=1e-9)
 
@@ -167,9 +167,9 @@ def test_a_killed_retune_resumes_to_the_same_gains(tmp_path, monkeypatch):
 
 
 def test_gains_for_an_unknown_configuration_or_device_are_clear_errors():
-    from synergrid.studies import chapter4
+    from synergrid.studies import svc_coordination
 
-    configs = chapter4.smib_configurations()
+    configs = svc_coordination.smib_configurations()
     with pytest.raises(SynergridError, match="'nope', a configuration the study does not"):
         with_gains(configs, {"nope": {"syn1.alpha": 2.0}})
     with pytest.raises(SynergridError, match="syn7, which the configuration does not have"):

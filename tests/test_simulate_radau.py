@@ -199,19 +199,19 @@ def _studies():
     """(name, case, scenario file, configurations, controlled machines, index) of every
     dissertation study's J: the chapter-3 SMIB triple with and without the SVC, two-area
     case I (the demo's configurations) and OC1's ITAE with the Table 5.2 controllers."""
-    from synergrid.studies import chapter5
+    from synergrid.studies import rl_supervisor
     from synergrid.studies.demo import (CHAPTER3_GAINS, DemoRun, kundur_configurations,
                                         smib_case, smib_configurations)
 
-    oc1 = [DemoRun("synergetic, Table 5.2 fixed", chapter5.table52_controllers(), False)]
+    oc1 = [DemoRun("synergetic, Table 5.2 fixed", rl_supervisor.table52_controllers(), False)]
     return [("c3-smib with SVC", smib_case(svc=True), "smib", smib_configurations(), None,
              "J"),
             ("c3-smib without SVC", smib_case(svc=False), "smib", smib_configurations(), None,
              "J"),
             ("two-area case I", cases.load("kundur"), "kundur", kundur_configurations(),
              tuple(CHAPTER3_GAINS), "J"),
-            ("OC1 ITAE", cases.load("kundur"), chapter5.SCENARIOS["oc1"][0], oc1,
-             chapter5.CONTROLLED, "itae")]
+            ("OC1 ITAE", cases.load("kundur"), rl_supervisor.SCENARIOS["oc1"][0], oc1,
+             rl_supervisor.CONTROLLED, "itae")]
 
 
 #: Measured misses of the 0.1 % target (docs/theory.md §13.6): the SMIB synergetic law's

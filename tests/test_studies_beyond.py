@@ -52,7 +52,7 @@ def test_sensitivity_grid_scales_both_generators_together():
 def test_the_batched_grid_equals_single_runs(tmp_path):
     """The grid is one batched run; its centre and a corner equal separate runs."""
     from synergrid import cases
-    from synergrid.studies.chapter3_tas import configurations, scenario
+    from synergrid.studies.two_area import configurations, scenario
 
     run, scale = beyond.sensitivity_run(3)
     assert run.result.delta.shape[1] == 9

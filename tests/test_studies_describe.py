@@ -35,11 +35,11 @@ def test_every_study_describes_system_scenario_and_controllers(descriptions, stu
 
 def test_the_controllers_are_those_the_study_configures():
     """c3-50m: every controller of its configurations by its key and gains, the exciter-only
-    configuration as such (chapter3_50m.configurations is what the study runs)."""
-    from synergrid.studies import chapter3_50m
+    configuration as such (fifty_machine.configurations is what the study runs)."""
+    from synergrid.studies import fifty_machine
 
-    text = chapter3_50m.describe().controllers
-    for label, config in chapter3_50m.configurations().items():
+    text = fifty_machine.describe().controllers
+    for label, config in fifty_machine.configurations().items():
         assert config.label in text
         for c in config.controllers:
             assert c.describe() in text and f"K {c.K:.4g}" in text

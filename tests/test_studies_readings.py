@@ -9,7 +9,7 @@ import pytest
 from synergrid import cases
 from synergrid.studies import comparison as C
 from synergrid.studies import readings as RD
-from synergrid.studies.chapter3_tas import configurations, scenario
+from synergrid.studies.two_area import configurations, scenario
 
 #: mac_con columns that are impedances (scale with S_new / S_old) and inertias or damping
 #: (scale with S_old / S_new) when a machine's base changes.

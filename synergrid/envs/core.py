@@ -63,7 +63,7 @@ class ScenarioDistribution:
     with probability ``reclose_probability`` after a uniform time in ``reclose_delay``.
     ``t_end`` the horizon and ``dt`` the step (s).  ``scenarios``, a tuple of
     (operating condition, Scenario) pairs, replaces all that by a uniform choice among
-    given scenarios (``synergrid.studies.chapter5.distribution`` gives the study's).
+    given scenarios (``synergrid.studies.rl_supervisor.distribution`` gives the study's).
 
     The defaults are the default task's: the Table 5.2 controllers survive every
     clearing time of 0.04-0.10 s on both operating conditions, with or without the

@@ -64,7 +64,7 @@ def scenarios() -> dict[str, tuple]:
     from synergrid import cases
     from synergrid.analysis.objectives import T_FINAL
     from synergrid.simulate import Event, Scenario
-    from synergrid.studies.chapter3_tas import oc2_case, scenario
+    from synergrid.studies.two_area import oc2_case, scenario
 
     oc1, oc2 = cases.load("kundur"), oc2_case()
     unseen1 = Scenario(t_end=T_FINAL, name="fault on 101-13 at bus 13", events=(
@@ -98,7 +98,7 @@ def describe(study: str, quick: bool = False):
                              f"({particles} particles x {iters} iterations) on OC1 alone and "
                              f"on {', '.join(TUNING_SCENARIOS)} at once")
     from synergrid import cases
-    from synergrid.studies.chapter3_tas import configurations, scenario
+    from synergrid.studies.two_area import configurations, scenario
 
     case, n = cases.load("kundur"), GRID_QUICK if quick else GRID_FULL
     text = C.describe([case], [scenario("kundur")], {"syn": configurations()["syn"]}, case,
@@ -240,7 +240,7 @@ def sensitivity_grid(n: int):
 def sensitivity_run(n: int):
     """J of the chapter-3 gains on OC1 over the n x n grid: ONE batched simulation."""
     from synergrid import cases
-    from synergrid.studies.chapter3_tas import configurations, scenario
+    from synergrid.studies.two_area import configurations, scenario
 
     space, scale, X = sensitivity_grid(n)
     case = cases.load("kundur")

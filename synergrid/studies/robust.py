@@ -70,7 +70,7 @@ def _smib():
 
 
 def _wscc9():
-    from synergrid.studies.chapter3 import wscc9_configurations
+    from synergrid.studies.smib_wscc9 import wscc9_configurations
 
     return {"exciter": C.Configuration("exciter only"), "pss": C.Configuration("PSS", pss=True),
             "synergetic": wscc9_configurations()["syn"]}
@@ -89,7 +89,7 @@ def _kundur(gains: str):
 
 
 def _ieee50():
-    from synergrid.studies.chapter3_50m import configurations
+    from synergrid.studies.fifty_machine import configurations
 
     c = configurations()
     return {"exciter": c["exciter"], "pss": c["pss"], "synergetic": c["syn"]}
@@ -111,8 +111,8 @@ def _case(name: str):
 
 def _file(name: str, fault=None):
     def scenario(quick: bool):
-        from synergrid.studies.chapter3 import SMIB_FAULTS, WSCC9_FAULTS, _scenario
-        from synergrid.studies.chapter3_tas import scenario as named
+        from synergrid.studies.smib_wscc9 import SMIB_FAULTS, WSCC9_FAULTS, _scenario
+        from synergrid.studies.two_area import scenario as named
 
         if name in ("smib", "wscc9"):
             return _scenario(name, (SMIB_FAULTS if name == "smib" else WSCC9_FAULTS)[0])
@@ -121,7 +121,7 @@ def _file(name: str, fault=None):
 
 
 def _ieee50_scenario(quick: bool):
-    from synergrid.studies.chapter3_50m import scenario
+    from synergrid.studies.fifty_machine import scenario
 
     return scenario(quick)
 

@@ -32,7 +32,7 @@ from synergrid.analysis.cct import MAX_DT, parse_fault
 from synergrid.devices.machines import uniform_models
 from synergrid.errors import SynergridError
 from synergrid.studies import describe as D
-from synergrid.studies.chapter3 import WSCC9_GAINS
+from synergrid.studies.smib_wscc9 import WSCC9_GAINS
 from synergrid.studies.figures import save_both
 from synergrid.studies.reproduce.result import StudyResult
 

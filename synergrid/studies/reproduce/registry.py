@@ -84,7 +84,7 @@ class Study:
             raise
 
 
-_OURS = "synergrid.studies.chapter3"
+_OURS = "synergrid.studies.smib_wscc9"
 #: Why the chapter-5 studies ignore --retune.
 _SS = ("its modal and CCT tables are of the seed's gains; retuning them is not built")
 _C5 = ("the Q-learning supervisor acts around the seed's fixed chapter-5 gains; retuning "
@@ -105,32 +105,32 @@ STUDIES: tuple[Study, ...] = (
           _OURS, "run_wscc9", retuning="retuning_wscc9", describe="describe_wscc9"),
     Study("c3-tas-I", "Two-area system, case I", "3", "Figs 3.19-3.23",
           "the synergetic controllers damp the inter-area swing better than the PSS",
-          "synergrid.studies.chapter3_tas", args=("c3-tas-I",), retuning="retuning"),
+          "synergrid.studies.two_area", args=("c3-tas-I",), retuning="retuning"),
     Study("c3-tas-II", "Two-area system, case II", "3", "Figs 3.24-3.27",
           "the PSS loses stability, the synergetic controllers do not",
-          "synergrid.studies.chapter3_tas", args=("c3-tas-II",), retuning="retuning"),
+          "synergrid.studies.two_area", args=("c3-tas-II",), retuning="retuning"),
     Study("c3-50m", "50-machine system: synergetic vs PSO-tuned PSS vs exciter only", "3",
           "Figs 3.29-3.32, Tables 3.3-3.4",
           "the synergetic controllers on generators 1, 2, 5, 6 damp best",
-          "synergrid.studies.chapter3_50m", retuning="retuning"),
+          "synergrid.studies.fifty_machine", retuning="retuning"),
     Study("c4-smib-fault", "SMIB+SVC: SVC damping, synergetic, PSS, coordinated", "4",
           "Figs 4.4-4.5, Table 4.2", "the coordinated synergetic + SVC design is best",
-          "synergrid.studies.chapter4", args=("c4-smib-fault",), retuning="retuning"),
+          "synergrid.studies.svc_coordination", args=("c4-smib-fault",), retuning="retuning"),
     Study("c4-smib-pgen", "SMIB+SVC: the coordinated controller from low to high generation",
           "4", "Figs 4.6-4.8", "the coordinated controller is stable and damped at every level",
-          "synergrid.studies.chapter4", args=("c4-smib-pgen",), retuning="retuning"),
+          "synergrid.studies.svc_coordination", args=("c4-smib-pgen",), retuning="retuning"),
     Study("c4-tas-svc", "Two-area system with the SVC at bus 101", "4", "Figs 4.10-4.14",
           "coordinated synergetic + SVC beats synergetic without the SVC and the PSS",
-          "synergrid.studies.chapter4", args=("c4-tas-svc",), retuning="retuning"),
+          "synergrid.studies.svc_coordination", args=("c4-tas-svc",), retuning="retuning"),
     Study("c5-oc1", "Q-learning supervisor, operating condition 1", "5", "chapter 5 figures",
           "RL-synergetic outperforms fixed synergetic and the PSS",
-          "synergrid.studies.chapter5", args=("oc1",), no_retune=_C5),
+          "synergrid.studies.rl_supervisor", args=("oc1",), no_retune=_C5),
     Study("c5-oc2-I", "Q-learning supervisor, operating condition 2, scenario I", "5",
           "chapter 5 figures", "RL-synergetic outperforms fixed synergetic and the PSS",
-          "synergrid.studies.chapter5", args=("oc2-I",), no_retune=_C5),
+          "synergrid.studies.rl_supervisor", args=("oc2-I",), no_retune=_C5),
     Study("c5-oc2-II", "Q-learning supervisor, operating condition 2, scenario II", "5",
           "Figs 5.12-5.13", "the fixed PSS is unstable; RL-synergetic outperforms fixed "
-          "synergetic", "synergrid.studies.chapter5", args=("oc2-II",), no_retune=_C5),
+          "synergetic", "synergrid.studies.rl_supervisor", args=("oc2-II",), no_retune=_C5),
     Study("smallsignal-smib", "Beyond: modes and critical clearing times, SMIB", "beyond",
           "modal and CCT tables", "new result", "synergrid.studies.smallsignal",
           args=("smib",), no_retune=_SS),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from synergrid.network import powerflow
-from synergrid.studies import chapter4 as c4
+from synergrid.studies import svc_coordination as c4
 from synergrid.studies import comparison as C
 
 
@@ -110,7 +110,7 @@ def test_a_study_scores_a_gain_set_as_the_tuning_does():
     """run_configuration's J is the SimulationObjective's own J of the same rows (what PSO
     minimises), so a study and a tuning run never disagree on a gain set."""
     from synergrid import cases
-    from synergrid.studies.chapter3_tas import scenario
+    from synergrid.studies.two_area import scenario
     from synergrid.tuning.objective import ParameterSpace
 
     case = cases.load("smib_svc")

@@ -9,7 +9,7 @@ import pytest
 
 from synergrid.errors import SynergridError
 from synergrid.network import powerflow
-from synergrid.studies import chapter3_tas as tas
+from synergrid.studies import two_area as tas
 from synergrid.studies import comparison as C
 
 

@@ -8,7 +8,7 @@ import csv
 import pytest
 
 from synergrid.errors import SynergridError
-from synergrid.studies import chapter5
+from synergrid.studies import rl_supervisor
 
 VERDICTS = {"reproduced", "reproduced in order only", "differs"}
 
@@ -16,7 +16,7 @@ VERDICTS = {"reproduced", "reproduced in order only", "differs"}
 def check_study(study, scenario: str) -> None:
     assert study.study == scenario
     ceilings = [c for c in study.claims if ".ceiling." in c["id"]]
-    assert [c["id"] for c in ceilings] == [f"{scenario}.ceiling.{p}" for p in chapter5.PLANTS]
+    assert [c["id"] for c in ceilings] == [f"{scenario}.ceiling.{p}" for p in rl_supervisor.PLANTS]
     assert all(c["verdict"] == "new result" for c in ceilings)
     for c in study.claims:
         if c in ceilings:
@@ -28,12 +28,12 @@ def check_study(study, scenario: str) -> None:
         # judged under every clearing reading x every controller reading, and the R4
         # supervisor's claims under R7 too; the first combination is the default, the
         # claim's own verdict and numbers
-        assert len(c["under"]) == len(chapter5.RD.VARIANTS) * len(
-            chapter5.RD.CHAPTER5[scenario]) + ("z_system" in c["id"])
+        assert len(c["under"]) == len(rl_supervisor.RD.VARIANTS) * len(
+            rl_supervisor.RD.CHAPTER5[scenario]) + ("z_system" in c["id"])
         assert (c["under"][0]["verdict"], c["under"][0]["ours"]) == (c["verdict"], c["ours"])
         assert all({"clearing:", "M3:", "M12:", "R7:"} <= set(u["readings"].split())
                    for u in c["under"])
-    numbers = set(chapter5.FIGURE_NUMBERS[scenario].values()) - {None}
+    numbers = set(rl_supervisor.FIGURE_NUMBERS[scenario].values()) - {None}
     titled = " ".join(p.stem for p in study.figures)
     assert {p.suffix for p in study.figures} == {".png", ".svg"}
     assert all(p.is_file() and p.stat().st_size > 0 for p in study.figures + study.tables)
@@ -47,20 +47,20 @@ def check_study(study, scenario: str) -> None:
     names = {p.name for p in study.tables}
     assert f"{scenario}_traces.csv" in names and f"{scenario}_indices.csv" in names
     rows = list(csv.DictReader(open(study.tables[0])))
-    assert len(rows) == len(chapter5.PLANTS) * len(chapter5.CONFIGURATIONS)
+    assert len(rows) == len(rl_supervisor.PLANTS) * len(rl_supervisor.CONFIGURATIONS)
 
 
 def test_quick_oc1_study(tmp_path):
-    study = chapter5.run("oc1", out_dir=tmp_path, quick=True, progress=False)
+    study = rl_supervisor.run("oc1", out_dir=tmp_path, quick=True, progress=False)
     check_study(study, "oc1")
     ids = {c["id"] for c in study.claims}
     assert {"oc1.rl_vs_fixed.one_axis", "oc1.rl_vs_pss.two_axis"} <= ids
     by = {(r.plant, r.label): r for r in study.runs}
     # On OC1 every controller keeps synchronism and the RL-synergetic run beats the PSS and
     # the exciter alone on ITAE (the dissertation's ordering; docs/learning.md, Results).
-    for plant in chapter5.PLANTS:
-        assert all(by[(plant, c)].ok for c in chapter5.CONFIGURATIONS)
-        rl, pss, exc = (by[(plant, chapter5.CONFIGURATIONS[k])].itae for k in (3, 1, 0))
+    for plant in rl_supervisor.PLANTS:
+        assert all(by[(plant, c)].ok for c in rl_supervisor.CONFIGURATIONS)
+        rl, pss, exc = (by[(plant, rl_supervisor.CONFIGURATIONS[k])].itae for k in (3, 1, 0))
         assert rl < pss < exc
     assert len(study.table()) == 10
     assert study.to_pandas().shape[0] == len(study.claims)
@@ -68,13 +68,13 @@ def test_quick_oc1_study(tmp_path):
 
 def test_unknown_scenario_is_named(tmp_path):
     with pytest.raises(SynergridError, match="unknown chapter-5 scenario"):
-        chapter5.run("oc3", out_dir=tmp_path)
+        rl_supervisor.run("oc3", out_dir=tmp_path)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", list(chapter5.SCENARIOS))
+@pytest.mark.parametrize("scenario", list(rl_supervisor.SCENARIOS))
 def test_full_study(tmp_path, scenario):
-    study = chapter5.run(scenario, out_dir=tmp_path, progress=False)
+    study = rl_supervisor.run(scenario, out_dir=tmp_path, progress=False)
     check_study(study, scenario)
     if scenario == "oc2-II":
         pss = [c for c in study.claims if c["id"].startswith("oc2-II.pss_unstable")]

@@ -7,7 +7,7 @@ import csv
 import pytest
 
 from synergrid import cases
-from synergrid.studies import chapter3_50m as s50
+from synergrid.studies import fifty_machine as s50
 from synergrid.studies import comparison as C
 
 

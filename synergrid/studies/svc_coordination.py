@@ -182,7 +182,7 @@ def generation_case(level: float):
 
 
 def _scenario(name: str):
-    from synergrid.studies.chapter3_tas import scenario
+    from synergrid.studies.two_area import scenario
 
     return scenario(name)
 

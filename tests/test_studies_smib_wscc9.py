@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from synergrid.analysis.objectives import ISE_WEIGHTS
-from synergrid.studies import chapter3 as c3
+from synergrid.studies import smib_wscc9 as c3
 
 
 @pytest.fixture(scope="module")
