@@ -22,9 +22,11 @@ PACKAGE = Path(__file__).resolve().parents[1] / "synergrid"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("synergrid", "synergrid.errors", "synergrid._toml", "synergrid._jitcache",
               "synergrid._io", "synergrid.keys")),
+    # The device models sit below the case layer: each model's ModelSpec declares its
+    # table layout and its DYR mapping, which the readers derive (docs/architecture.md).
+    ("devices", ("synergrid.devices",)),
     ("case", ("synergrid.case", "synergrid.cases", "synergrid.scenarios")),
     ("network", ("synergrid.network",)),
-    ("devices", ("synergrid.devices",)),
     ("engine", ("synergrid.engine",)),
     ("simulate", ("synergrid.simulate", "synergrid.dynamics")),
     ("control", ("synergrid.control",)),

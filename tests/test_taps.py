@@ -18,7 +18,7 @@ import pytest
 
 from synergrid import cases
 from synergrid.case import load_case, parse_pst, read_pst
-from synergrid.devices.svc import svc_operating_point
+from synergrid.engine.build import svc_operating_point
 from synergrid.network import powerflow
 from synergrid.network.taps import default_taps, step_taps, voltage_band
 

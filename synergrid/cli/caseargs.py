@@ -85,7 +85,7 @@ def powerflow_options(args: argparse.Namespace | dict) -> dict:
 def build_options(case, args: argparse.Namespace | dict) -> dict:
     """Keyword arguments of :func:`synergrid.dynamics.build` for ``case``: the loads, the
     torque convention and, when a power-flow option is given, the operating point."""
-    from synergrid.devices.svc import svc_operating_point
+    from synergrid.engine.build import svc_operating_point
 
     o = args if isinstance(args, dict) else options_of(args)
     out = {"ignore": LOADS[o.get("loads") or "case"], "torque": o.get("torque")}

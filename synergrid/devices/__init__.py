@@ -3,4 +3,34 @@ non-conforming loads, the blocks they are built from (:mod:`~synergrid.devices.b
 the compiled controller laws (:mod:`~synergrid.devices.control_laws`) and the registry of
 device types (:mod:`~synergrid.devices.registry`) from which the engine
 (:mod:`synergrid.engine`) lays out parameters and states.  Equations: ``docs/models.md``.
+
+A model declared outside the package joins through :func:`register` (the user model
+library, docs/architecture.md).
 """
+
+
+def register(spec):
+    """Register a model declared outside the package (a
+    :class:`~synergrid.devices.spec.ModelSpec`), without editing synergrid: the DYR
+    reader then reads its records, the case layer its table columns, and the build and
+    the stage run it.  An exciter (kind "exciter", table ``exc_con``, a type code from
+    ``exciters.USER_FIRST`` = 100 on) gives
+
+    - ``params``: the common columns (``exciters.base.common``: T_R, K_A, ... ; K_A must
+      not be 0) and its own, stored in columns 10 on in their order (read into parameter
+      slots ``exciters.HEAD`` on);
+    - ``states``: at most 5 names, the first ``"V_TR"`` (the transducer, which the engine
+      integrates for every exciter);
+    - ``initialise(case, p, x, rows, efd0, vt0)``: backwards from the field voltage
+      ``efd0`` and terminal voltage ``vt0`` (each (B, nexc)) of exciter ``rows``: sets the
+      states ``x`` (B, nexc, 5) from slot 1 on and ``p[..., exciters.VREF]``;
+    - ``kernel(p, x, dx, o, vtr, vt, vs) -> E_fd`` (``exciters.USER_SIGNATURE``), a plain
+      function numba compiles as a cfunc: writes the rates of its slots from ``o + 1`` on;
+    - optionally ``parameters(case, p, rows, overrides)`` (derived slots, checks) and
+      ``limits(p, lo, hi)`` (its non-windup states' fixed bounds).
+
+    PSS and governor kinds are read by the DYR reader and the tables but not run (their
+    compiled dispatch has no user branch yet).  Returns ``spec``."""
+    from synergrid.devices import catalog
+
+    return catalog.register(spec)

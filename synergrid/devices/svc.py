@@ -66,31 +66,6 @@ def tcr_firing_angle(B: np.ndarray, xc: np.ndarray, xl: np.ndarray) -> np.ndarra
     return 0.5 * (lo + hi)
 
 
-def svc_operating_point(case, **options):
-    """The load flow with each ``shc_con`` SVC that asks for it (column 8 = 1, voltage
-    control on) holding its V_ref: its bus becomes a PV bus without reactive limits.
-    ``options`` go to :func:`synergrid.network.powerflow` (``enforce_q_limits``,
-    ``taps``, ...)."""
-    from synergrid.case.validate import validate
-    from synergrid.network import powerflow
-
-    validate(case)
-    if not case.has("shc_con"):
-        return powerflow(case, **options)
-    shc = case.shc_con
-    table = case.bus.array.copy()
-    numbers = case.bus.number
-    for k in range(len(shc)):
-        if shc.lf[k] != 1 or shc.control[k] != 1:
-            continue
-        row = int(np.flatnonzero(numbers == shc.bus[k])[0])
-        if table[row, 9] == 1:
-            raise SimulationError(f"shc_con row {k + 1}: the SVC bus {int(shc.bus[k])} is the "
-                                  "swing bus; it cannot also regulate its voltage")
-        table[row, 1], table[row, 9], table[row, 10], table[row, 11] = shc.Vref[k], 2, 0.0, 0.0
-    return powerflow(case.with_table("bus", table), **options)
-
-
 def _where(case, table: str, k: int) -> str:
     return f"SVC at bus {int(case.table(table).bus[k])} {case.where(table, k)}"
 

@@ -18,14 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synergrid.case.validate import check_runnable
-from synergrid.devices import exciters, governors, loads, machines, pss, registry, svc
+from synergrid.case.validate import check_runnable, validate
+from synergrid.devices import exciters, governors, loads, machines, pss, registry
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (NSIG, BatchParams, Element, Offsets, Stage, Static,
                                        Work)
 from synergrid.engine.stage import evaluate
 from synergrid.errors import SimulationError
 from synergrid.keys import COLUMN, ROW
+from synergrid.network.powerflow import powerflow
 from synergrid.network.reduction import PST_NC_TOLERANCE, ReducedNetwork, reduce_network
 from synergrid.network.taps import with_solved_taps
 from synergrid.network.topology import Topology
@@ -177,7 +178,8 @@ class System:
                       n_ind=int(self.ind_bus.size) if self.ind_bus.size else None,
                       nc_tolerance=float(nc_tolerance) if self.retained.size else None,
                       pst_compat=bool(self.pst_compat), ctl=C if C.kind.size else None,
-                      psse_models=True if self._has_psse_models() else None)
+                      psse_models=True if self._has_psse_models() else None,
+                      user_exc=exciters.user_kernels(self.exc_p))
 
     def _has_psse_models(self) -> bool:
         """Whether a device of the case is a PSS/E model (:data:`PSSE_MODELS`)."""
@@ -260,7 +262,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         "Loads at low voltage").
 
     Without ``op``, the load flow is solved with every ``shc_con`` SVC that asks for it
-    (column 8 = 1) holding its V_ref (:func:`~synergrid.devices.svc.svc_operating_point`).
+    (column 8 = 1) holding its V_ref (:func:`svc_operating_point`).
     """
     case = _drop_ignored(case, ignore)
     _check_supported(case, ignore)
@@ -272,7 +274,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
                 if psse is not None and psse.dyr is None else "")
         raise SimulationError(f"case {case.name} has no machines (mac_con){hint}")
     if op is None:
-        op = svc.svc_operating_point(case)
+        op = svc_operating_point(case)
     case = with_solved_taps(case, op)     # the taps the power flow moved (network.taps)
     nmac = len(case.mac_con)
     numbers = np.rint(case.mac_con.number).astype(int)
@@ -541,3 +543,25 @@ def _override_row(case, key, t, mac_rows: dict) -> int:
     if not rows:
         raise SimulationError(f"params[{str(key)!r}]: machine {number} has no {key.table} row")
     return rows[0]
+
+
+def svc_operating_point(case, **options):
+    """The load flow with each ``shc_con`` SVC that asks for it (column 8 = 1, voltage
+    control on) holding its V_ref: its bus becomes a PV bus without reactive limits.
+    ``options`` go to :func:`synergrid.network.powerflow` (``enforce_q_limits``,
+    ``taps``, ...)."""
+    validate(case)
+    if not case.has("shc_con"):
+        return powerflow(case, **options)
+    shc = case.shc_con
+    table = case.bus.array.copy()
+    numbers = case.bus.number
+    for k in range(len(shc)):
+        if shc.lf[k] != 1 or shc.control[k] != 1:
+            continue
+        row = int(np.flatnonzero(numbers == shc.bus[k])[0])
+        if table[row, 9] == 1:
+            raise SimulationError(f"shc_con row {k + 1}: the SVC bus {int(shc.bus[k])} is the "
+                                  "swing bus; it cannot also regulate its voltage")
+        table[row, 1], table[row, 9], table[row, 10], table[row, 11] = shc.Vref[k], 2, 0.0, 0.0
+    return powerflow(case.with_table("bus", table), **options)

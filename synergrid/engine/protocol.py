@@ -66,6 +66,9 @@ class Static(NamedTuple):
       controllers.
     - ``psse_models``: True if a device is a PSS/E model of its own kernel
       (:data:`PSSE_MODELS`).
+    - ``user_exc``: (kernels, codes) of the user exciter types of the case
+      (``exciters.user_kernels``: first-class functions of ``exciters.USER_SIGNATURE`` and
+      their float type codes), None without (docs/architecture.md, "A user model library").
 
     A device type the case lacks is None instead: ``svc_ret`` without SVCs, ``n_ind``
     without induction machines, ``nc_tolerance`` without retained buses (no Newton
@@ -90,6 +93,7 @@ class Static(NamedTuple):
     pst_compat: bool
     ctl: ControllerStatic | None
     psse_models: bool | None
+    user_exc: tuple | None = None
 
 
 class Element(NamedTuple):

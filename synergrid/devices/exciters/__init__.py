@@ -28,30 +28,46 @@ for PST's own types (docs/models.md, "PST 3.0 behaviours") and leaves PSS/E's al
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import warnings
 
-from synergrid.case.tables import EXCITER_TYPES
+import numpy as np
+from numba import cfunc, njit, types
+from numba.core.types import WrapperAddressProtocol
+
 from synergrid.devices.blocks import lag
 from synergrid.devices.exciters import dc, esst3a, exst1, ieeet2, scrx, smpexc, st3
 from synergrid.devices.exciters.base import (COMMON_COLUMNS, COMPAT, EFD, HEAD, KA, LL, NS,
                                               RF, TA, TB, TC, TR, TYPE, VR, VREF, VRMAX, VRMIN,
-                                              VTR, where)
-from synergrid.devices.parameters import fill_columns
+                                              VTR, EXC_CON, common, layout, read_columns,
+                                              where)
+from synergrid.devices.parameters import fill_columns, padded_state_names
+from synergrid.devices.spec import ModelSpec
 from synergrid.errors import SimulationError
 
 __all__ = ["NS", "NP", "VTR", "LL", "VR", "EFD", "RF", "TYPE", "COMPAT", "VREF", "TR", "KA",
            "TA", "TB", "TC", "VRMAX", "VRMIN", "HEAD", "BATCH_COLUMNS", "MODULES", "NAMES",
-           "STATE_NAMES",
+           "STATE_NAMES", "SPECS", "EXCITER_TYPES", "EXC_CON",
            "SMPEXC", "DC1", "DC2", "ST3", "IEEEX1", "EXDC2", "ESDC2A", "IEEET1", "EXST1",
            "ESST3A", "SCRX", "IEEET2",
            "exciter_parameters", "init_exciters", "evaluate", "efd_is_state", "efd_state",
-           "state_limits", "uses_field_current", "field_current_types", "where"]
+           "state_limits", "uses_field_current", "field_current_types", "where", "register",
+           "unregister", "user_kernels", "USER_SIGNATURE", "USER_FIRST"]
 
 #: The registry: type code -> the module that runs it (every DC variant runs on :mod:`.dc`).
 MODULES = dict(sorted({smpexc.CODE: smpexc, **{code: dc for code in dc.CODES}, st3.CODE: st3,
                        exst1.CODE: exst1, esst3a.CODE: esst3a, scrx.CODE: scrx,
                        ieeet2.CODE: ieeet2}.items()))
+#: PST's smppi: declared so that a PST file holding it reads; the engine refuses to run it.
+SMPPI_SPEC = ModelSpec("smppi", "exciter", "exc_con", 4,
+                       "PST's simple PI exciter (not run by the engine)",
+                       tuple(common(n) for n in ("TR", "KA", "TA", "TB", "TC", "VRmax",
+                                                 "VRmin")), pst="smppi")
+#: Every exciter declaration, by type code (the case layer's EXCITER_TYPES are their
+#: layouts).
+SPECS: dict[int, ModelSpec] = dict(sorted(
+    {**{s.code: s for s in dc.SPECS}, SMPPI_SPEC.code: SMPPI_SPEC,
+     **{m.CODE: m.SPEC for m in (smpexc, st3, exst1, esst3a, scrx, ieeet2)}}.items()))
+EXCITER_TYPES = {code: layout(spec) for code, spec in SPECS.items()}
 _CODE = {EXCITER_TYPES[code].name: code for code in MODULES}
 SMPEXC, DC1, DC2, ST3 = _CODE["smpexc"], _CODE["DC1"], _CODE["DC2"], _CODE["ST3"]
 IEEEX1, EXDC2, ESDC2A = _CODE["IEEEX1"], _CODE["EXDC2"], _CODE["ESDC2A"]
@@ -70,6 +86,102 @@ FIELD_CURRENT_CODES = np.array([c for c, m in MODULES.items() if m.USES_FIELD_CU
 #: ``params`` keys ``exc_con.<name>`` that may vary over the batch: the common columns and
 #: the DC types' K_E, T_E, K_F, T_F.
 BATCH_COLUMNS = (*COMMON_COLUMNS, "KE", "TE", "KF", "TF")
+
+# ---------------------------------------------------------------------------------------
+# User exciters: a ModelSpec registered from outside the package
+# (synergrid.devices.register).  The compiled chains below cannot name a module that does
+# not exist yet, so a user exciter's kernel reaches the stage as a first-class function
+# (a numba cfunc of the one signature below, passed in ``Static.user_exc``): the engine's
+# kernels are typed on that signature, not on the function, so they compile once and stay
+# in numba's cache for every user exciter (docs/architecture.md, "A user model library").
+
+#: Type codes from this one on are free for user exciters.
+USER_FIRST = 100
+_A = types.Array(types.float64, 1, "A")
+#: A user exciter kernel: ``kernel(p, x, dx, o, vtr, vt, vs) -> E_fd``, the parameter row
+#: ``p``, the state and rate vectors with its states from ``x[o]``, the transducer output
+#: ``vtr``, the terminal voltage ``vt`` and the supplementary input ``vs``; it writes the
+#: rates of its own slots from 1 on (slot 0 is the transducer, E-1).
+USER_SIGNATURE = types.float64(_A, _A, _A, types.intp, types.float64, types.float64,
+                               types.float64)
+# numba marks first-class functions experimental; the engine relies on them only for
+# user exciters, and tests/test_user_model.py runs one.
+warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
+
+
+class _Kernel(WrapperAddressProtocol):
+    """A user kernel compiled as a cfunc of :data:`USER_SIGNATURE`, as numba passes a
+    first-class function (its type is the signature, so the callers' cache holds)."""
+
+    def __init__(self, func):
+        py = getattr(func, "py_func", func)
+        self.cfunc = cfunc(USER_SIGNATURE, cache=False)(py)
+
+    def __wrapper_address__(self) -> int:
+        return self.cfunc.address
+
+    def signature(self):
+        return USER_SIGNATURE
+
+
+class _UserModule:
+    """What the exciter registry reads of a module, for a registered ModelSpec: its
+    columns 10 on are read into the slots from HEAD on, in its parameters' order."""
+
+    USES_FIELD_CURRENT = False
+
+    def __init__(self, spec: ModelSpec):
+        if spec.kernel is None or spec.initialise is None:
+            raise ValueError(f"{spec.name}: a user exciter needs a kernel and an initialise")
+        if spec.code < USER_FIRST:
+            raise ValueError(f"{spec.name}: user exciter type codes start at {USER_FIRST}")
+        if len(spec.states) > NS or spec.states[:1] != ("V_TR",):
+            raise ValueError(f"{spec.name}: an exciter has at most {NS} states, the first "
+                             "the transducer V_TR")
+        self.SPEC, self.CODE, self.LAYOUT = spec, spec.code, layout(spec)
+        self.SLOTS = {c.name: HEAD + k for k, c in enumerate(self.LAYOUT.columns)}
+        self.NP = HEAD + len(self.SLOTS)
+        self.STATE_NAMES = padded_state_names(tuple(spec.states), NS)
+        self.kernel = _Kernel(spec.kernel)
+
+    def parameters(self, case, p, rows, overrides) -> None:
+        read_columns(p, case, rows, self.LAYOUT, self.SLOTS, overrides)
+        if self.SPEC.parameters is not None:
+            self.SPEC.parameters(case, p, rows, overrides)
+
+    def initialise(self, case, p, x, rows, efd0, vt0, vt_ph, it_ph) -> None:
+        self.SPEC.initialise(case, p, x, rows, efd0, vt0)
+
+    def state_limits(self, p, lo, hi) -> None:
+        if self.SPEC.limits is not None:
+            self.SPEC.limits(p, lo, hi)
+
+
+def register(spec: ModelSpec) -> None:
+    """Run the exciter of ``spec`` (called by :func:`synergrid.devices.register`)."""
+    module = _UserModule(spec)
+    if module.NP > NP:
+        raise ValueError(f"{spec.name}: at most {NP - HEAD} columns of its own")
+    MODULES[spec.code] = module
+    SPECS[spec.code] = spec
+    EXCITER_TYPES[spec.code] = module.LAYOUT
+    NAMES[spec.code] = spec.name
+    STATE_NAMES[spec.code] = module.STATE_NAMES
+
+
+def unregister(spec: ModelSpec) -> None:
+    for table in (MODULES, SPECS, EXCITER_TYPES, NAMES, STATE_NAMES):
+        table.pop(spec.code, None)
+
+
+def user_kernels(p: np.ndarray):
+    """``Static.user_exc``: (kernels, codes) of the user exciter types among the rows of
+    ``p`` (B, nexc, NP), or None where the case has none (the branch is then not
+    compiled)."""
+    codes = sorted({int(c) for c in p[0, :, TYPE]} & {c for c in MODULES if c >= USER_FIRST})
+    if not codes:
+        return None
+    return (tuple(MODULES[c].kernel for c in codes), np.array(codes, dtype=np.float64))
 
 
 def exciter_parameters(case, overrides: dict, batch: int, pst_compat: bool) -> np.ndarray:
@@ -181,7 +293,7 @@ def uses_field_current(p: np.ndarray) -> bool:
 @njit(cache=True)
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
              vs: float, vs_vex: float, vd: float, vq: float, idg: float, iqg: float,
-             ifd: float, psse=True) -> tuple[float, float]:
+             ifd: float, psse=True, user=None) -> tuple[float, float]:
     """Rates of the exciter whose states start at ``x[o]``; returns (E_fd, field voltage).
 
     ``vs`` is the supplementary input (PSS output plus any controller signal) at this
@@ -191,7 +303,8 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
     ``ifd`` feed the static exciters' sources and limits.  ``psse`` None: the case has
     no PSS/E exciter type of its own kernel (EXST1, ESST3A, SCRX, IEEET2), which is then not
     compiled
-    (numba drops the branch; ``Static.psse_models``).
+    (numba drops the branch; ``Static.psse_models``).  ``user``: ``Static.user_exc``, the
+    kernels and codes of the case's user exciters (None: none, the branch not compiled).
     """
     vtr, dx[o + VTR] = lag(x[o + VTR], vt, 1.0, p[TR])
     dx[o + LL] = 0.0
@@ -217,5 +330,11 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
         if kind == IEEET2:
             efd = ieeet2.evaluate(p, x, dx, o, vtr, vs)
             return efd, efd
+    if user is not None:
+        kernels, codes = user
+        for j in range(len(kernels)):
+            if kind == codes[j]:
+                efd = kernels[j](p, x, dx, o, vtr, vt, vs)
+                return efd, efd
     efd = dc.evaluate(p, x, dx, o, vtr, vt, vs)
     return efd, efd

@@ -16,9 +16,95 @@ from __future__ import annotations
 
 import numpy as np
 
-from synergrid.case.tables import EXC_COMMON, ExciterLayout
+from dataclasses import dataclass
+
 from synergrid.devices.blocks import T_MIN
+from synergrid.devices.spec import Column, ModelSpec, Param, TableSpec
 from synergrid.errors import SimulationError
+
+
+def _c(name, unit, meaning, default=0.0, **flags) -> Column:
+    return Column(name, unit, meaning, default, **flags)
+
+
+#: The ``exc_con`` matrix: the columns every type reads (1-9), then the type's own (10 on,
+#: named by its :class:`ExciterLayout`, derived from its :class:`ModelSpec`).
+EXC_CON = TableSpec(
+    "exc_con",
+    "exciters (machine base); columns 10-23 are read per exciter type (EXCITER_TYPES)",
+    (
+        _c("type", "-", "exciter type code (EXCITER_TYPES): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, "
+           "3 ST3, 4 smppi (not run), 5 IEEEX1, 6 EXDC2, 7 ESDC2A, 8 EXST1, 9 ESST3A, "
+           "10 IEEET1, 11 SCRX, 12 IEEET2",
+           integer=True, nonnegative=True),
+        _c("machine", "-", "machine number", integer=True, positive=True),
+        _c("TR", "s", "voltage transducer time constant", nonnegative=True),
+        _c("KA", "pu", "voltage regulator gain"),
+        _c("TA", "s", "voltage regulator time constant", nonnegative=True),
+        _c("TB", "s", "transient gain reduction lag time constant", nonnegative=True),
+        _c("TC", "s", "transient gain reduction lead time constant", nonnegative=True),
+        _c("VRmax", "pu", "regulator output upper limit"),
+        _c("VRmin", "pu", "regulator output lower limit"),
+        # Columns 10-17 keep the names of PST's DC exciters (the batch parameters
+        # exc_con.KE, .TE, .KF, .TF); what each type reads there is its ExciterLayout.
+        _c("KE", "-", "column 10, by type (DC types: exciter constant K_E)"),
+        _c("TE", "-", "column 11, by type (DC types: exciter time constant T_E, s)"),
+        _c("E1", "-", "column 12, by type (DC types: saturation point E_1)"),
+        _c("SE1", "-", "column 13, by type (DC types: S_E(E_1))"),
+        _c("E2", "-", "column 14, by type (DC types: saturation point E_2)"),
+        _c("SE2", "-", "column 15, by type (DC types: S_E(E_2))"),
+        _c("KF", "-", "column 16, by type (DC types: rate feedback gain K_F)"),
+        _c("TF", "-", "column 17, by type (DC types: rate feedback time constant T_F, s)"),
+        *(_c(f"c{k}", "-", f"column {k}, by type (EXCITER_TYPES)") for k in range(18, 24)),
+    ),
+    min_columns=9,
+)
+#: Columns every exciter type reads (0-based 0-8); the type's own start at this one.
+EXC_COMMON = 9
+#: The common columns a model's parameter may be stored in (0-based 2-8).
+_COMMON_NAMES = tuple(c.name for c in EXC_CON.columns[:EXC_COMMON])
+
+
+@dataclass(frozen=True)
+class ExciterLayout:
+    """What one exciter type reads from ``exc_con`` columns 10 on (columns 1-9 are common:
+    type, machine, T_R, K_A, T_A, T_B, T_C, V_Rmax, V_Rmin), derived from its spec
+    (:func:`layout`)."""
+
+    code: int
+    name: str
+    meaning: str
+    columns: tuple[Column, ...]      #: columns 10, 11, ... in order
+
+    def column(self, name: str) -> int:
+        """The 0-based ``exc_con`` column of ``name``."""
+        for k, c in enumerate(self.columns):
+            if c.name == name:
+                return EXC_COMMON + k
+        raise KeyError(f"{self.name} has no exc_con column {name!r}")
+
+
+def common(name: str, dyr: str | None = "", meaning: str = "", **flags) -> Param:
+    """The parameter of a model stored in common ``exc_con`` column ``name`` (``TR``,
+    ``KA``, ``TA``, ``TB``, ``TC``, ``VRmax``, ``VRmin``), with the column's unit, range
+    and (unless given) meaning; ``dyr``: its DYR name ("" : ``name`` in capitals)."""
+    col = EXC_CON.columns[EXC_CON.names[name]]
+    return Param(name, col.unit, meaning or col.meaning, col.default,
+                 flags.get("positive", col.positive), flags.get("nonnegative", col.nonnegative),
+                 col.integer, dyr=name.upper() if dyr == "" else dyr)
+
+
+def own_params(spec: ModelSpec) -> tuple[Param, ...]:
+    """The parameters of ``spec`` stored past the common columns, in column order."""
+    return tuple(p for p in spec.params
+                 if p.stored is not None and p.stored not in _COMMON_NAMES)
+
+
+def layout(spec: ModelSpec) -> ExciterLayout:
+    """The ``exc_con`` layout (columns 10 on) of an exciter ``spec``."""
+    return ExciterLayout(spec.code, spec.name, spec.meaning,
+                         tuple(p.as_column() for p in own_params(spec)))
+
 
 NS = 5
 #: The generic state slots (a type's module gives slots 2-4 their own names).

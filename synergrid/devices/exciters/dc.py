@@ -21,11 +21,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup, pst_limit
 from synergrid.devices.exciters.base import (COMPAT, EFD, HEAD, KA, LL, RF, TA, TB, TC, TYPE, VR,
-                                              VREF, VRMAX, VRMIN, check_range, read_columns,
-                                              regulator_limits, require, where)
+                                              VREF, VRMAX, VRMIN, check_range, common, layout,
+                                              read_columns, regulator_limits, require, where)
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.errors import SimulationError
 
 KE, TE, ASAT, BSAT, KF, TF, BUSFED, QUAD = range(HEAD, HEAD + 8)
@@ -36,8 +36,6 @@ SLOTS = {"KE": KE, "TE": TE, "KF": KF, "TF": TF}
 #: The DC types: name -> (bus-fed regulator, quadratic saturation).
 VARIANTS = {"DC1": (False, False), "DC2": (True, False), "IEEEX1": (False, True),
             "EXDC2": (True, True), "ESDC2A": (True, True), "IEEET1": (False, True)}
-LAYOUTS = {exciter_layout(name).code: exciter_layout(name) for name in VARIANTS}
-CODES = tuple(LAYOUTS)
 USES_FIELD_CURRENT = False
 
 
@@ -190,3 +188,60 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, v
     else:
         efd = vr
     return efd
+
+
+def dc_params(psse: bool, lead_lag: bool = True, tf_dyr: str = "TF1") -> tuple[Param, ...]:
+    """The parameters of a DC type: the common columns (without T_B, T_C in a DYR
+    record where ``lead_lag`` is False), then K_E ... T_F in columns 10-17; PSS/E's
+    (``psse``) saturation values are >= 0 and its record has SWITCH (unused)."""
+    se = {"nonnegative": True} if psse else {}
+    ll = {} if lead_lag else {"dyr": None}
+    return (
+        common("TR"), common("KA"), common("TA"), common("TB", **ll), common("TC", **ll),
+        common("VRmax"), common("VRmin"),
+        Param("KE", "pu", "exciter constant related to the self-excited field (0: chosen so "
+              "that V_R starts at 0)"),
+        Param("TE", "s", "exciter time constant (0: E_fd = V_R)", nonnegative=True),
+        Param("E1", "pu", "field voltage of the first saturation point"),
+        Param("SE1", "-", "exciter saturation S_E at E_1", dyr="SE(E1)", **se),
+        Param("E2", "pu", "field voltage of the second saturation point"),
+        Param("SE2", "-", "exciter saturation S_E at E_2", dyr="SE(E2)", **se),
+        Param("KF", "pu", "rate feedback gain"),
+        Param("TF", "s", "rate feedback time constant (0: no feedback)", nonnegative=True,
+              dyr=tf_dyr),
+        *((Param("SWITCH", "-", "PSS/E switch (unused, as in PSS/E)", column=NOT_STORED),)
+          if psse else ()))
+
+
+#: DYR record order of IEEEX1, EXDC2 and ESDC2A.
+_X1_RECORD = ("TR", "KA", "TA", "TB", "TC", "VRMAX", "VRMIN", "KE", "TE", "KF", "TF1",
+              "SWITCH", "E1", "SE(E1)", "E2", "SE(E2)")
+
+
+def _spec(name: str, code: int, meaning: str, **more) -> ModelSpec:
+    psse = "dyr" in more
+    return ModelSpec(name, "exciter", "exc_con", code, meaning,
+                     more.pop("params", None) or dc_params(psse), states=STATE_NAMES,
+                     equations="docs/models.md E-3...E-7" + (", E-10" if psse else ""),
+                     dyr_ordered=(("VRMAX", "VRMIN"),) if psse else (),
+                     parameters=parameters, initialise=initialise, kernel=evaluate, **more)
+
+
+#: The declarations of the DC types, one per variant of :data:`VARIANTS`.
+SPECS = (
+    _spec("DC1", 1, "IEEE DC1, PST exc_dc12 (exponential saturation)", pst="exc_dc12"),
+    _spec("DC2", 2, "IEEE DC2, PST exc_dc12 (limits times V_t)", pst="exc_dc12"),
+    _spec("IEEEX1", 5, "PSS/E IEEEX1: IEEE type 1 (DC1), quadratic saturation",
+          dyr="IEEEX1", dyr_record=_X1_RECORD),
+    _spec("EXDC2", 6, "PSS/E EXDC2: IEEE DC2 (limits times V_t), quadratic saturation",
+          dyr="EXDC2", dyr_record=_X1_RECORD),
+    _spec("ESDC2A", 7, "PSS/E ESDC2A: IEEE 421.5 DC2A (limits times V_t), quadratic "
+          "saturation", dyr="ESDC2A", dyr_record=_X1_RECORD),
+    _spec("IEEET1", 10, "PSS/E IEEET1: IEEE type 1 (1968), no lead-lag (T_B = T_C = 0), "
+          "quadratic saturation", dyr="IEEET1",
+          params=dc_params(True, lead_lag=False, tf_dyr="TF"),
+          dyr_record=("TR", "KA", "TA", "VRMAX", "VRMIN", "KE", "TE", "KF", "TF", "SWITCH",
+                      "E1", "SE(E1)", "E2", "SE(E2)")),
+)
+LAYOUTS = {spec.code: layout(spec) for spec in SPECS}
+CODES = tuple(LAYOUTS)

@@ -19,14 +19,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup
 from synergrid.devices.exciters import rectifier
 from synergrid.devices.exciters.base import (EFD, HEAD, KA, LL, TA, TB, TC, VR, VREF, VRMAX,
-                                              VRMIN, check_range, read_columns, require)
+                                              VRMIN, check_range, common, layout, read_columns,
+                                              require)
+from synergrid.devices.spec import ModelSpec, Param
 
-LAYOUT = exciter_layout("ESST3A")
-CODE = LAYOUT.code
 (VIMAX, VIMIN, KM, TM, VMMAX, VMMIN, KG, VGMAX, KPR, KPI, KI, XL, KC,
  VBMAX) = range(HEAD, HEAD + 14)
 NP = VBMAX + 1
@@ -108,3 +107,32 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, v
     vg = min(p[KG] * efd, p[VGMAX])
     dx[o + VM] = nonwindup(vm, (p[KM] * (vr - vg) - vm) / p[TM], p[VMMIN], p[VMMAX])
     return efd
+
+
+#: The declaration: PSS/E's ESST3A.
+SPEC = ModelSpec(
+    "ESST3A", "exciter", "exc_con", 9, "PSS/E ESST3A: IEEE 421.5 ST3A with its inner field loop",
+    (common("TR"), common("KA"), common("TA"), common("TB"), common("TC"), common("VRmax"),
+     common("VRmin"),
+     Param("VIMAX", "pu", "voltage error upper limit"),
+     Param("VIMIN", "pu", "voltage error lower limit"),
+     Param("KM", "pu", "inner loop forward gain"),
+     Param("TM", "s", "inner loop time constant", positive=True, dyr_check="nonnegative"),
+     Param("VMMAX", "pu", "inner loop upper limit"),
+     Param("VMMIN", "pu", "inner loop lower limit"),
+     Param("KG", "pu", "inner loop feedback gain"),
+     Param("VGMAX", "pu", "inner loop feedback upper limit"),
+     Param("KP", "pu", "potential circuit gain"),
+     Param("THETAP", "deg", "potential circuit phase angle"),
+     Param("KI", "pu", "current circuit gain"),
+     Param("XL", "pu", "reactance of the potential source"),
+     Param("KC", "pu", "rectifier loading factor"),
+     Param("VBMAX", "pu", "upper limit of the rectifier supply V_B")),
+    states=STATE_NAMES, equations="docs/models.md E-12",
+    dyr="ESST3A", dyr_record=("TR", "VIMAX", "VIMIN", "KM", "TC", "TB", "KA", "TA", "VRMAX",
+                              "VRMIN", "KG", "KP", "KI", "VBMAX", "KC", "XL", "VGMAX",
+                              "THETAP", "TM", "VMMAX", "VMMIN"),
+    dyr_ordered=(("VIMAX", "VIMIN"), ("VRMAX", "VRMIN"), ("VMMAX", "VMMIN")),
+    parameters=parameters, initialise=initialise, kernel=evaluate)
+LAYOUT = layout(SPEC)
+CODE = SPEC.code

@@ -19,14 +19,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, lag, leadlag, leadlag_init
-from synergrid.devices.exciters.base import (HEAD, KA, LL, RF, TA, TB, TC, VR, VREF,
-                                              VRMAX, VRMIN, check_range, read_columns,
-                                              require)
+from synergrid.devices.exciters.base import (HEAD, KA, LL, RF, TA, TB, TC, VR, VREF, VRMAX, VRMIN,
+                                              check_range, common, layout, read_columns, require)
+from synergrid.devices.spec import ModelSpec, Param
 
-LAYOUT = exciter_layout("EXST1")
-CODE = LAYOUT.code
 VIMAX, VIMIN, KC, KF, TF = range(HEAD, HEAD + 5)
 NP = TF + 1
 #: Slot 2 is the regulator output V_A, slot 4 the rate feedback's lag of E_fd.
@@ -91,3 +88,22 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, v
     if feedback:
         dx[o + RF] = (efd - x[o + RF]) / p[TF]
     return efd
+
+
+#: The declaration: PSS/E's EXST1.
+SPEC = ModelSpec(
+    "EXST1", "exciter", "exc_con", 8, "PSS/E EXST1: IEEE ST1 potential-source static exciter",
+    (common("TR"), common("KA"), common("TA"), common("TB"), common("TC"), common("VRmax"),
+     common("VRmin"),
+     Param("VIMAX", "pu", "voltage error upper limit"),
+     Param("VIMIN", "pu", "voltage error lower limit"),
+     Param("KC", "pu", "rectifier loading factor (upper limit V_t V_Rmax - K_C I_fd)"),
+     Param("KF", "pu", "rate feedback gain"),
+     Param("TF", "s", "rate feedback time constant (0: no feedback)", nonnegative=True)),
+    states=STATE_NAMES, equations="docs/models.md E-11",
+    dyr="EXST1", dyr_record=("TR", "VIMAX", "VIMIN", "TC", "TB", "KA", "TA", "VRMAX", "VRMIN",
+                             "KC", "KF", "TF"),
+    dyr_ordered=(("VIMAX", "VIMIN"), ("VRMAX", "VRMIN")),
+    parameters=parameters, initialise=initialise, kernel=evaluate)
+LAYOUT = layout(SPEC)
+CODE = SPEC.code

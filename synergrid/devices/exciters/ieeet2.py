@@ -18,18 +18,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, nonwindup
 from synergrid.devices.exciters import dc
 from synergrid.devices.exciters.base import (EFD, KA, LL, RF, TA, VR, VREF, VRMAX, VRMIN,
-                                              check_range, read_columns, regulator_limits, require,
-                                              where)
+                                              check_range, layout, read_columns,
+                                              regulator_limits, require, where)
 from synergrid.devices.exciters.dc import ASAT, BSAT, KE, KF, QUAD, TE, TF
 from synergrid.devices.exciters.dc import efd_is_state  # noqa: F401 (E_fd a state where T_E > 0)
+from synergrid.devices.spec import ModelSpec, Param
 from synergrid.errors import SimulationError
 
-LAYOUT = exciter_layout("IEEET2")
-CODE = LAYOUT.code
 TF2 = dc.NP
 NP = TF2 + 1
 #: Slot 1 is the second feedback lag (its output V_F), slot 4 the first (a lag of V_R).
@@ -109,3 +107,20 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float,
     over = max(efd - p[ASAT], 0.0)
     dx[o + EFD] = (vr - p[KE] * efd - p[BSAT] * over * over) / p[TE]
     return efd
+
+
+#: The declaration: PSS/E's IEEET2 (the DC parameters with two rate feedback lags).
+SPEC = ModelSpec(
+    "IEEET2", "exciter", "exc_con", 12, "PSS/E IEEET2: IEEE type 2 (1968), rate feedback of V_R "
+    "through two lags, quadratic saturation",
+    (*dc.dc_params(True, lead_lag=False)[:14],
+     Param("TF", "s", "first rate feedback time constant T_F1 (> 0 when K_F != 0)",
+           nonnegative=True, dyr="TF1"),
+     Param("TF2", "s", "second rate feedback time constant T_F2 (0: none)", nonnegative=True)),
+    states=STATE_NAMES, equations="docs/models.md E-14",
+    dyr="IEEET2", dyr_record=("TR", "KA", "TA", "VRMAX", "VRMIN", "KE", "TE", "KF", "TF1", "TF2",
+                              "E1", "SE(E1)", "E2", "SE(E2)"),
+    dyr_ordered=(("VRMAX", "VRMIN"),),
+    parameters=parameters, initialise=initialise, kernel=evaluate)
+LAYOUT = layout(SPEC)
+CODE = SPEC.code

@@ -16,15 +16,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup
-from synergrid.devices.exciters.base import (HEAD, KA, LL, TA, TB, TC, VR, VREF, VRMAX,
-                                              VRMIN, check_range, read_columns,
+from synergrid.devices.exciters.base import (HEAD, KA, LL, TA, TB, TC, VR, VREF, VRMAX, VRMIN,
+                                              check_range, common, layout, read_columns,
                                               regulator_limits, require)
 from synergrid.devices.exciters.exst1 import efd_is_state  # noqa: F401 (E_fd algebraic)
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 
-LAYOUT = exciter_layout("SCRX")
-CODE = LAYOUT.code
 CSWITCH, RCRFD = range(HEAD, HEAD + 2)
 NP = RCRFD + 1
 #: Slot 2 is the gain block's output E (before the bus-fed product).
@@ -78,3 +76,27 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, v
     if ifd < 0.0 and p[RCRFD] > 0.0:
         efd = -p[RCRFD] * ifd
     return efd
+
+
+def _scrx_row(r) -> dict[str, float]:
+    """SCRX's lead T_C = (TA/TB) TB (the record gives the ratio)."""
+    return {"TC": r["TA/TB"] * r["TB"]}
+
+
+#: The declaration: PSS/E's SCRX (K_A = K, T_A = T_E, V_R limits = E_MIN, E_MAX).
+SPEC = ModelSpec(
+    "SCRX", "exciter", "exc_con", 11, "PSS/E SCRX: bus- or solid-fed static exciter, lead-lag, "
+    "negative field current option (K_A = K, T_A = T_E, V_R limits = E_MIN, E_MAX)",
+    (common("TR", dyr=None), common("KA", dyr="K"), common("TA", dyr="TE"), common("TB"),
+     common("TC", dyr=None), common("VRmax", dyr="EMAX"), common("VRmin", dyr="EMIN"),
+     Param("TA/TB", "-", "lead-lag ratio T_C/T_B", nonnegative=True, column=NOT_STORED),
+     Param("CSWITCH", "-", "power source: 0 bus fed (output times V_t), 1 solid fed",
+           integer=True, nonnegative=True),
+     Param("RCRFD", "-", "r_c/r_fd: 0 the exciter carries negative field current; > 0 "
+           "E_fd = -r_c/r_fd I_fd while I_fd < 0", nonnegative=True, dyr="rc/rfd")),
+    states=STATE_NAMES, equations="docs/models.md E-13",
+    dyr="SCRX", dyr_record=("TA/TB", "TB", "K", "TE", "EMIN", "EMAX", "CSWITCH", "rc/rfd"),
+    dyr_ordered=(("EMAX", "EMIN"),), dyr_row=_scrx_row,
+    parameters=parameters, initialise=initialise, kernel=evaluate)
+LAYOUT = layout(SPEC)
+CODE = SPEC.code

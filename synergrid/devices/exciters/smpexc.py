@@ -13,13 +13,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import exciter_layout
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, nonwindup, pst_limit
 from synergrid.devices.exciters.base import (COMPAT, EFD, HEAD, KA, LL, TA, TB, TC, VREF, VRMAX,
-                                              VRMIN, check_range, read_columns)
+                                              VRMIN, check_range, common, layout, read_columns)
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 
-LAYOUT = exciter_layout("smpexc")
-CODE = LAYOUT.code
 STATE_NAMES = ("V_TR", "V_LL", "unused2", "Efd", "unused4")
 #: No columns beyond the common ones.
 SLOTS: dict[str, int] = {}
@@ -75,3 +73,24 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float, v
         va_vex, _ = leadlag(x[o + LL], p[VREF] - vtr + vs_vex, p[TC], p[TB])
         return efd, p[KA] * va_vex
     return efd, efd
+
+
+def _sexs_row(r) -> dict[str, float]:
+    """SEXS's lead T_C = (TA/TB) TB (the record gives the ratio)."""
+    return {"TC": r["TA/TB"] * r["TB"]}
+
+
+#: The declaration: PST's smpexc, and PSS/E's SEXS read onto it (no transducer, K_A = K,
+#: T_A = TE, lead (TA/TB) TB over lag TB, [EMIN, EMAX] on E_fd: the same equations).
+SPEC = ModelSpec(
+    "smpexc", "exciter", "exc_con", 0, "PST's simple static exciter",
+    (common("TR", dyr=None), common("KA", dyr="K"), common("TA", dyr="TE"), common("TB"),
+     common("TC", dyr=None), common("VRmax", dyr="EMAX"), common("VRmin", dyr="EMIN"),
+     Param("TA/TB", "-", "SEXS: lead-lag ratio T_C/T_B", nonnegative=True,
+           column=NOT_STORED)),
+    states=STATE_NAMES, equations="docs/models.md E-2", pst="smpexc",
+    dyr="SEXS", dyr_record=("TA/TB", "TB", "K", "TE", "EMIN", "EMAX"),
+    dyr_ordered=(("EMAX", "EMIN"),), dyr_row=_sexs_row,
+    parameters=parameters, initialise=initialise, kernel=evaluate)
+LAYOUT = layout(SPEC)
+CODE = SPEC.code

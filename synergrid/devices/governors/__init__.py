@@ -20,18 +20,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import TG_CON
 from synergrid.devices.governors import hygov, ieeeg1, ieesgo, tgov1, thermal
-from synergrid.devices.governors.columns import BATCH_COLUMNS, NP, PREF, TYPE
+from synergrid.devices.governors.columns import BATCH_COLUMNS, NP, PREF, TG_CON, TYPE
 from synergrid.devices.parameters import fill_columns, padded_state_names
 from synergrid.errors import SimulationError
 
-__all__ = ["BATCH_COLUMNS", "NP", "NS", "PREF", "TYPE", "TYPES", "evaluate",
+__all__ = ["BATCH_COLUMNS", "NP", "NS", "PREF", "SPECS", "TYPE", "TYPES", "evaluate",
            "governor_parameters", "init_governors", "state_limits", "state_names"]
 
 #: Each type code and the module that runs it.
 TYPES = {m.CODE: m for m in (thermal, tgov1, ieeeg1, hygov, ieesgo)}
 NS = max(m.NS for m in TYPES.values())
+#: The declarations of the types, in code order.
+SPECS = tuple(m.SPEC for m in TYPES.values())
 _NAMES = {thermal.CODE: "simple thermal", tgov1.CODE: "TGOV1", ieeeg1.CODE: "IEEEG1",
           hygov.CODE: "HYGOV", ieesgo.CODE: "IEESGO"}
 

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import T_MIN, clip, lag, nonwindup
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.devices.governors.columns import (AT, DT, PREF, QNL, RINV, TEMP_DROOP, TF,
                                                   TMAX, TR, TS, TW, UC, UO, VMIN)
 
@@ -87,3 +88,29 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> 
     head = (q / g) ** 2
     dx[o + Q] = (1.0 - head) / p[TW]
     return p[AT] * head * (q - p[QNL]) - p[DT] * dw * g
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """R_inv = 1/R, the closing rate -VELM; T_c = T_5 = 1 s (unused)."""
+    return {"R_inv": 1.0 / r["R"], "Uc": -r["VELM"], "Tc": 1.0, "T5": 1.0}
+
+
+#: The declaration: PSS/E's HYGOV.
+SPEC = ModelSpec(
+    "HYGOV", "governor", "tg_con", CODE, "PSS/E HYGOV: hydro turbine-governor",
+    (Param("R", "pu", "permanent droop (R_inv = 1/R)", positive=True, column=NOT_STORED),
+     Param("r", "pu", "temporary droop"),
+     Param("Tr", "s", "governor (reset) time constant", positive=True),
+     Param("Tf", "s", "filter time constant", positive=True),
+     Param("Tg", "s", "servo time constant", positive=True, column="Ts"),
+     Param("VELM", "pu/s", "gate velocity limit (U_o = VELM, U_c = -VELM)", column="Uo"),
+     Param("GMAX", "pu", "maximum gate opening", column="Tmax"),
+     Param("GMIN", "pu", "minimum gate opening", column="Vmin"),
+     Param("TW", "s", "water time constant", positive=True, column="Tw"),
+     Param("At", "pu", "turbine gain"),
+     Param("Dturb", "pu", "turbine damping", column="Dt"),
+     Param("qNL", "pu", "no-load flow")),
+    states=STATE_NAMES, equations="docs/theory.md §12.4",
+    dyr="HYGOV", dyr_record=("R", "r", "Tr", "Tf", "Tg", "VELM", "GMAX", "GMIN", "TW", "At",
+                             "Dturb", "qNL"),
+    dyr_ordered=(("GMAX", "GMIN"),), dyr_row=_dyr_row, initialise=init, kernel=evaluate)

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import T_MIN, clip, lag, leadlag, nonwindup
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.devices.governors.columns import (KT1, PREF, RINV, T1, T2, TMAX, TS, TT1, UC,
                                                   UO, VMIN)
 
@@ -79,3 +80,45 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> 
         y, dx[o + STAGE1 + k] = lag(x[o + STAGE1 + k], y, 1.0, p[TT1 + k])
         pm += p[KT1 + k] * y
     return pm
+
+
+#: Parameters of the second (low-pressure) machine, which the engine lacks.
+_SECOND = ("JBUS", "M", "K2", "K4", "K6", "K8")
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """Refuse a record that drives a second machine; T_c = T_5 = 1 s (unused)."""
+    second = [n for n in _SECOND if r[n] != 0]
+    if second:
+        raise ValueError(f"{', '.join(second)} non-zero: a second (low-pressure) machine "
+                         "is not supported")
+    return {"Tc": 1.0, "T5": 1.0}
+
+
+#: The declaration: PSS/E's IEEEG1 (one machine: its low-pressure outputs must be 0).
+SPEC = ModelSpec(
+    "IEEEG1", "governor", "tg_con", CODE, "PSS/E IEEEG1: IEEE type 1 speed-governing model",
+    (Param("JBUS", "-", "bus of the low-pressure unit (0: none)", integer=True,
+           column=NOT_STORED),
+     Param("M", "-", "machine ID of the low-pressure unit (0: none)", integer=True,
+           column=NOT_STORED),
+     Param("K", "pu", "governor gain (1/droop)", column="R_inv"),
+     Param("T1", "s", "governor lag time constant", nonnegative=True),
+     Param("T2", "s", "governor lead time constant", nonnegative=True),
+     Param("T3", "s", "valve positioner time constant", positive=True, column="Ts"),
+     Param("Uo", "pu/s", "maximum valve opening rate"),
+     Param("Uc", "pu/s", "maximum valve closing rate (<= 0)"),
+     Param("PMAX", "pu", "maximum valve position", column="Tmax"),
+     Param("PMIN", "pu", "minimum valve position", column="Vmin"),
+     *(Param(f"T{k + 3}", "s", f"time constant of turbine stage {k}", nonnegative=True,
+             column=f"Tt{k}") for k in range(1, 5)),
+     *(Param(f"K{2 * k - 1}", "-", f"fraction of the power after turbine stage {k}",
+             column=f"Kt{k}") for k in range(1, 5)),
+     *(Param(f"K{2 * k}", "-", f"low-pressure fraction after stage {k} (must be 0)",
+             column=NOT_STORED) for k in range(1, 5))),
+    states=STATE_NAMES, equations="docs/theory.md §12.3",
+    dyr="IEEEG1", dyr_record=("JBUS", "M", "K", "T1", "T2", "T3", "Uo", "Uc", "PMAX", "PMIN",
+                              "T4", "K1", "K2", "T5", "K3", "K4", "T6", "K5", "K6", "T7", "K7",
+                              "K8"),
+    dyr_ordered=(("PMAX", "PMIN"), ("Uo", "Uc")), dyr_row=_dyr_row,
+    initialise=init, kernel=evaluate)

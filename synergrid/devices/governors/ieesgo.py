@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import clip, lag, leadlag, leadlag_init
+from synergrid.devices.spec import ModelSpec, Param
 from synergrid.devices.governors.columns import KT1, PREF, RINV, T1, T2, TMAX, TS, TT1, VMIN
 
 CODE = 5
@@ -67,3 +68,28 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> 
     y2, dx[o + STAGE2] = lag(x[o + STAGE2], y1, p[K2], p[TT1 + 1])
     y3, dx[o + STAGE3] = lag(x[o + STAGE3], y2, p[K3], p[TT1 + 2])
     return (1.0 - p[K2]) * y1 + (1.0 - p[K3]) * y2 + y3
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """T_c = T_5 = 1 s (PST columns the table requires > 0, unused)."""
+    return {"Tc": 1.0, "T5": 1.0}
+
+
+#: The declaration: PSS/E's IEESGO.
+SPEC = ModelSpec(
+    "IEESGO", "governor", "tg_con", CODE, "PSS/E IEESGO: IEEE standard steam turbine-governor",
+    (Param("T1", "s", "controller lag", nonnegative=True),
+     Param("T2", "s", "lead compensation", nonnegative=True),
+     Param("T3", "s", "governor lag", positive=True, column="Ts"),
+     Param("T4", "s", "steam inlet delay", nonnegative=True, column="Tt1"),
+     Param("T5", "s", "reheater delay", nonnegative=True, column="Tt2"),
+     Param("T6", "s", "crossover delay", nonnegative=True, column="Tt3"),
+     Param("K1", "pu", "governor gain (1/regulation)", column="R_inv"),
+     Param("K2", "-", "fraction K_2", column="Kt1"),
+     Param("K3", "-", "fraction K_3", column="Kt2"),
+     Param("PMAX", "pu", "upper power limit", column="Tmax"),
+     Param("PMIN", "pu", "lower power limit", column="Vmin")),
+    states=STATE_NAMES, equations="docs/models.md G-3",
+    dyr="IEESGO", dyr_record=("T1", "T2", "T3", "T4", "T5", "T6", "K1", "K2", "K3", "PMAX",
+                              "PMIN"),
+    dyr_ordered=(("PMAX", "PMIN"),), dyr_row=_dyr_row, initialise=init, kernel=evaluate)

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import lag, lag_init, leadlag, leadlag_init, nonwindup
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.devices.governors.columns import DT, PREF, RINV, T3, TC, TMAX, TS, VMIN
 
 CODE = 2
@@ -59,3 +60,23 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> 
     dx[o + VALVE] = nonwindup(valve, rate, p[VMIN], p[TMAX])
     turbine, dx[o + TURBINE] = leadlag(x[o + TURBINE], valve, p[T3], p[TC])
     return turbine - p[DT] * dw
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """R_inv = 1/R; the unused T4 is 0 and T5 = 1 s (the table requires T5 > 0)."""
+    return {"R_inv": 1.0 / r["R"], "T4": 0.0, "T5": 1.0}
+
+
+#: The declaration: PSS/E's TGOV1.
+SPEC = ModelSpec(
+    "TGOV1", "governor", "tg_con", CODE, "PSS/E TGOV1: steam turbine-governor",
+    (Param("R", "pu", "permanent droop (R_inv = 1/R)", positive=True, column=NOT_STORED),
+     Param("T1", "s", "valve (governor) time constant", positive=True, column="Ts"),
+     Param("VMAX", "pu", "valve upper limit", column="Tmax"),
+     Param("VMIN", "pu", "valve lower limit", column="Vmin"),
+     Param("T2", "s", "turbine lead time constant", nonnegative=True, column="T3"),
+     Param("T3", "s", "turbine lag time constant", positive=True, column="Tc"),
+     Param("Dt", "pu", "turbine damping on the speed deviation")),
+    states=STATE_NAMES, equations='docs/models.md, "TGOV1"',
+    dyr="TGOV1", dyr_record=("R", "T1", "VMAX", "VMIN", "T2", "T3", "Dt"),
+    dyr_ordered=(("VMAX", "VMIN"),), dyr_row=_dyr_row, initialise=init, kernel=evaluate)

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import clip, lag, lag_init, leadlag, leadlag_init
+from synergrid.devices.spec import ModelSpec, Param
 from synergrid.devices.governors.columns import PREF, RINV, T3, T4, T5, TC, TMAX, TS, WF
 
 CODE = 1
@@ -55,3 +56,18 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float) -> 
     gov, dx[o + GOV] = leadlag(x[o + GOV], servo, p[T3], p[TC])
     pm, dx[o + TURB] = leadlag(x[o + TURB], gov, p[T4], p[T5])
     return pm
+
+
+#: The declaration: PST's tg (simple thermal governor).
+SPEC = ModelSpec(
+    "tg", "governor", "tg_con", CODE, "PST's simple thermal turbine-governor",
+    (Param("wf", "pu", "speed set point", 1.0),
+     Param("R_inv", "pu", "steady-state gain 1/R", nonnegative=True),
+     Param("Tmax", "pu", "maximum power order"),
+     Param("Ts", "s", "servo time constant", positive=True),
+     Param("Tc", "s", "governor (transient gain) lag time constant", positive=True),
+     Param("T3", "s", "transient gain lead time constant", nonnegative=True),
+     Param("T4", "s", "HP section lead time constant (negative: non-minimum phase)"),
+     Param("T5", "s", "reheater time constant", positive=True)),
+    states=STATE_NAMES, equations="docs/models.md G-1, G-2", pst="tg",
+    initialise=init, kernel=evaluate)

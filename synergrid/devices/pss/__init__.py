@@ -20,13 +20,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import PSS_CON, input_refusal
 from synergrid.devices.parameters import fill_columns, padded_state_names
 from synergrid.devices.pss import conventional, ieeest, st2cut, stab2a
-from synergrid.devices.pss.columns import BATCH_COLUMNS, INPUT, INPUT2, NP, TYPE
+from synergrid.devices.pss.columns import BATCH_COLUMNS, INPUT, INPUT2, NP, PSS_CON, TYPE
+from synergrid.devices.pss.psse import input_refusal
 from synergrid.errors import SimulationError
 
-__all__ = ["BATCH_COLUMNS", "NP", "NS", "STAB2A", "TYPE", "TYPES", "evaluate", "init_pss",
+__all__ = ["BATCH_COLUMNS", "NP", "NS", "SPECS", "STAB2A", "TYPE", "TYPES", "evaluate", "init_pss",
            "pss_parameters", "state_names"]
 
 IEEEST, ST2CUT, STAB2A = ieeest.CODE, st2cut.CODE, stab2a.CODE
@@ -34,6 +34,9 @@ IEEEST, ST2CUT, STAB2A = ieeest.CODE, st2cut.CODE, stab2a.CODE
 TYPES = {conventional.SPEED: conventional, conventional.POWER: conventional,
          IEEEST: ieeest, ST2CUT: st2cut, STAB2A: stab2a}
 NS = max(m.NS for m in TYPES.values())
+#: The declarations of the types, in code order.
+SPECS = (conventional.SPEED_SPEC, conventional.POWER_SPEC, ieeest.SPEC, st2cut.SPEC,
+         stab2a.SPEC)
 _NAMES = {1: "speed input", 2: "power input", IEEEST: "IEEEST", ST2CUT: "ST2CUT",
           STAB2A: "STAB2A"}
 

@@ -25,6 +25,7 @@ from numba import njit
 
 from synergrid.devices.blocks import T_MIN, clip, leadlag, leadlag_init, washout, washout_init
 from synergrid.devices.pss import conventional, psse
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.devices.pss.columns import (A1, A2, A3, A4, A5, A6, CUT_HI, CUT_LO, FD1, FN,
                                             INPUT, K, T1, T2, T3, T4, TW, TWN, VCL, VCU, VMAX,
                                             VMIN)
@@ -96,3 +97,34 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float, pe:
     y, dx[o + LL2] = leadlag(x[o + LL2], y, p[T3], p[T4])
     y, dx[o + WO] = washout(x[o + WO], p[K] * y, p[TW])
     return psse.cutoff(clip(p[TWN] / p[TW] * y, p[VMIN], p[VMAX]), vt, p[CUT_LO], p[CUT_HI])
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """Refuse an input the engine lacks (ICS other than 1 or 3, a remote bus IB)."""
+    psse.check_record_input(r, "ICS", "IB")
+    return {}
+
+
+#: The declaration: PSS/E's IEEEST.
+SPEC = ModelSpec(
+    "IEEEST", "pss", "pss_con", CODE, "PSS/E IEEEST: IEEE standard stabilizer",
+    (Param("ICS", "-", "input signal code (1 speed deviation, 3 electrical power)",
+           integer=True, column="input"),
+     Param("IB", "-", "remote bus for the input signal (0: own bus)", integer=True,
+           column=NOT_STORED),
+     *(Param(f"A{k}", "s" if k % 2 else "s^2", f"filter coefficient A_{k}")
+       for k in range(1, 7)),
+     *(Param(f"T{k}", "s", f"{'lead' if k % 2 else 'lag'} time constant T_{k}",
+             nonnegative=True) for k in range(1, 5)),
+     Param("T5", "s", "washout numerator T_5 (> 0)", nonnegative=True, column="Twn"),
+     Param("T6", "s", "washout time constant T_6", nonnegative=True, column="Tw"),
+     Param("KS", "pu", "stabilizer gain", column="K"),
+     Param("LSMAX", "pu", "output upper limit", column="Vmax"),
+     Param("LSMIN", "pu", "output lower limit", column="Vmin"),
+     Param("VCU", "pu", "cutoff voltage above which the output is 0 (0: none)"),
+     Param("VCL", "pu", "cutoff voltage below which the output is 0 (0: none)")),
+    states=STATE_NAMES, equations="docs/theory.md §12.1",
+    dyr="IEEEST", dyr_record=("ICS", "IB", *(f"A{k}" for k in range(1, 7)),
+                              *(f"T{k}" for k in range(1, 7)), "KS", "LSMAX", "LSMIN", "VCU",
+                              "VCL"),
+    dyr_ordered=(("LSMAX", "LSMIN"),), dyr_row=_dyr_row, initialise=init, kernel=evaluate)

@@ -25,6 +25,7 @@ from numba import njit
 
 from synergrid.devices.blocks import T_MIN, clip, lag, lag_init, leadlag, washout
 from synergrid.devices.pss import conventional, psse
+from synergrid.devices.spec import NOT_STORED, ModelSpec, Param
 from synergrid.devices.pss.columns import (CUT_HI, CUT_LO, INPUT, INPUT2, K, K2, T1, T2, T3,
                                             T4, T5, T6, TIN1, TIN2, TW, TWN, VCL, VCU, VMAX,
                                             VMIN)
@@ -67,3 +68,42 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, w: float, pe:
     y, dx[o + LL2] = leadlag(x[o + LL2], y, p[T3], p[T4])
     y, dx[o + LL3] = leadlag(x[o + LL3], y, p[T5], p[T6])
     return psse.cutoff(clip(y, p[VMIN], p[VMAX]), vt, p[CUT_LO], p[CUT_HI])
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """Refuse an input the engine lacks (ICS1 other than 1 or 3, ICS2 other than 0, 1 or
+    3, a remote bus IB1 or IB2)."""
+    psse.check_record_input(r, "ICS1", "IB1")
+    psse.check_record_input(r, "ICS2", "IB2", allow_none=True)
+    return {}
+
+
+#: pss_con columns of ST2CUT's T1..T10.
+_T_COLUMNS = ("Tin1", "Tin2", "Twn", "Tw", "T1", "T2", "T3", "T4", "T5", "T6")
+_T_MEANING = ("first input transducer lag", "second input transducer lag",
+              "washout numerator", "washout time constant", "first lead", "first lag",
+              "second lead", "second lag", "third lead", "third lag")
+
+#: The declaration: PSS/E's ST2CUT.
+SPEC = ModelSpec(
+    "ST2CUT", "pss", "pss_con", CODE, "PSS/E ST2CUT: dual-input stabilizer",
+    (Param("ICS1", "-", "first input signal code (1 speed deviation, 3 electrical power)",
+           integer=True, column="input"),
+     Param("IB1", "-", "remote bus of the first input (0: own bus)", integer=True,
+           column=NOT_STORED),
+     Param("ICS2", "-", "second input signal code (0 none, 1, 3)", integer=True,
+           column="input2"),
+     Param("IB2", "-", "remote bus of the second input (0: own bus)", integer=True,
+           column=NOT_STORED),
+     Param("K1", "pu", "first input gain", column="K"),
+     Param("K2", "pu", "second input gain"),
+     *(Param(f"T{k}", "s", f"{_T_MEANING[k - 1]} time constant T_{k}", nonnegative=True,
+             column=_T_COLUMNS[k - 1]) for k in range(1, 11)),
+     Param("LSMAX", "pu", "output upper limit", column="Vmax"),
+     Param("LSMIN", "pu", "output lower limit", column="Vmin"),
+     Param("VCU", "pu", "cutoff voltage above which the output is 0 (0: none)"),
+     Param("VCL", "pu", "cutoff voltage below which the output is 0 (0: none)")),
+    states=STATE_NAMES, equations="docs/theory.md §12.2",
+    dyr="ST2CUT", dyr_record=("ICS1", "IB1", "ICS2", "IB2", "K1", "K2",
+                              *(f"T{k}" for k in range(1, 11)), "LSMAX", "LSMIN", "VCU", "VCL"),
+    dyr_ordered=(("LSMAX", "LSMIN"),), dyr_row=_dyr_row, initialise=init, kernel=evaluate)

@@ -20,9 +20,9 @@ from collections.abc import Iterator
 import numpy as np
 from numba import njit
 
-from synergrid.case.tables import PSS_CON
 from synergrid.devices.blocks import T_MIN, clip, lag, washout, washout_init
-from synergrid.devices.pss.columns import K, T3, T5, TW, VMAX, VMIN
+from synergrid.devices.spec import ModelSpec, Param
+from synergrid.devices.pss.columns import K, PSS_CON, T3, T5, TW, VMAX, VMIN
 
 CODE = 5
 NS = 6
@@ -56,3 +56,26 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, pe: float) ->
     y, dx[o + OUT1] = lag(x[o + OUT1], low + p[K4] * y, p[K5], p[T5])
     y, dx[o + OUT2] = lag(x[o + OUT2], y, p[K5], p[T5])
     return clip(y, p[VMIN], p[VMAX])
+
+
+def _dyr_row(r) -> dict[str, float]:
+    """The symmetric output limit: V_min = -HLIM."""
+    return {"Vmin": -r["HLIM"]}
+
+
+#: The declaration: PSS/E's STAB2A (its input is the electrical power, machine base).
+SPEC = ModelSpec(
+    "STAB2A", "pss", "pss_con", CODE, "PSS/E STAB2A: power-sensitive stabilizer (ASEA), "
+    "three washouts, a low-pass branch, two output lags",
+    (Param("K2", "pu", "washout gain", column="K"),
+     Param("T2", "s", "washout time constant", positive=True, column="Tw"),
+     Param("K3", "pu", "low-pass branch gain"),
+     Param("T3", "s", "low-pass time constant", nonnegative=True),
+     Param("K4", "pu", "proportional branch gain"),
+     Param("K5", "pu", "output lag gain"),
+     Param("T5", "s", "output lag time constant", nonnegative=True),
+     Param("HLIM", "pu", "output limit (symmetric: V_max = -V_min = HLIM)", nonnegative=True,
+           column="Vmax")),
+    states=STATE_NAMES, equations="docs/models.md P-2",
+    dyr="STAB2A", dyr_record=("K2", "T2", "K3", "T3", "K4", "K5", "T5", "HLIM"),
+    dyr_row=_dyr_row, initialise=init, kernel=evaluate)

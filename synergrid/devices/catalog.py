@@ -1,0 +1,115 @@
+"""Every model declaration (:class:`~synergrid.devices.spec.ModelSpec`) the package knows,
+and the user model library: :func:`register` adds a model declared outside the package.
+
+The case layer reads the catalogue (never a model module by name): the table layouts
+(``synergrid.case.tables.EXCITER_TYPES``), the DYR records the reader accepts and their
+conversion to table rows (``synergrid.case.psse``), and docs/models.md's parameter tables
+(:func:`synergrid.devices.spec.markdown_table`) come from :func:`specs`.
+"""
+
+from __future__ import annotations
+
+from synergrid.devices import exciters, governors, pss
+from synergrid.devices.exciters.base import EXC_COMMON, own_params
+from synergrid.devices.governors.columns import TG_CON
+from synergrid.devices.pss.columns import PSS_CON
+from synergrid.devices.spec import ModelSpec, Param, TableSpec, markdown_table
+
+#: The device tables whose rows a model's parameters fill, by name.
+TABLES: dict[str, TableSpec] = {t.name: t for t in (exciters.EXC_CON, PSS_CON, TG_CON)}
+#: The device types (``DeviceType.name`` of :mod:`.registry`) a model kind runs on.
+KINDS = {"exciter": "exc_con", "pss": "pss_con", "governor": "tg_con"}
+
+_BUILT_IN: tuple[ModelSpec, ...] = (*exciters.SPECS.values(), *pss.SPECS,
+                                    *governors.SPECS)
+_USER: list[ModelSpec] = []
+
+
+def specs(kind: str | None = None) -> tuple[ModelSpec, ...]:
+    """The declarations, built-in then registered (of one ``kind`` if given)."""
+    return tuple(s for s in (*_BUILT_IN, *_USER) if kind is None or s.kind == kind)
+
+
+def by_dyr(name: str) -> ModelSpec | None:
+    """The declaration a DYR record of model ``name`` is read with, or None."""
+    for spec in specs():
+        if spec.dyr == name:
+            return spec
+    return None
+
+
+def by_code(table: str, code: int) -> ModelSpec | None:
+    """The declaration of type ``code`` of ``table``, or None."""
+    for spec in specs():
+        if spec.table == table and spec.code == code:
+            return spec
+    return None
+
+
+def register(spec: ModelSpec) -> ModelSpec:
+    """Add a model declared outside the package to the catalogue (and so to the DYR
+    reader, the table layouts and, for an exciter, the build and the stage: see
+    :mod:`synergrid.devices.exciters`, "user exciters").  Its table type code must be
+    free and its DYR name new; registering the same declaration again is a no-op."""
+    if spec in _USER:
+        return spec
+    if spec.kind not in KINDS or spec.table != KINDS[spec.kind]:
+        raise ValueError(f"{spec.name}: a model of kind {spec.kind!r} in table {spec.table!r} "
+                         f"cannot be registered (kinds: {', '.join(KINDS)}, tables: "
+                         f"{', '.join(KINDS.values())})")
+    taken = by_code(spec.table, spec.code)
+    if taken is not None:
+        raise ValueError(f"{spec.name}: {spec.table} type {spec.code} is {taken.name}'s")
+    if spec.dyr is not None and by_dyr(spec.dyr) is not None:
+        raise ValueError(f"{spec.name}: the DYR model {spec.dyr} is declared already")
+    if spec.kind == "exciter":
+        exciters.register(spec)
+    _USER.append(spec)
+    return spec
+
+
+def unregister(spec: ModelSpec) -> None:
+    """Take a registered declaration out again (tests, notebooks)."""
+    _USER.remove(spec)
+    if spec.kind == "exciter":
+        exciters.unregister(spec)
+
+
+def column_index(spec: ModelSpec, name: str) -> int:
+    """The 0-based column of ``spec``'s table that stores its parameter column ``name``
+    (an exciter's own columns sit from column 10 on, in its parameters' order)."""
+    if spec.table == "exc_con":
+        own = [p.stored for p in own_params(spec)]
+        if name in own:
+            return EXC_COMMON + own.index(name)
+    return TABLES[spec.table].names[name]
+
+
+def table_row(spec: ModelSpec, columns: dict[str, float], number: int) -> list[float]:
+    """A full row of ``spec``'s table: its type code, machine ``number`` and the named
+    ``columns``, every other column at the table's default."""
+    table = TABLES[spec.table]
+    row = [c.default for c in table.columns]
+    row[table.names["type"]] = float(spec.code)
+    row[table.names["machine"]] = float(number)
+    for name, value in columns.items():
+        row[column_index(spec, name)] = float(value)
+    return row
+
+
+def _column_cell(spec: ModelSpec, p: Param) -> str:
+    if p.stored is None:
+        return "-"
+    return f"{p.stored} ({column_index(spec, p.stored) + 1})"
+
+
+#: The headings of docs/models.md's generated parameter tables, by kind.
+DOC_KINDS = {"exciter": "Exciters (`exc_con`)", "pss": "Stabilisers (`pss_con`)",
+             "governor": "Turbine-governors (`tg_con`)"}
+
+
+def markdown(kind: str) -> str:
+    """docs/models.md's parameter table of the built-in models of ``kind``: one row per
+    parameter (its unit, range, default, 1-based table column and DYR name), generated
+    from the declarations (``tests/test_model_specs.py`` checks the file holds it)."""
+    return markdown_table([s for s in _BUILT_IN if s.kind == kind], _column_cell)

@@ -1,0 +1,102 @@
+"""Every exciter, stabiliser and governor is declared once, as a ModelSpec in its module
+(synergrid.devices.spec), and what the case layer reads is derived from it: the exc_con
+layouts, the DYR record declarations and their conversion, and docs/models.md's parameter
+tables (which this test checks, or rewrites with SYNERGRID_WRITE_DOCS=1)."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+from synergrid.case import tables
+from synergrid.case.psse import MODELS
+from synergrid.devices import catalog, exciters, governors, pss
+from synergrid.devices.exciters.base import layout
+from synergrid.devices.spec import ModelSpec, Param
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "models.md"
+
+
+def _blocks(text: str) -> dict[str, str]:
+    return {m.group(1): m.group(2) for m in re.finditer(
+        r"<!-- generated: (\w+) -->\n(.*?)<!-- end: \1 -->", text, re.S)}
+
+
+def test_docs_parameter_tables_are_the_declarations():
+    text = DOC.read_text()
+    if os.environ.get("SYNERGRID_WRITE_DOCS"):
+        for kind in catalog.DOC_KINDS:
+            text = re.sub(rf"(<!-- generated: {kind} -->\n).*?(<!-- end: {kind} -->)",
+                          lambda m, k=kind: m.group(1) + catalog.markdown(k) + m.group(2),
+                          text, flags=re.S)
+        DOC.write_text(text)
+    blocks = _blocks(text)
+    assert set(blocks) == set(catalog.DOC_KINDS)
+    for kind, block in blocks.items():
+        assert block == catalog.markdown(kind), f"docs/models.md's {kind} table is stale"
+
+
+@pytest.mark.parametrize("kind, types", [("exciter", exciters.MODULES),
+                                         ("pss", pss.TYPES), ("governor", governors.TYPES)])
+def test_every_type_the_engine_runs_has_one_declaration_with_its_kernel(kind, types):
+    specs = catalog.specs(kind)
+    codes = [s.code for s in specs]
+    assert len(set(codes)) == len(codes), "two declarations of one type code"
+    run = {s.code: s for s in specs if s.kernel is not None}
+    assert set(run) == set(types)
+    for code, spec in run.items():
+        module = types[code]
+        assert spec.kernel is module.evaluate, spec.name
+        assert spec.table == catalog.KINDS[kind]
+        names = module.STATE_NAMES if kind != "exciter" else exciters.STATE_NAMES[code]
+        assert tuple(spec.states) == tuple(names), spec.name
+
+
+def test_exciter_layouts_are_derived_from_the_declarations():
+    assert set(tables.EXCITER_TYPES) == set(exciters.SPECS)
+    for code, spec in exciters.SPECS.items():
+        lay = tables.EXCITER_TYPES[code]
+        assert lay == layout(spec) and lay.code == code and lay.name == spec.name
+        own = [p for p in spec.params if p.stored not in (None, *exciters.COMMON_COLUMNS)]
+        assert [c.name for c in lay.columns] == [p.stored for p in own]
+        assert [(c.unit, c.positive, c.nonnegative) for c in lay.columns] == \
+            [(p.unit, p.positive, p.nonnegative) for p in own]
+
+
+def test_dyr_declarations_are_derived_from_the_specs():
+    with_dyr = [s for s in catalog.specs() if s.dyr is not None]
+    assert {s.dyr for s in with_dyr} == set(MODELS) - {"GENCLS", "GENROU", "GENSAL"}
+    for spec in with_dyr:
+        model = MODELS[spec.dyr]
+        assert [p.name for p in model.params] == list(spec.dyr_record)
+        assert model.ordered == spec.dyr_ordered and model.kind == spec.kind
+        for p in model.params:
+            declared = spec.dyr_param(p.name)
+            assert (p.unit, p.meaning, p.check) == (declared.unit, declared.meaning,
+                                                    declared.check)
+
+
+def test_every_stored_parameter_names_a_column_of_its_table():
+    for spec in catalog.specs():
+        table = catalog.TABLES[spec.table]
+        for p in spec.params:
+            if p.stored is not None:
+                k = catalog.column_index(spec, p.stored)
+                assert 2 <= k < table.width, (spec.name, p.name)
+        stored = [p.stored for p in spec.params if p.stored is not None]
+        assert len(set(stored)) == len(stored), f"{spec.name}: two parameters, one column"
+
+
+def test_a_declaration_refuses_what_it_cannot_mean():
+    with pytest.raises(ValueError, match="declared twice"):
+        ModelSpec("X", "exciter", "exc_con", 99, "", (Param("A", "-", ""),) * 2)
+    with pytest.raises(ValueError, match="not declared"):
+        ModelSpec("X", "exciter", "exc_con", 99, "", (Param("A", "-", ""),), dyr="X",
+                  dyr_record=("A", "B"))
+    taken = exciters.SPECS[0]
+    clash = ModelSpec("X", "exciter", "exc_con", taken.code, "", ())
+    with pytest.raises(ValueError, match="smpexc's"):
+        catalog.register(clash)

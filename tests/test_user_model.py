@@ -1,0 +1,144 @@
+"""The user model library: an exciter declared in this file, outside the package, joins
+through ``synergrid.devices.register(spec)`` without an edit to synergrid, and runs.
+
+The model, "LAGD": the transducer, then a regulator lag with a field-voltage droop,
+
+    T_A dE_fd/dt = K_A (V_ref - V_TR + V_s) - (1 + K_D) E_fd,   E_fd non-windup in
+    [V_Rmin, V_Rmax],
+
+one column of its own (K_D, ``exc_con`` column 10).  With K_D = 0 it is PST's simple
+exciter with T_B = T_C = 0 (docs/models.md E-2), which the engine runs built in: the two
+give the same trajectories through a fault that drives E_fd into both limits.  Its DYR
+record (``LAGD``: TR KA TA VRMAX VRMIN KD) reads into its ``exc_con`` row, and a case of
+four machines with it stays flat.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synergrid import cases, devices
+from synergrid.case import load_case
+from synergrid.case.psse import MODELS
+from synergrid.devices import catalog, exciters
+from synergrid.devices.blocks import nonwindup
+from synergrid.devices.exciters import HEAD, KA, TA, VREF, VRMAX, VRMIN
+from synergrid.devices.exciters.base import common
+from synergrid.devices.spec import ModelSpec, Param
+from synergrid.dynamics import build
+from synergrid.errors import CaseFormatError
+from synergrid.simulate import simulate
+from synergrid.simulate.scenario import ClearFault, Fault, Scenario
+
+#: numba calls its first-class functions, which carry a user kernel, experimental.
+pytestmark = pytest.mark.filterwarnings("ignore:First-class function type feature")
+DATA = Path(__file__).resolve().parent / "data" / "psse"
+CODE = 100
+KD = HEAD          # its own column, the first past the common ones
+EFD = 1            # its state slot for E_fd
+
+
+def kernel(p, x, dx, o, vtr, vt, vs):
+    e = x[o + EFD]
+    rate = (p[KA] * (p[VREF] - vtr + vs) - (1.0 + p[KD]) * e) / p[TA]
+    dx[o + EFD] = nonwindup(e, rate, p[VRMIN], p[VRMAX])
+    return e
+
+
+def initialise(case, p, x, rows, efd0, vt0):
+    x[:, rows, EFD] = efd0[:, rows]
+    p[:, rows, VREF] = vt0[:, rows] + (1.0 + p[:, rows, KD]) * efd0[:, rows] / p[:, rows, KA]
+
+
+def limits(p, lo, hi):
+    lo[..., EFD], hi[..., EFD] = p[..., VRMIN], p[..., VRMAX]
+
+
+SPEC = ModelSpec(
+    "LAGD", "exciter", "exc_con", CODE, "a regulator lag with a field-voltage droop",
+    (common("TR"), common("KA"), common("TA", positive=True), common("VRmax"),
+     common("VRmin"), Param("KD", "-", "field-voltage droop", nonnegative=True)),
+    states=("V_TR", "Efd"), dyr="LAGD", dyr_record=("TR", "KA", "TA", "VRMAX", "VRMIN", "KD"),
+    dyr_ordered=(("VRMAX", "VRMIN"),), initialise=initialise, kernel=kernel, limits=limits)
+
+
+@pytest.fixture
+def registered():
+    devices.register(SPEC)
+    yield SPEC
+    catalog.unregister(SPEC)
+
+
+def smib_with(code: int, kd: float = 0.0):
+    case = cases.load("smib")
+    exc = case.exc_con.array.copy()
+    exc[:, 0], exc[:, 9] = code, kd
+    return case.with_table("exc_con", exc)
+
+
+def fault_run(case):
+    bus = int(case.mac_con.bus[0])
+    scenario = Scenario(t_end=3.0, dt=0.005, events=(Fault(0.1, bus=bus),
+                                                     ClearFault(0.2, bus=bus)))
+    return simulate(build(case, pst_compat=False), scenario, method="rk4")
+
+
+def test_registered_exciter_runs_as_the_built_in_it_reduces_to(registered):
+    """K_D = 0: LAGD's equations are smpexc's with T_B = T_C = 0; the fault at the
+    generator bus takes E_fd to both limits, and the runs agree to rounding."""
+    assert cases.load("smib").exc_con.TB[0] == cases.load("smib").exc_con.TC[0] == 0
+    user = fault_run(smib_with(CODE))
+    built_in = fault_run(smib_with(exciters.SMPEXC))
+    efd = np.asarray(user.Efd)[:, 0, 0]                   # the machine with the exciter
+    vrmax, vrmin = cases.load("smib").exc_con.VRmax[0], cases.load("smib").exc_con.VRmin[0]
+    assert efd.max() == pytest.approx(vrmax) and efd.min() == pytest.approx(vrmin)
+    for name in ("delta", "omega", "Efd", "Vt"):
+        a, b = np.asarray(getattr(user, name)), np.asarray(getattr(built_in, name))
+        assert np.nanmax(np.abs(a - b)) < 1e-9, name      # (the infinite bus: nan)
+
+
+def test_its_own_column_and_states_are_named_from_the_declaration(registered):
+    case = smib_with(CODE, kd=0.5)
+    system = build(case, pst_compat=False)
+    names = [n for n in system.state_names() if n.startswith("exc")]
+    assert names[:2] == ["exc1.V_TR", "exc1.Efd"]
+    assert system.exc_p[0, 0, KD] == 0.5
+    # the droop changes the steady state V_ref - V_t0 = (1 + K_D) E_fd0 / K_A; flat
+    r = simulate(system, Scenario(t_end=2.0, dt=0.01), method="rk4")
+    for sig in (r.delta, r.omega, r.Efd, r.Vt):
+        assert np.nanmax(np.abs(np.asarray(sig) - np.asarray(sig)[0])) < 1e-9
+    with pytest.raises(ValueError, match="LAGD's"):
+        devices.register(ModelSpec("other", "exciter", "exc_con", CODE, "", ()))
+
+
+def dyr_text() -> str:
+    base = (DATA / "kundur_genrou.dyr").read_text()
+    lagd = "".join(f"{bus} 'LAGD' 1  0.01 100.0 0.05 5.0 -5.0 0.2 /\n" for bus in (1, 2, 3, 4))
+    return base + lagd
+
+
+def test_its_dyr_records_read_into_rows_and_run_flat(registered, tmp_path):
+    path = tmp_path / "kundur_lagd.dyr"
+    path.write_text(dyr_text())
+    assert [p.name for p in MODELS["LAGD"].params] == list(SPEC.dyr_record)
+    case = load_case(DATA / "kundur.raw", dyr=path)
+    exc = case.exc_con
+    assert set(exc.type) == {CODE} and len(exc) == 4
+    assert exc.array[0, 2:9].tolist() == [0.01, 100.0, 0.05, 0.0, 0.0, 5.0, -5.0]
+    assert exc.array[0, 9] == 0.2                                  # K_D, column 10
+    r = simulate(build(case), Scenario(t_end=1.0, dt=0.01), method="rk4")
+    for sig in (r.delta, r.omega, r.Efd):
+        assert np.abs(np.asarray(sig) - np.asarray(sig)[0]).max() < 1e-8
+
+
+def test_an_unregistered_model_is_unknown_to_the_reader(tmp_path):
+    path = tmp_path / "kundur_lagd.dyr"
+    path.write_text(dyr_text())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(CaseFormatError, match="LAGD"):
+            load_case(DATA / "kundur.raw", dyr=path)
