@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from synergrid import cases
 from synergrid.case import read_pst
 from synergrid.devices import exciters
 from synergrid.dynamics import build
@@ -118,3 +119,19 @@ def test_bad_st3_data_are_clear_errors():
     narrow[0, 9] = 1e-4                                # V_Imax below the initial V_I
     with pytest.raises(SynergridError, match="initial ST3 input V_I"):
         build(case.with_table("exc_con", narrow))
+
+
+def test_static_names_only_the_exciter_modules_a_case_uses():
+    """``Static.exc_kinds``: True for a module an exciter runs on, None for the others
+    (whose kernels a run then never compiles); several types of one module count once."""
+    from synergrid.devices.exciters import dc, smpexc, st3
+
+    def on(types):
+        kinds = exciters.kinds_present(np.array(types, dtype=float))
+        return {m for m, k in zip(exciters.KINDS, kinds) if k is True}, kinds
+
+    assert on([0, 0])[0] == {smpexc}
+    used, kinds = on([exciters.DC1, exciters.IEEET1, exciters.ST3])
+    assert used == {dc, st3} and all(k in (True, None) for k in kinds)
+    assert len(kinds) == len(exciters.KINDS) == len(exciters.ALL_KINDS)
+    assert build(cases.load("kundur")).static().exc_kinds == on([0])[1]

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from synergrid.devices import machines, registry
+from synergrid.devices import exciters, machines, registry
 from synergrid.network.reduction import Network
 
 __all__ = ["PE", "QE", "VT", "EFD", "VEX", "PM", "ID", "IQ", "VD", "VQ", "NSIG", "IND_TE",
@@ -69,6 +69,9 @@ class Static(NamedTuple):
     - ``user_exc``: (kernels, codes) of the user exciter types of the case
       (``exciters.user_kernels``: first-class functions of ``exciters.USER_SIGNATURE`` and
       their float type codes), None without (docs/architecture.md, "A user model library").
+    - ``exc_kinds``: for each built-in exciter module (``exciters.KINDS``) True if an
+      exciter of the case runs on it, else None (``exciters.kinds_present``): the modules
+      no exciter uses are not compiled.
 
     A device type the case lacks is None instead: ``svc_ret`` without SVCs, ``n_ind``
     without induction machines, ``nc_tolerance`` without retained buses (no Newton
@@ -94,6 +97,7 @@ class Static(NamedTuple):
     ctl: ControllerStatic | None
     psse_models: bool | None
     user_exc: tuple | None = None
+    exc_kinds: tuple = exciters.ALL_KINDS
 
 
 class Element(NamedTuple):

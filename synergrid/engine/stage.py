@@ -119,8 +119,8 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
                                          p[exciters.COMPAT] != 0.0, psse)
         efd, vex = exciters.evaluate(p, x, dx, o=off_exc + exciters.NS * k, vt=sig[i, VT],
                                      vs=v, vs_vex=v_vex, vd=sig[i, VD], vq=sig[i, VQ],
-                                     idg=sig[i, ID], iqg=sig[i, IQ], ifd=ifd, psse=psse,
-                                     user=S.user_exc)
+                                     idg=sig[i, ID], iqg=sig[i, IQ], ifd=ifd,
+                                     kinds=S.exc_kinds, user=S.user_exc)
         sig[i, EFD] = efd
         sig[i, VEX] = vex
     if has_ctl:

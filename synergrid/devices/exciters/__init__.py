@@ -291,21 +291,37 @@ def uses_field_current(p: np.ndarray) -> bool:
     return False
 
 
+#: The built-in modules, in the order of :func:`kinds_present`'s tuple.
+KINDS = tuple(dict.fromkeys(m for c, m in MODULES.items() if c < USER_FIRST))
+_SMPEXC_K, _DC_K, _ST3_K, _EXST1_K, _ESST3A_K, _SCRX_K, _IEEET2_K = (
+    KINDS.index(m) for m in (smpexc, dc, st3, exst1, esst3a, scrx, ieeet2))
+#: :func:`evaluate`'s default: every built-in module compiled.
+ALL_KINDS = (True,) * len(KINDS)
+
+
+def kinds_present(types: np.ndarray) -> tuple:
+    """For each module of :data:`KINDS`, True if an exciter of type codes ``types`` runs
+    on it, else None: ``Static.exc_kinds``, the ``kinds`` of :func:`evaluate` (user types
+    are ``Static.user_exc``'s)."""
+    used = {MODULES[int(c)] for c in np.rint(types).astype(int) if c < USER_FIRST}
+    return tuple(True if m in used else None for m in KINDS)
+
+
 @kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
              vs: float, vs_vex: float, vd: float, vq: float, idg: float, iqg: float,
-             ifd: float, psse=True, user=None) -> tuple[float, float]:
+             ifd: float, kinds=ALL_KINDS, user=None) -> tuple[float, float]:
     """Rates of the exciter whose states start at ``x[o]``; returns (E_fd, field voltage).
 
     ``vs`` is the supplementary input (PSS output plus any controller signal) at this
     stage; ``vs_vex`` the one that PST's simple exciter with T_A = 0 uses for the applied
     field voltage (the same value except under pst_compat at the first stage of a PST
     step).  ``vd, vq, idg, iqg`` (machine frame, machine base) and the field current
-    ``ifd`` feed the static exciters' sources and limits.  ``psse`` None: the case has
-    no PSS/E exciter type of its own kernel (EXST1, ESST3A, SCRX, IEEET2), which is then not
-    compiled
-    (numba drops the branch; ``Static.psse_models``).  ``user``: ``Static.user_exc``, the
-    kernels and codes of the case's user exciters (None: none, the branch not compiled).
+    ``ifd`` feed the static exciters' sources and limits.  ``kinds``: which built-in
+    modules the case uses (:func:`kinds_present`, ``Static.exc_kinds``); a module whose
+    entry is None is not compiled (its guard below compiles to a constant; the cold
+    start, docs/performance.md).  ``user``: ``Static.user_exc``, the kernels and codes of
+    the case's user exciters (None: none, the branch not compiled).
     """
     vtr, dx[o + VTR] = lag(x[o + VTR], vt, 1.0, p[TR])
     dx[o + LL] = 0.0
@@ -314,28 +330,79 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
     dx[o + RF] = 0.0
     kind = p[TYPE]
     if kind == SMPEXC:
-        return smpexc.evaluate(p, x, dx, o, vtr, vs, vs_vex)
+        return _smpexc(kinds[_SMPEXC_K], p, x, dx, o, vtr, vs, vs_vex)
     if kind == ST3:
-        efd = st3.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
+        efd = _st3(kinds[_ST3_K], p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
         return efd, efd
-    if psse is not None:
-        if kind == EXST1:
-            efd = exst1.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
-            return efd, efd
-        if kind == ESST3A:
-            efd = esst3a.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
-            return efd, efd
-        if kind == SCRX:
-            efd = scrx.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
-            return efd, efd
-        if kind == IEEET2:
-            efd = ieeet2.evaluate(p, x, dx, o, vtr, vs)
-            return efd, efd
+    if kind == EXST1:
+        efd = _exst1(kinds[_EXST1_K], p, x, dx, o, vtr, vt, vs, ifd)
+        return efd, efd
+    if kind == ESST3A:
+        efd = _esst3a(kinds[_ESST3A_K], p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
+        return efd, efd
+    if kind == SCRX:
+        efd = _scrx(kinds[_SCRX_K], p, x, dx, o, vtr, vt, vs, ifd)
+        return efd, efd
+    if kind == IEEET2:
+        efd = _ieeet2(kinds[_IEEET2_K], p, x, dx, o, vtr, vs)
+        return efd, efd
     if user is not None:
         kernels, codes = user
         for j in range(len(kernels)):
             if kind == codes[j]:
                 efd = kernels[j](p, x, dx, o, vtr, vt, vs)
                 return efd, efd
-    efd = dc.evaluate(p, x, dx, o, vtr, vt, vs)
+    efd = _dc(kinds[_DC_K], p, x, dx, o, vtr, vt, vs)
     return efd, efd
+
+
+# One guard per built-in module: ``on`` None (no exciter of the module in the case)
+# compiles to a constant, and numba never compiles the module's kernel.
+
+@kernel
+def _smpexc(on, p, x, dx, o, vtr, vs, vs_vex):
+    if on is None:
+        return 0.0, 0.0
+    return smpexc.evaluate(p, x, dx, o, vtr, vs, vs_vex)
+
+
+@kernel
+def _dc(on, p, x, dx, o, vtr, vt, vs):
+    if on is None:
+        return 0.0
+    return dc.evaluate(p, x, dx, o, vtr, vt, vs)
+
+
+@kernel
+def _st3(on, p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd):
+    if on is None:
+        return 0.0
+    return st3.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
+
+
+@kernel
+def _exst1(on, p, x, dx, o, vtr, vt, vs, ifd):
+    if on is None:
+        return 0.0
+    return exst1.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
+
+
+@kernel
+def _esst3a(on, p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd):
+    if on is None:
+        return 0.0
+    return esst3a.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
+
+
+@kernel
+def _scrx(on, p, x, dx, o, vtr, vt, vs, ifd):
+    if on is None:
+        return 0.0
+    return scrx.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
+
+
+@kernel
+def _ieeet2(on, p, x, dx, o, vtr, vs):
+    if on is None:
+        return 0.0
+    return ieeet2.evaluate(p, x, dx, o, vtr, vs)
