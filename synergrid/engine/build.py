@@ -95,6 +95,7 @@ class System:
     ctl: ctlhost.ControllerArrays | None = None
     params: dict | None = None
     torque: str = "power"
+    network_solve: str = "auto"
     _networks: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -124,14 +125,18 @@ class System:
         """The reduced network of ``topology`` (built once, then cached).
 
         ``pst_ghosts``: see :func:`~synergrid.network.reduction.reduce_network` (used
-        under pst_compat only).
+        under pst_compat only).  ``network_solve`` picks the dense reduced network, the
+        sparse retained one or (``"auto"``, the default without controllers) the cheaper
+        (:func:`~synergrid.network.reduction.prefer_sparse`); a system with controllers
+        is dense (their measurements read the reduced matrices).
         """
         key = (topology, pst_ghosts if self.pst_compat else ())
         net = self._networks.get(key)
         if net is None:
             net = reduce_network(self.case, topology, self.load_admittance, self.source_bus,
                                  self.source_y, self.op.V, self.pst_compat, key[1],
-                                 retained=self.retained)
+                                 retained=self.retained, solve=self.network_solve,
+                                 salient=self.salient)
             self._networks[key] = net
         return net
 
@@ -157,7 +162,8 @@ class System:
                     torque=self.torque if torque is None else torque)
         same = new.pst_compat == self.pst_compat and all(
             np.array_equal(getattr(new, name), getattr(self, name))
-            for name in ("source_bus", "source_y", "load_admittance", "retained"))
+            for name in ("source_bus", "source_y", "load_admittance", "retained")) \
+            and new.network_solve == self.network_solve
         if same:
             new._networks = self._networks
         return new
@@ -212,7 +218,8 @@ class System:
                     rhs=np.empty(s), Vr=np.zeros(m, dtype=np.complex128), Bsh=np.zeros(m),
                     J=np.empty((N, N)), z=np.empty(N), F=np.empty(N),
                     Ee=np.empty(nsrc, dtype=np.complex128), low=np.zeros(m, dtype=np.bool_),
-                    ind_sig=np.zeros((self.ind_bus.size, 3)), ctl=ctlhost.work(self))
+                    ind_sig=np.zeros((self.ind_bus.size, 3)), ctl=ctlhost.work(self),
+                    Vb=np.zeros(len(self.case.bus), dtype=np.complex128))
 
     def state_names(self) -> list[str]:
         """A name per state, e.g. ``mac3.omega``, ``exc3.Efd``, ``svc101.alpha``: the
@@ -343,7 +350,7 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         ind_bus=ind_bus, blocks=layout.blocks, retained=retained, retained_loads=rloads,
         v_retained0=(op.V * np.exp(1j * op.theta))[retained],
         u_exc=np.zeros((B, exc_mac.size)), u_svc=np.zeros((B, svc_bus.size)), params=params,
-        ctl=ctlhost.empty(B), torque=torque)
+        ctl=ctlhost.empty(B), torque=torque, network_solve="dense" if controllers else "auto")
     if controllers:
         ctl = ctlhost.attach(system, controllers, ctl_params, initial_stage(system))
         nz = ctl.z0.shape[1]

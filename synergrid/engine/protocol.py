@@ -165,6 +165,8 @@ class Work(NamedTuple):
     - ``low``: (m,) bool, retained buses below PST's low-voltage switch (eq. L-1).
     - ``ind_sig``: (nind, 3) induction-machine signals (columns IND_TE, IND_P, IND_Q).
     - ``ctl``: :class:`~ControllerWork`.
+    - ``Vb``: (nbus,) complex, the bus voltages of a sparse network solve
+      (:func:`~synergrid.network.reduction.solve_sparse`).
     """
 
     E: np.ndarray
@@ -181,6 +183,7 @@ class Work(NamedTuple):
     low: np.ndarray
     ind_sig: np.ndarray
     ctl: ControllerWork
+    Vb: np.ndarray
 
 
 class Stage(NamedTuple):

@@ -20,7 +20,7 @@ from synergrid.devices import exciters, governors, induction, machines, pss, svc
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
                                        VEX0, VQ, VT, Element, Network, Static, Work)
-from synergrid.network.reduction import solve_currents, solve_network
+from synergrid.network.reduction import solve_network, solve_sources
 
 
 @njit(cache=True, _nrt=False)
@@ -71,7 +71,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     _induction_sources(nind, off_ind, x, E, nmac)
     iterations = 0
     if Vr.size == 0:
-        solve_currents(net.Y, E, sal, sal_c, dirs, I, W.M, W.rhs)
+        solve_sources(net, E, sal, sal_c, dirs, I, W.M, W.rhs, W.Vb)
     else:
         iterations = _retained_solve(S.nc_tolerance, svc_ret, net, E, sal, sal_c, dirs, x,
                                      svc_p, off_svc, P, W)

@@ -20,6 +20,16 @@ reference counting (docs/performance.md):
 small Newton iteration on their voltages); both solve the saliency correction of salient
 machines exactly (eq. N-2).
 
+Two solves.  The dense reduced matrices cost n^2 per stage (n sources) and R1 costs
+nbus n per recorded row, whatever the sparsity of the grid; at a few hundred machines
+that dominates a step.  A network without retained buses can instead be solved with every
+bus kept: the bus admittance matrix plus the sources' Norton admittances is factorised
+once per topology (SuperLU, a fill-reducing symmetric ordering, diagonal pivots), and each
+stage injects y_i E_i at the sources' buses and runs one forward and one backward sweep
+(:func:`solve_sparse`), about nnz(L + U) work, near-linear in the buses of a real grid.
+Both give the same currents and bus voltages to rounding; ``solve="auto"`` takes the one
+:func:`prefer_sparse` counts cheaper (docs/performance.md, "Dense or sparse").
+
 Switching (physical default): a line out is removed; a bolted fault grounds its bus
 (the bus is eliminated with V = 0 exactly, rather than approximated by a large shunt); a
 fault with impedance Zf adds 1/Zf; a stub fault re-connects the open end of the line
@@ -33,7 +43,7 @@ end (tap at the dummy end, no phase shift).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -63,6 +73,19 @@ class Network(NamedTuple):
     - ``R``: R1, (nbus, n) complex: bus voltages from source emfs.
     - ``R2``: (nbus, m) complex: bus voltages from retained-bus voltages.
     - ``fixed``: (m,) bool: retained buses held at zero voltage (bolted faults).
+
+    The sparse solve (``sparse`` True; module docstring, "Two solves") reads instead the
+    LU factors of the bus admittance matrix with the sources' Norton admittances, every
+    bus kept (nbus x nbus, grounded buses as identity rows), in the column-compressed
+    form of :func:`lu_solve`: ``Lp``, ``Li``, ``Lx`` (L below its unit diagonal), ``Up``,
+    ``Ui``, ``Ux`` (U above its diagonal), ``Ud`` (1 / U's diagonal), ``order`` (the bus
+    eliminated at each step), and ``src_bus``, ``src_y`` (each source's bus row and
+    Norton admittance), ``grounded`` (nbus,) bool, ``Ys`` (n, s) and ``Rs`` (nbus, s) (the
+    salient sources' columns of Y11 and R1, row-major; ``Yc`` their column numbers in
+    ``Ys``).  A network carries the other solve's fields empty, except that a sparse
+    network's ``Y`` and ``R`` are column-major (2, 2) zeros (an empty matrix is typed
+    row-major by numba), so that both kinds have one numba type and the engine is
+    compiled once for both.
     """
 
     Y: np.ndarray
@@ -72,6 +95,50 @@ class Network(NamedTuple):
     R: np.ndarray
     R2: np.ndarray
     fixed: np.ndarray
+    sparse: bool
+    Lp: np.ndarray
+    Li: np.ndarray
+    Lx: np.ndarray
+    Up: np.ndarray
+    Ui: np.ndarray
+    Ux: np.ndarray
+    Ud: np.ndarray
+    order: np.ndarray
+    src_bus: np.ndarray
+    src_y: np.ndarray
+    grounded: np.ndarray
+    Ys: np.ndarray
+    Rs: np.ndarray
+    Yc: np.ndarray
+
+
+class SparseFactors(NamedTuple):
+    """The LU factors of one retained network and what the sparse solve needs with them
+    (the fields of :class:`Network` of the same names)."""
+
+    Lp: np.ndarray
+    Li: np.ndarray
+    Lx: np.ndarray
+    Up: np.ndarray
+    Ui: np.ndarray
+    Ux: np.ndarray
+    Ud: np.ndarray
+    order: np.ndarray
+    src_bus: np.ndarray
+    src_y: np.ndarray
+    Ys: np.ndarray
+    Rs: np.ndarray
+    Yc: np.ndarray
+
+
+_DENSE_FIELDS = ("Y", "Y12", "Y21", "Y22", "R", "R2", "fixed")
+_I0, _C0 = np.zeros(0, np.int64), np.zeros(0, complex)
+_NO_FACTORS = SparseFactors(Lp=_I0, Li=_I0, Lx=_C0, Up=_I0, Ui=_I0, Ux=_C0, Ud=_C0,
+                            order=_I0, src_bus=_I0, src_y=_C0,
+                            Ys=np.zeros((0, 0), complex), Rs=np.zeros((0, 0), complex),
+                            Yc=_I0)
+#: The dense matrices a sparse network carries in place of Y and R (:class:`Network`).
+_NO_MATRIX = np.asfortranarray(np.zeros((2, 2), complex))
 
 
 @dataclass(frozen=True)
@@ -97,19 +164,36 @@ class ReducedNetwork:
     Y22: np.ndarray
     R2: np.ndarray
     fixed: np.ndarray
+    sparse: SparseFactors | None = None
+
+    @property
+    def solve(self) -> str:
+        """``"sparse"`` or ``"dense"``: how the compiled stage solves this network."""
+        return "dense" if self.sparse is None else "sparse"
 
     def arrays(self) -> Network:
         """The matrices the compiled stage reads (:class:`Network`)."""
-        return Network(**{name: getattr(self, name) for name in Network._fields})
+        parts = self.sparse if self.sparse is not None else _NO_FACTORS
+        return Network(**{name: getattr(self, name) for name in _DENSE_FIELDS},
+                       sparse=self.sparse is not None, grounded=self.grounded,
+                       **{name: getattr(parts, name) for name in SparseFactors._fields})
 
 
 def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
                    source_bus: np.ndarray, source_y: np.ndarray, v0: np.ndarray,
                    pst_compat: bool = False,
                    pst_ghosts: tuple[tuple[int, int], ...] = (),
-                   retained: np.ndarray | None = None) -> ReducedNetwork:
+                   retained: np.ndarray | None = None, solve: str = "dense",
+                   salient: np.ndarray | None = None) -> ReducedNetwork:
     """Build and factorise the network of ``topology`` and reduce it onto the sources
     and the ``retained`` buses (0-based bus rows; none by default).
+
+    ``solve`` picks how the compiled stage solves it (module docstring, "Two solves"):
+    ``"dense"`` (the reduced matrices), ``"sparse"`` (the LU factors of the retained
+    network, every bus kept; no retained buses allowed) or ``"auto"`` (the cheaper by
+    :func:`prefer_sparse`, dense whenever there are retained buses).  ``salient``: the
+    source rows with a saliency correction (the sparse solve keeps their columns of the
+    reduced matrix).
 
     ``load_admittance`` (nbus, complex) is the constant admittance of loads and negative
     generation, ``source_bus`` the 0-based bus row of each source, ``source_y`` its
@@ -203,6 +287,21 @@ def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
     Ybus = (Ybus + inc @ _incidence(source_bus, np.ones(n_src), n_all, n_src).T).tocsr()
     is_ground = np.zeros(n_all, dtype=bool)
     is_ground[grounded] = True
+    if solve not in SOLVES:
+        raise SimulationError(f"network solve must be one of {', '.join(SOLVES)}, not {solve!r}")
+    if solve != "dense" and m == 0:
+        sal = np.zeros(0, np.int64) if salient is None else np.asarray(salient, np.int64)
+        lu = _factor_retained(Ybus, is_ground, nbus, topology, case)
+        if lu is not None and (solve == "sparse" or prefer_sparse(
+                n_src, nbus, lu.L.nnz + lu.U.nnz - nbus, sal.size)):
+            net = _sparse_network(lu, source_bus, ys, is_ground[:nbus], sal)
+            return replace(net, topology=topology)
+        if solve == "sparse":
+            raise SimulationError(f"the network of '{topology.describe(case)}' has no "
+                                  "symmetric-pivot factorisation; use the dense solve")
+    elif solve == "sparse":
+        raise SimulationError("the sparse network solve keeps no retained buses (non-conforming "
+                              "loads, SVCs): use the dense solve")
     fixed = is_ground[ret]
     live = ret[~fixed]
     elim = np.ones(n_all, dtype=bool)
@@ -241,6 +340,89 @@ def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
     c, f = np.ascontiguousarray, np.asfortranarray
     return ReducedNetwork(topology=topology, Y=f(Y11), R=f(R1[:nbus]), grounded=g, Y12=f(Y12),
                           Y21=c(Y21), Y22=c(Y22), R2=f(R2[:nbus]), fixed=fixed)
+
+
+#: The network solves :func:`reduce_network` offers.
+SOLVES = ("auto", "dense", "sparse")
+#: How many times slower one complex multiply-add of the sparse triangular solves runs
+#: than one of the dense column sweeps (indexed against contiguous, vectorised access),
+#: measured once on this machine across 9 to 10,000 buses (benchmarks/bench_scale.py
+#: prints both costs per step; docs/performance.md, "Dense or sparse").
+SPARSE_WEIGHT = 5.0
+
+
+def prefer_sparse(n_src: int, nbus: int, nnz_lu: int, n_salient: int) -> bool:
+    """The rule of ``solve="auto"``: whether the sparse solve of the retained network costs
+    less per RK4 step than the dense reduced network (docs/performance.md, "Dense or
+    sparse").
+
+    Counted in complex multiply-adds per step (four stages and one recorded row of bus
+    voltages): dense ``4 (n^2 + n s) + nbus n`` (Y11 E per stage, R1 E per row); sparse
+    ``4 (nnz(L + U) + nbus + 2 n + s (n + nbus)) + nbus`` (the two triangular solves, the
+    injections and currents, the salient columns), weighted by :data:`SPARSE_WEIGHT`.
+    """
+    n, s = n_src, n_salient
+    dense = 4 * (n * n + n * s) + nbus * n
+    sparse = 4 * (nnz_lu + nbus + 2 * n + s * (n + nbus)) + nbus
+    return SPARSE_WEIGHT * sparse < dense
+
+
+def _factor_retained(Ybus: sp.csr_matrix, is_ground: np.ndarray, nbus: int,
+                     topology: Topology, case: Case):
+    """SuperLU factors of the retained network (every bus of the case kept, the sources'
+    Norton admittances on the diagonal) with symmetric pivoting, or None when SuperLU had
+    to pivot off the diagonal.  The dummy buses of stub faults are eliminated exactly
+    (a Schur complement onto their neighbours); grounded buses become identity rows."""
+    A = Ybus[:nbus][:, :nbus]
+    live = nbus + np.flatnonzero(~is_ground[nbus:])
+    if live.size:
+        X = np.linalg.solve(Ybus[live][:, live].toarray(), Ybus[live][:, :nbus].toarray())
+        A = A - Ybus[:nbus][:, live] @ sp.csr_matrix(X)
+    g = is_ground[:nbus]
+    keep = sp.diags((~g).astype(float))
+    A = (keep @ A @ keep + sp.diags(g.astype(float))).tocsc()
+    A.eliminate_zeros()
+    try:
+        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    except RuntimeError as exc:
+        raise SimulationError(f"the network of '{topology.describe(case)}' is singular "
+                              f"(an island without a source or load?): {exc}") from None
+    return lu if np.array_equal(lu.perm_r, lu.perm_c) else None
+
+
+def _sparse_network(lu, source_bus: np.ndarray, ys: np.ndarray,
+                    grounded: np.ndarray, sal: np.ndarray) -> ReducedNetwork:
+    """The :class:`ReducedNetwork` of the sparse solve from the factors ``lu``."""
+    nbus, n = grounded.size, source_bus.size
+    order = np.argsort(lu.perm_r)
+    L = sp.tril(lu.L, k=-1, format="csc")
+    U = sp.triu(lu.U, k=1, format="csc")
+    d = lu.U.diagonal()
+    if not (np.allclose(lu.L.diagonal(), 1.0) and np.all(np.isfinite(1.0 / d))):
+        raise SimulationError("the retained network could not be factorised (a zero pivot)")
+    Ys = np.zeros((n, sal.size), dtype=complex)
+    Rs = np.zeros((nbus, sal.size), dtype=complex)
+    for b, j in enumerate(sal):
+        rhs = np.zeros(nbus, dtype=complex)
+        if not grounded[source_bus[j]]:
+            rhs[source_bus[j]] = ys[j]
+        Rs[:, b] = lu.solve(rhs)
+        Ys[:, b] = -ys * Rs[source_bus, b]
+        Ys[j, b] += ys[j]
+    i64 = np.int64
+    factors = SparseFactors(
+        Lp=L.indptr.astype(i64), Li=order[L.indices].astype(i64), Lx=L.data.astype(complex),
+        Up=U.indptr.astype(i64), Ui=order[U.indices].astype(i64), Ux=U.data.astype(complex),
+        Ud=(1.0 / d).astype(complex), order=order.astype(i64),
+        src_bus=np.asarray(source_bus, i64), src_y=np.asarray(ys, complex),
+        Ys=np.ascontiguousarray(Ys), Rs=np.ascontiguousarray(Rs),
+        Yc=np.arange(sal.size, dtype=i64))
+    f = np.asfortranarray
+    return ReducedNetwork(topology=None, Y=_NO_MATRIX, R=_NO_MATRIX, grounded=grounded,
+                          Y12=f(np.zeros((n, 0), complex)), Y21=np.zeros((0, n), complex),
+                          Y22=np.zeros((0, 0), complex), R2=f(np.zeros((nbus, 0), complex)),
+                          fixed=np.zeros(0, dtype=bool), sparse=factors)
 
 
 def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int) -> sp.csc_matrix:
@@ -317,6 +499,19 @@ def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True, _nrt=False)
+def solve_sources(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+                  dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
+                  V: np.ndarray) -> None:
+    """Source currents of a network without retained buses by the network's own solve:
+    :func:`solve_currents` (dense) or :func:`solve_sparse` (which also leaves the bus
+    voltages in ``V``)."""
+    if net.sparse:
+        solve_sparse(net, E, sal, c, dirs, I, M, rhs, V)
+    else:
+        solve_currents(net.Y, E, sal, c, dirs, I, M, rhs)
+
+
+@njit(cache=True, _nrt=False)
 def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                    dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
     """Source currents ``I = Y_red E_eff`` with the exact saliency correction (eq. N-2).
@@ -324,12 +519,21 @@ def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     Salient source ``sal[k]`` has the extra d-axis emf ``c_k I_q,k`` (``c`` = x_qs - x_net,
     system base; ``dirs`` = exp(j(delta - pi/2)), the d-axis direction), which makes
     the network equations real-linear in the unknown I_q; they are solved here as a
-    small dense system.  ``E`` is updated in place to ``E_eff`` (for bus voltages).
+    small dense system (:func:`_saliency`).  ``E`` is updated in place to ``E_eff`` (for
+    bus voltages).
     """
-    n = E.size
-    for i in range(n):
+    for i in range(E.size):
         I[i] = 0j
     add_columns(Y, E, I)
+    _saliency(Y, sal, E, sal, c, dirs, I, M, rhs)
+
+
+@njit(cache=True, _nrt=False)
+def _saliency(Y: np.ndarray, cols: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+              dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
+    """The saliency correction of :func:`solve_currents` on currents ``I`` = Y_red E:
+    ``Y[:, cols[b]]`` is column ``sal[b]`` of Y_red.  ``rhs[b]`` receives the I_q of
+    salient source ``sal[b]``; ``E`` and ``I`` are corrected in place (eq. N-2)."""
     s = sal.size
     if s == 0:
         return
@@ -338,15 +542,64 @@ def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
         back = dirs[ia].conjugate()
         rhs[a] = (I[ia] * back).imag
         for b in range(s):
-            ib = sal[b]
-            M[a, b] = (1.0 if a == b else 0.0) - (back * Y[ia, ib] * dirs[ib]).imag * c[b]
+            M[a, b] = (1.0 if a == b else 0.0) - \
+                (back * Y[ia, cols[b]] * dirs[sal[b]]).imag * c[b]
     dense_solve(M, rhs, s)
     for b in range(s):
         ib = sal[b]
         extra = c[b] * rhs[b] * dirs[ib]
         E[ib] += extra
-        for i in range(n):
-            I[i] += Y[i, ib] * extra
+        for i in range(E.size):
+            I[i] += Y[i, cols[b]] * extra
+
+
+@njit(cache=True, _nrt=False)
+def lu_solve(net: Network, V: np.ndarray) -> None:
+    """Solve ``A x = V`` in place with the sparse factors of ``net`` (``Pr A Pc = L U``,
+    ``Pr = Pc``): the forward sweep column by column of L, then the backward sweep of U,
+    both indexed by bus (``net.order[j]`` is the bus of elimination step j), so that
+    neither permutation needs a second vector."""
+    Lp, Li, Lx, Up, Ui, Ux, Ud, order = net.Lp, net.Li, net.Lx, net.Up, net.Ui, net.Ux, \
+        net.Ud, net.order
+    n = order.size
+    for j in range(n):
+        v = V[order[j]]
+        if v != 0j:
+            for q in range(Lp[j], Lp[j + 1]):
+                V[Li[q]] -= Lx[q] * v
+    for j in range(n - 1, -1, -1):
+        o = order[j]
+        v = V[o] * Ud[j]
+        V[o] = v
+        if v != 0j:
+            for q in range(Up[j], Up[j + 1]):
+                V[Ui[q]] -= Ux[q] * v
+
+
+@njit(cache=True, _nrt=False)
+def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+                 dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
+                 V: np.ndarray) -> None:
+    """Source currents and bus voltages ``V`` of the retained network (every bus kept;
+    eq. N-1 before reduction): the Norton injections y_i E_i at the sources' buses, one
+    sparse solve (:func:`lu_solve`), ``I_i = y_i (E_i - V_bus(i))``, then the saliency
+    correction on the salient columns ``net.Ys`` and ``net.Rs`` (eq. N-2).  The same
+    solution as :func:`solve_currents` with ``V = R1 E_eff``, to rounding."""
+    bus, ys, g = net.src_bus, net.src_y, net.grounded
+    for r in range(V.size):
+        V[r] = 0j
+    for i in range(E.size):
+        if not g[bus[i]]:
+            V[bus[i]] += ys[i] * E[i]
+    lu_solve(net, V)
+    for i in range(E.size):
+        I[i] = ys[i] * (E[i] - V[bus[i]])
+    _saliency(net.Ys, net.Yc, E, sal, c, dirs, I, M, rhs)
+    Rs = net.Rs
+    for b in range(sal.size):
+        extra = c[b] * rhs[b] * dirs[sal[b]]
+        for r in range(V.size):
+            V[r] += Rs[r, b] * extra
 
 
 @njit(cache=True, _nrt=False)

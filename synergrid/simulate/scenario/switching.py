@@ -9,13 +9,15 @@ that the reduced network of a segment is cached on.  :func:`line_row` and
 
 from __future__ import annotations
 
+import numpy as np
+
 from synergrid.network.topology import Topology
 from synergrid.simulate.scenario.fields import FieldError
 
 
 def check_bus(case, bus: int, name: str = "bus") -> None:
     """Raise :class:`FieldError` unless ``bus`` is a bus number of ``case``."""
-    if bus not in set(int(b) for b in case.bus.number):
+    if not np.any(case.bus.number == bus):
         raise FieldError(f"bus {bus} is not in the bus table of case {case.name}", name)
 
 
@@ -25,7 +27,7 @@ def line_row(case, line: tuple[int, int, int]) -> int:
     for b in (f, t):
         check_bus(case, b, "line")
     lf, lt = case.line.from_bus, case.line.to_bus
-    rows = [r for r in range(len(lf)) if {int(lf[r]), int(lt[r])} == {f, t}]
+    rows = np.flatnonzero(((lf == f) & (lt == t)) | ((lf == t) & (lt == f))).tolist()
     if not rows:
         raise FieldError(f"case {case.name} has no line between buses {f} and {t}", "line")
     if c > len(rows):
@@ -52,8 +54,9 @@ class SwitchingState:
     """
 
     def __init__(self, case):
-        self.ends = {r: (int(case.line.from_bus[r]), int(case.line.to_bus[r]))
-                     for r in range(len(case.line))}
+        line = case.line
+        self.ends = dict(enumerate(zip(line.from_bus.astype(int).tolist(),
+                                       line.to_bus.astype(int).tolist())))
         self.opened: dict[int, set[int]] = {}
         self.line_faults: dict[int, tuple[int, complex]] = {}
         self.bus_faults: dict[int, complex] = {}
