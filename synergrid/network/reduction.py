@@ -114,7 +114,9 @@ class Network(NamedTuple):
 
 class SparseFactors(NamedTuple):
     """The LU factors of one retained network and what the sparse solve needs with them
-    (the fields of :class:`Network` of the same names)."""
+    (the fields of :class:`Network` of the same names): ``Lp``, ``Li``, ``Lx``, ``Up``,
+    ``Ui``, ``Ux``, ``Ud``, ``order`` (the factors, by bus), ``src_bus``, ``src_y`` (the
+    sources), ``Ys``, ``Rs``, ``Yc`` (the salient sources' columns)."""
 
     Lp: np.ndarray
     Li: np.ndarray
