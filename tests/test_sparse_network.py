@@ -98,3 +98,22 @@ def test_retained_buses_need_the_dense_solve():
         system.network(Topology())
     system.network_solve = "auto"
     assert system.network(Topology()).solve == "dense"
+
+
+@pytest.mark.parametrize("unloaded", [False, True])
+def test_a_radial_branch_trip_de_energises_the_part_it_cuts_off(data_dir, unloaded):
+    """case118's branch 12-117 is bus 117's only tie: after the trip bus 117 is held at
+    zero voltage by both solves (without its load the cut-off bus has no shunt at all,
+    which made the network singular before)."""
+    case = with_typical_dynamics(validate(read_matpower(data_dir / "matpower" / "case118.m")))
+    if unloaded:
+        case = case.copy()
+        bus = case.tables["bus"]
+        bus[np.flatnonzero(bus[:, 0] == 117), 5:7] = 0.0
+    scenario = Scenario(t_end=0.5, dt=0.01, events=(
+        Event(0.0, "fault", line=(12, 117, 1), at=12, impedance=0j),
+        Event(0.1, "trip_line", line=(12, 117, 1))))
+    dense, sparse = _both(case, scenario)
+    _agree(dense, sparse)
+    k = int(np.flatnonzero(case.bus.number == 117)[0])
+    assert np.all(sparse.V[sparse.t > 0.11, 0, k] == 0)

@@ -197,20 +197,43 @@ def elements(case, contingencies: list[Contingency], fault_at: str) -> list[tupl
 _SYSTEMS: dict[str, object] = {}
 
 
-def _system(spec: dict):
+def _system(spec: dict, batch: int | None = None):
+    """The worker's system of ``spec`` (built once per worker), or with ``batch`` the
+    batch of that many elements a task runs on (built once per size; it shares the base
+    system's networks, whose cache holds the pre-fault network and the current task's)."""
     from synergrid.dynamics import build
 
     token = spec["token"]
     if token not in _SYSTEMS:
         _SYSTEMS.clear()
         _SYSTEMS[token] = build(spec["case"])
-    return _SYSTEMS[token]
+    base = _SYSTEMS[token]
+    if batch is None:
+        return base
+    key = f"{token}/{batch}"
+    if key not in _SYSTEMS:
+        models = {int(n): m for n, m in zip(base.machine_numbers, spec["models"])}
+        _SYSTEMS[key] = build(base.case, base.op, models=models, batch=batch)
+    system = _SYSTEMS[key]
+    system._networks = base._networks
+    return system
+
+
+def _prepare_worker(spec: dict) -> None:
+    """On a Dask worker, before its first task: one thread per batch (the workers already
+    share the cores), the system built from the case shipped to it, and the compiled
+    kernels loaded by one step of one element, so that no task pays for them."""
+    from synergrid.simulate.elementwise import simulate_each
+    from synergrid.simulate.scenario import Scenario
+
+    _one_thread()
+    simulate_each(_system(spec, 1), [Scenario(t_end=spec["dt"], dt=spec["dt"])],
+                  method=spec["method"], angle_limit=spec["angle_limit"])
 
 
 def run_task(spec: dict, task: list[tuple]) -> np.ndarray:
     """Screen one task's elements: rows (status code, time lost, CCT lo, CCT hi)."""
     from synergrid.analysis.cct import Fault, critical_clearing_time
-    from synergrid.dynamics import build
     from synergrid.simulate.elementwise import simulate_each
     from synergrid.simulate.scenario import Scenario
 
@@ -218,9 +241,7 @@ def run_task(spec: dict, task: list[tuple]) -> np.ndarray:
     faults = [Fault(line=(f, t, c), at=at) for _, _, f, t, c, at in task]
     scenarios = [Scenario(t_end=spec["horizon"], dt=spec["dt"],
                           events=fault.events(spec["t_clear"])) for fault in faults]
-    models = {int(n): m for n, m in zip(base.machine_numbers, spec["models"])}
-    system = build(base.case, base.op, models=models, batch=len(task))
-    system._networks = base._networks
+    system = _system(spec, len(task))
     keep = set(base._networks)
     try:
         outcome = simulate_each(system, scenarios, method=spec["method"],
@@ -296,8 +317,10 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
     try:
         pending = [k for k in range(len(tasks)) if str(k) not in done]
         if client is not None:
-            client.run(_one_thread)                  # the workers already share the cores
-            shared = client.scatter([spec], broadcast=True)[0]   # once per worker
+            shared = client.scatter([spec], broadcast=True)[0]   # the case, once per worker
+            from distributed import wait
+            wait([client.submit(_prepare_worker, shared, workers=[w], allow_other_workers=False,
+                                pure=False) for w in client.scheduler_info()["workers"]])
             futures = {client.submit(run_task, shared, tasks[k], pure=False): k
                        for k in pending}
             from distributed import as_completed

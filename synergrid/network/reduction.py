@@ -30,7 +30,8 @@ stage injects y_i E_i at the sources' buses and runs one forward and one backwar
 Both give the same currents and bus voltages to rounding; ``solve="auto"`` takes the one
 :func:`prefer_sparse` counts cheaper (docs/performance.md, "Dense or sparse").
 
-Switching (physical default): a line out is removed; a bolted fault grounds its bus
+Switching (physical default): a line out is removed (a part of the network it leaves
+without a source is de-energised: its buses are held at V = 0); a bolted fault grounds its bus
 (the bus is eliminated with V = 0 exactly, rather than approximated by a large shunt); a
 fault with impedance Zf adds 1/Zf; a stub fault re-connects the open end of the line
 to a dummy bus that carries the fault; a load step adds ``conj(dS)/|V0|^2``.
@@ -281,6 +282,7 @@ def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
                sys_freq=case.sys_freq)
     Ybus = ybus(net, lines_out=removed, extra_shunts=shunt).tocsc()
     n_all = bus.shape[0]
+    grounded += _dead_buses(Ybus, source_bus).tolist()
     n_src = source_bus.size
     ys = np.asarray(source_y, dtype=complex)
     ret = np.zeros(0, dtype=np.int64) if retained is None else np.asarray(retained, np.int64)
@@ -425,6 +427,17 @@ def _sparse_network(lu, source_bus: np.ndarray, ys: np.ndarray,
                           Y12=f(np.zeros((n, 0), complex)), Y21=np.zeros((0, n), complex),
                           Y22=np.zeros((0, 0), complex), R2=f(np.zeros((nbus, 0), complex)),
                           fixed=np.zeros(0, dtype=bool), sparse=factors)
+
+
+def _dead_buses(Ybus: sp.spmatrix, source_bus: np.ndarray) -> np.ndarray:
+    """The buses of the parts of the network that the switching left without a source
+    (a radial branch tripped): de-energised, they are held at zero voltage like a
+    grounded bus (their loads drop; a part with no shunt at all would otherwise make the
+    network singular)."""
+    from scipy.sparse.csgraph import connected_components
+
+    _, labels = connected_components(abs(Ybus) > 0, directed=False)
+    return np.flatnonzero(~np.isin(labels, labels[np.asarray(source_bus, dtype=np.int64)]))
 
 
 def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int) -> sp.csc_matrix:
