@@ -119,15 +119,17 @@ def fault_scenario(system, t_fault: float = 0.0, t_clear: float = 0.1,
         Event(t_clear, "trip_line", line=(f, t, 1))))
 
 
-def fault_run(system, scenario) -> tuple[float, object]:
-    """Wall time of ``scenario`` after a warm-up run, its networks built inside the run."""
+def fault_run(system, scenario) -> tuple[float, object, float]:
+    """Wall time of ``scenario`` after a warm-up run, its networks built inside the run,
+    the result, and the CPU time of this process over the run (on a loaded machine the
+    wall time is the CPU time stretched by the other processes' share of the cores)."""
     from synergrid.simulate import simulate
 
     simulate(system, scenario, method="rk4", progress=False)
     system._networks.clear()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = simulate(system, scenario, method="rk4", progress=False)
-    return time.perf_counter() - t0, result
+    return time.perf_counter() - t0, result, time.process_time() - c0
 
 
 def andes_run(path: Path, case, t_fault: float, t_clear: float, t_end: float = 10.0):
@@ -215,15 +217,13 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(("log-log slope, cost per step vs buses (auto, >= 100 buses)",
                  f"{slope:.2f} (target: near-linear, about 1: "
                  f"{'met' if slope <= 1.3 else 'NOT met'})"))
-    runs = {}
     for r in results[-2:]:
-        seconds, result = fault_run(r["system"], fault_scenario(r["system"]))
-        runs[r["name"]] = seconds
+        seconds, result, cpu = fault_run(r["system"], fault_scenario(r["system"]))
         target = " (target <= 1 s: " + ("met" if seconds <= 1 else "NOT met") + ")" \
             if r["name"] == "case_ACTIVSg2000" else ""
         rows.append((f"10 s fault run, {r['name']} (1,000 RK4 steps, {r['auto']})",
-                     f"{seconds:7.2f} s after compilation, networks included{target}; "
-                     f"{result.status[0].kind}"))
+                     f"{seconds:7.2f} s wall after compilation, networks included{target}; "
+                     f"{cpu:.2f} s CPU; {result.status[0].kind}"))
     if not args.no_andes:
         rows += andes_rows(results[-2], paths[-2], args.andes_t_end)
     print_table(f"Engine cost per step, load {load_avg:.1f} on {os.cpu_count()} cores", rows)
@@ -242,7 +242,7 @@ def andes_rows(r: dict, path: Path, t_end: float) -> list[tuple[str, str]]:
 
     system = r["system"]
     scenario = fault_scenario(system, 1.0, 1.1, 1e-4j, t_end=t_end)
-    ours, result = fault_run(system, scenario)
+    ours, result, _ = fault_run(system, scenario)
     theirs, delta, ok = andes_run(path, system.case, 1.0, 1.1, t_end=t_end)
     w = AngleReference.of(system).weights
     gap = np.degrees(np.abs(coi_spread(result.delta[-1, 0], w) - coi_spread(delta, w)))
