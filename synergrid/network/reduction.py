@@ -62,6 +62,36 @@ PST_FAULT_B = -1.0e7
 PST_OPEN_X = 1.0e7
 
 
+class SparseFactors(NamedTuple):
+    """The LU factors of the bus admittance matrix with the sources' Norton admittances,
+    every bus kept (nbus x nbus, grounded buses as identity rows), and what the sparse
+    solve needs with them (``Network.lu``; n sources, s salient ones), in the
+    column-compressed form of :func:`lu_solve`:
+
+    - ``Lp``, ``Li``, ``Lx``: L below its unit diagonal (row indices are buses).
+    - ``Up``, ``Ui``, ``Ux``: U above its diagonal (row indices are buses).
+    - ``Ud``: 1 / U's diagonal, by elimination step.
+    - ``order``: the bus eliminated at each step.
+    - ``src_bus``, ``src_y``: each source's bus row and Norton admittance (system base).
+    - ``Ys``: (n, s), ``Rs``: (nbus, s), row-major: the salient sources' columns of Y11
+      and R1; ``Yc``: their column numbers in ``Ys``.
+    """
+
+    Lp: np.ndarray
+    Li: np.ndarray
+    Lx: np.ndarray
+    Up: np.ndarray
+    Ui: np.ndarray
+    Ux: np.ndarray
+    Ud: np.ndarray
+    order: np.ndarray
+    src_bus: np.ndarray
+    src_y: np.ndarray
+    Ys: np.ndarray
+    Rs: np.ndarray
+    Yc: np.ndarray
+
+
 class Network(NamedTuple):
     """The matrices of one reduced network that the compiled stage reads (eq. N-1), by name;
     the fields are the :class:`ReducedNetwork` attributes of the same names (n sources,
@@ -75,18 +105,15 @@ class Network(NamedTuple):
     - ``R2``: (nbus, m) complex: bus voltages from retained-bus voltages.
     - ``fixed``: (m,) bool: retained buses held at zero voltage (bolted faults).
 
-    The sparse solve (``sparse`` True; module docstring, "Two solves") reads instead the
-    LU factors of the bus admittance matrix with the sources' Norton admittances, every
-    bus kept (nbus x nbus, grounded buses as identity rows), in the column-compressed
-    form of :func:`lu_solve`: ``Lp``, ``Li``, ``Lx`` (L below its unit diagonal), ``Up``,
-    ``Ui``, ``Ux`` (U above its diagonal), ``Ud`` (1 / U's diagonal), ``order`` (the bus
-    eliminated at each step), and ``src_bus``, ``src_y`` (each source's bus row and
-    Norton admittance), ``grounded`` (nbus,) bool, ``Ys`` (n, s) and ``Rs`` (nbus, s) (the
-    salient sources' columns of Y11 and R1, row-major; ``Yc`` their column numbers in
-    ``Ys``).  A network carries the other solve's fields empty, except that a sparse
-    network's ``Y`` and ``R`` are column-major (2, 2) zeros (an empty matrix is typed
-    row-major by numba), so that both kinds have one numba type and the engine is
-    compiled once for both.
+    - ``sparse``: bool, the network is solved by its sparse factors ``lu`` (module
+      docstring, "Two solves") instead of the matrices above.
+    - ``grounded``: (nbus,) bool, buses held at zero voltage.
+    - ``lu``: :class:`SparseFactors`, the factors of the retained network.
+
+    A network carries the other solve's fields empty, except that a sparse network's
+    ``Y`` and ``R`` are column-major (2, 2) zeros (an empty matrix is typed row-major by
+    numba), so that both kinds have one numba type and the engine is compiled once for
+    both.
     """
 
     Y: np.ndarray
@@ -97,41 +124,8 @@ class Network(NamedTuple):
     R2: np.ndarray
     fixed: np.ndarray
     sparse: bool
-    Lp: np.ndarray
-    Li: np.ndarray
-    Lx: np.ndarray
-    Up: np.ndarray
-    Ui: np.ndarray
-    Ux: np.ndarray
-    Ud: np.ndarray
-    order: np.ndarray
-    src_bus: np.ndarray
-    src_y: np.ndarray
     grounded: np.ndarray
-    Ys: np.ndarray
-    Rs: np.ndarray
-    Yc: np.ndarray
-
-
-class SparseFactors(NamedTuple):
-    """The LU factors of one retained network and what the sparse solve needs with them
-    (the fields of :class:`Network` of the same names): ``Lp``, ``Li``, ``Lx``, ``Up``,
-    ``Ui``, ``Ux``, ``Ud``, ``order`` (the factors, by bus), ``src_bus``, ``src_y`` (the
-    sources), ``Ys``, ``Rs``, ``Yc`` (the salient sources' columns)."""
-
-    Lp: np.ndarray
-    Li: np.ndarray
-    Lx: np.ndarray
-    Up: np.ndarray
-    Ui: np.ndarray
-    Ux: np.ndarray
-    Ud: np.ndarray
-    order: np.ndarray
-    src_bus: np.ndarray
-    src_y: np.ndarray
-    Ys: np.ndarray
-    Rs: np.ndarray
-    Yc: np.ndarray
+    lu: SparseFactors
 
 
 _DENSE_FIELDS = ("Y", "Y12", "Y21", "Y22", "R", "R2", "fixed")
@@ -176,10 +170,9 @@ class ReducedNetwork:
 
     def arrays(self) -> Network:
         """The matrices the compiled stage reads (:class:`Network`)."""
-        parts = self.sparse if self.sparse is not None else _NO_FACTORS
         return Network(**{name: getattr(self, name) for name in _DENSE_FIELDS},
                        sparse=self.sparse is not None, grounded=self.grounded,
-                       **{name: getattr(parts, name) for name in SparseFactors._fields})
+                       lu=self.sparse if self.sparse is not None else _NO_FACTORS)
 
 
 def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
@@ -570,12 +563,12 @@ def _saliency(Y: np.ndarray, cols: np.ndarray, E: np.ndarray, sal: np.ndarray, c
 
 @njit(cache=True, _nrt=False)
 def lu_solve(net: Network, V: np.ndarray) -> None:
-    """Solve ``A x = V`` in place with the sparse factors of ``net`` (``Pr A Pc = L U``,
+    """Solve ``A x = V`` in place with the sparse factors ``net.lu`` (``Pr A Pc = L U``,
     ``Pr = Pc``): the forward sweep column by column of L, then the backward sweep of U,
-    both indexed by bus (``net.order[j]`` is the bus of elimination step j), so that
+    both indexed by bus (``net.lu.order[j]`` is the bus of elimination step j), so that
     neither permutation needs a second vector."""
-    Lp, Li, Lx, Up, Ui, Ux, Ud, order = net.Lp, net.Li, net.Lx, net.Up, net.Ui, net.Ux, \
-        net.Ud, net.order
+    f = net.lu
+    Lp, Li, Lx, Up, Ui, Ux, Ud, order = f.Lp, f.Li, f.Lx, f.Up, f.Ui, f.Ux, f.Ud, f.order
     n = order.size
     for j in range(n):
         v = V[order[j]]
@@ -598,9 +591,9 @@ def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     """Source currents and bus voltages ``V`` of the retained network (every bus kept;
     eq. N-1 before reduction): the Norton injections y_i E_i at the sources' buses, one
     sparse solve (:func:`lu_solve`), ``I_i = y_i (E_i - V_bus(i))``, then the saliency
-    correction on the salient columns ``net.Ys`` and ``net.Rs`` (eq. N-2).  The same
+    correction on the salient columns ``net.lu.Ys`` and ``net.lu.Rs`` (eq. N-2).  The same
     solution as :func:`solve_currents` with ``V = R1 E_eff``, to rounding."""
-    bus, ys, g = net.src_bus, net.src_y, net.grounded
+    bus, ys, g = net.lu.src_bus, net.lu.src_y, net.grounded
     for r in range(V.size):
         V[r] = 0j
     for i in range(E.size):
@@ -609,8 +602,8 @@ def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     lu_solve(net, V)
     for i in range(E.size):
         I[i] = ys[i] * (E[i] - V[bus[i]])
-    _saliency(net.Ys, net.Yc, E, sal, c, dirs, I, M, rhs)
-    Rs = net.Rs
+    _saliency(net.lu.Ys, net.lu.Yc, E, sal, c, dirs, I, M, rhs)
+    Rs = net.lu.Rs
     for b in range(sal.size):
         extra = c[b] * rhs[b] * dirs[sal[b]]
         for r in range(V.size):
