@@ -25,6 +25,7 @@ a run started with an existing checkpoint of the same settings skips the tasks i
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -127,7 +128,13 @@ def read_contingencies(path, case) -> list[Contingency]:
     from synergrid.case.pst import read_text
 
     file = str(path)
-    script = evaluate(read_text(path), file, matpower=True)
+    try:
+        text = read_text(path)
+    except CaseFormatError as exc:
+        raise CaseFormatError(f"{exc.reason.replace('case file', 'contingency table')} "
+                              "(--contingencies takes a MATPOWER contab_*.m file or all-lines)",
+                              file) from None
+    script = evaluate(text, file, matpower=True)
     name = script.function_output or "chgtab"
     if name not in script.values:
         raise CaseFormatError(f"the file does not set {name} (a MATPOWER contingency table)",
@@ -135,7 +142,7 @@ def read_contingencies(path, case) -> list[Contingency]:
     table, lines = script.values[name], script.lines[name]
     if table.size == 0:
         raise CaseFormatError(f"{name} is empty: no contingency to screen", file,
-                              script.lines.get(name, [None])[0] if lines else None)
+                              lines[0] if lines else script.assigned.get(name))
     if table.shape[1] != 7:
         raise CaseFormatError(f"{name} rows have {table.shape[1]} columns; a MATPOWER change "
                               "table has 7 (label prob table row col chgtype newval)", file,
@@ -148,27 +155,32 @@ def read_contingencies(path, case) -> list[Contingency]:
     where[mp.branch_rows] = np.arange(mp.branch_rows.size)
     out = []
     generators = 0
+    first_row: dict[str, int] = {}
     for k, (label, _, kind, row, col, change, value) in enumerate(table.tolist()):
         at = lines[k] if k < len(lines) else None
+        if not (math.isfinite(label) and label == int(label)):
+            raise CaseFormatError(f"{name} row {k + 1}: label {label:g} is not a whole number "
+                                  "(column 1 numbers the contingency)", file, at)
         if (kind, col, change, value) == (2, 8, 1, 0):
             generators += 1            # a generator outage: no branch fault to screen
             continue
         if (kind, col, change, value) != (3, 11, 1, 0):
             raise CaseFormatError(f"{name} row {k + 1}: only branch outages (CT_TBRCH, "
                                   "BR_STATUS, CT_REP, 0) are screened", file, at)
-        if row != int(row) or not 1 <= row <= mp.branch_count:
+        if not (math.isfinite(row) and row == int(row) and 1 <= row <= mp.branch_count):
             raise CaseFormatError(f"{name} row {k + 1}: branch {row:g} does not exist (the case "
                                   f"has {mp.branch_count} branches)", file, at)
         line_row = int(where[int(row) - 1])
         if line_row < 0:
             raise CaseFormatError(f"{name} row {k + 1}: branch {int(row)} is out of service in "
                                   "the case (or joins an isolated bus)", file, at)
-        out.append(Contingency(line_row, f"{int(label)}", f"{file}:{at}"))
-    labels = [c.label for c in out]
-    if len(set(labels)) != len(labels):
-        k = next(i for i, lb in enumerate(labels) if labels.index(lb) != i)
-        raise CaseFormatError(f"{name} row {k + 1}: contingency {labels[k]} has more than one "
-                              "change; only single-branch outages are screened", file, lines[k])
+        tag = f"{int(label)}"
+        if tag in first_row:
+            raise CaseFormatError(f"{name} row {k + 1}: contingency {tag} (also row "
+                                  f"{first_row[tag] + 1}) has more than one change; only "
+                                  "single-branch outages are screened", file, at)
+        first_row[tag] = k
+        out.append(Contingency(line_row, tag, f"{file}:{at}"))
     if not out:
         raise CaseFormatError(f"{name} holds no branch outage to screen ({generators} "
                               "generator outages)", file, lines[0])
@@ -203,7 +215,8 @@ def _system(spec: dict):
     token = spec["token"]
     if token not in _SYSTEMS:
         _SYSTEMS.clear()
-        _SYSTEMS[token] = build(spec["case"])
+        _SYSTEMS[token] = build(spec["case"], spec["op"], ignore=tuple(spec["ignore"]),
+                                torque=spec["torque"])
     return _SYSTEMS[token]
 
 
@@ -219,7 +232,8 @@ def run_task(spec: dict, task: list[tuple]) -> np.ndarray:
     scenarios = [Scenario(t_end=spec["horizon"], dt=spec["dt"],
                           events=fault.events(spec["t_clear"])) for fault in faults]
     models = {int(n): m for n, m in zip(base.machine_numbers, spec["models"])}
-    system = build(base.case, base.op, models=models, batch=len(task))
+    system = build(base.case, base.op, models=models, batch=len(task),
+                   ignore=tuple(spec["ignore"]), torque=spec["torque"])
     system._networks = base._networks
     keep = set(base._networks)
     try:
@@ -245,10 +259,16 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
            fault_at: str = "from", cct: bool = False, dt: float = 0.01, method: str = "rk4",
            angle_limit: float = math.pi, cct_tol: float = 5e-3, t_max: float = 1.0,
            chunk: int = 32, executor=None, checkpoint=None, progress: bool | None = None,
-           limit: int | None = None) -> ScreenResult:
+           limit: int | None = None, op=None, ignore: tuple[str, ...] = (),
+           torque: str | None = None) -> ScreenResult:
     """Screen every contingency of ``contingencies`` on ``case`` (module docstring).
 
     ``case`` must have machines (for a MATPOWER case: :func:`with_typical_dynamics`).
+    ``op``, ``ignore`` and ``torque`` are those of :func:`synergrid.dynamics.build`: the
+    operating point (None: solved, with reactive limits), the device tables left out
+    (``("load_con",)`` makes every load constant impedance) and the swing equation's
+    torque convention; the CLI's case options give them (``--no-q-limits``, ``--loads``,
+    ``--torque``).
     ``contingencies``: ``"all-lines"``, a contingency-table path, or Contingency objects.
     ``executor``: None (serial, in this process) or a
     :class:`~synergrid.tuning.executors.DaskExecutor` (a LocalCluster, or a scheduler
@@ -276,12 +296,14 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
     from synergrid.dynamics import build
     from synergrid.devices import machines as mac
 
-    base = build(case)
+    base = build(case, op, ignore=tuple(ignore), torque=torque)
+    point = hashlib.sha1(np.concatenate([base.op.V, base.op.theta]).tobytes()).hexdigest()
     settings = {"case": case.name, "t_clear": t_clear, "horizon": horizon, "dt": dt,
                 "method": method, "angle_limit": angle_limit, "cct": bool(cct),
                 "cct_tol": cct_tol, "t_max": t_max, "elements": len(todo), "chunk": chunk,
-                "first": [list(e) for e in todo[:3]]}
-    spec = dict(settings, case=base.case, token=f"{id(base)}-{time.time()}",
+                "first": [list(e) for e in todo[:3]], "ignore": sorted(ignore),
+                "torque": base.torque, "operating_point": point[:16]}
+    spec = dict(settings, case=base.case, op=base.op, token=f"{id(base)}-{time.time()}",
                 models=[mac.MODEL_NAMES[int(m)] for m in base.models])
     done = _resume(checkpoint, settings)
     client = getattr(executor, "client", None)   # a DaskExecutor (or anything with one)

@@ -885,6 +885,8 @@ class Script:
     strings: dict[str, str] = field(default_factory=dict)
     cells: dict[str, list[str]] = field(default_factory=dict)
     literal: set[str] = field(default_factory=set)
+    #: the line of the last statement that assigned each name (an empty matrix has no rows)
+    assigned: dict[str, int] = field(default_factory=dict)
     function_name: str | None = None
     function_output: str | None = None
     function_outputs: list[str] = field(default_factory=list)
@@ -933,6 +935,7 @@ class Evaluator:
 
     def assign(self, stmt: Assign) -> None:
         s = self.script
+        s.assigned[stmt.name] = stmt.line
         if stmt.index is None and isinstance(stmt.expr, Str) and self.allow_strings:
             s.strings[stmt.name] = stmt.expr.text
             s.lines[stmt.name] = [stmt.line]

@@ -98,9 +98,11 @@ def typical_dyr(case: Case, rule: str = DEFAULT_RULE) -> tuple[str, list[tuple[i
 
 
 def with_typical_dynamics(case: Case, rule: str = DEFAULT_RULE, dyr: str | None = None,
-                          dyr_text: str | None = None) -> Case:
+                          dyr_text: str | None = None, unsupported: str = "error") -> Case:
     """A copy of the MATPOWER ``case`` with machines by ``rule``, a DYR file's records
-    (``dyr`` path or ``dyr_text``) replacing the rule's model of the units they name."""
+    (``dyr`` path or ``dyr_text``) replacing the rule's model of the units they name
+    (``unsupported``: what to do with a DYR model the engine does not run, as
+    :func:`synergrid.case.psse.read_psse`)."""
     from synergrid.case.psse.dyr import attach_dyr
     from synergrid.case.psse.network import Generator, PsseNetwork
 
@@ -121,12 +123,12 @@ def with_typical_dynamics(case: Case, rule: str = DEFAULT_RULE, dyr: str | None 
         dyr_text = read_text(dyr)
     overridden = 0
     if dyr_text is not None:
-        text, overridden = _override(text, dyr_text, file, set(units))
+        text, overridden = _override(text, dyr_text, file, set(units), unsupported)
     out.psse = PsseNetwork(raw_file=case.source or case.name, version=0, generators=generators)
     with warnings.catch_warnings():
         # the units without a machine are the rule's converter units: documented, not news
         warnings.filterwarnings("ignore", message=".*no machine model for generator")
-        attach_dyr(out, text, file)
+        attach_dyr(out, text, file, unsupported)
     data = out.psse.dyr
     out.psse = None           # the network keeps its MATPOWER identity (no PSS/E circuits)
     if data.pending:
@@ -147,11 +149,12 @@ def describe(case: Case) -> str | None:
             + (f", {overridden} unit(s) modelled by {file} instead" if overridden else ""))
 
 
-def _override(rule_text: str, dyr_text: str, file: str, units: set) -> tuple[str, int]:
+def _override(rule_text: str, dyr_text: str, file: str, units: set,
+              unsupported: str = "error") -> tuple[str, int]:
     """The rule's records with those of the units the DYR text names replaced by its own."""
     from synergrid.case.psse.dyr import parse_dyr
 
-    data = parse_dyr(dyr_text, file)
+    data = parse_dyr(dyr_text, file, unsupported)
     named = set()
     for rec in data.records:
         if (rec.bus, rec.id) not in units:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from synergrid.cli.caseargs import add_case_arguments, build_options, load_case_from
+from synergrid.cli.caseargs import add_case_arguments, build_options, case_notes, load_case_from
 from synergrid.errors import SynergridError
 
 #: --controllers choices: the case as written; its PSS removed; the seed's synergetic
@@ -39,6 +39,8 @@ def build_system(args: argparse.Namespace):
     from synergrid.devices.machines import uniform_models
 
     case = load_case_from(args)
+    for note in case_notes(case):
+        print(note)
     controllers = ()
     if args.controllers in ("exciter", "synergetic"):
         case = case.copy()

@@ -7,7 +7,12 @@ from __future__ import annotations
 
 import argparse
 
-from synergrid.cli.caseargs import add_case_arguments, load_case_from, powerflow_options
+from synergrid.cli.caseargs import (
+    add_case_arguments,
+    case_notes,
+    load_case_from,
+    powerflow_options,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -27,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from synergrid.network import powerflow
 
     case = load_case_from(args)
-    for note in (case.matpower.notes() if case.matpower is not None else []):
+    for note in case_notes(case):
         print(note)
     op = powerflow(case, tol=args.tol, max_iter=args.max_iter, **powerflow_options(args))
     print(format_bus_table(op))

@@ -1,9 +1,12 @@
 """``synergrid screen CASE --contingencies FILE|all-lines [--fault-at both-ends] [--cct]
 [--dask [ADDRESS]]``: N-1 transient screening (docs/analysis.md, "N-1 screening").
 
-A MATPOWER case without dynamic data gets its machines from the named rule of
+The case options are those of every command (:mod:`synergrid.cli.caseargs`): a MATPOWER
+case without dynamic data gets its machines from the named rule of
 :mod:`synergrid.case.typical` (``--rule``, printed in the summary; ``--dyr`` overrides any
-generator).  Writes the table as CSV and a figure of the weakest contingencies.
+generator), and ``--loads``, ``--torque``, ``--taps/--no-taps`` and ``--no-q-limits`` say
+how the system is built and its operating point solved.  Writes the table as CSV and a
+figure of the weakest contingencies.
 """
 
 from __future__ import annotations
@@ -12,13 +15,15 @@ import argparse
 import math
 from pathlib import Path
 
+from synergrid.cli.caseargs import add_case_arguments, build_options, case_notes, load_case_from
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("screen", help="N-1 transient screening of branch contingencies",
                        description="A bolted fault at a branch end, cleared by tripping the "
                                    "branch, for every contingency; the outcome at the "
                                    "clearing time, optionally the critical clearing time.")
-    p.add_argument("case", help="case file (MATPOWER .m, PST .m, PSS/E .raw) or built-in name")
+    add_case_arguments(p)
     p.add_argument("--contingencies", required=True, metavar="FILE|all-lines",
                    help="a MATPOWER contingency table (contab_*.m) or all-lines")
     p.add_argument("--fault-at", choices=("from", "to", "both-ends"), default="from",
@@ -34,8 +39,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
     p.add_argument("--chunk", type=int, default=32, help="elements per task (default 32)")
     p.add_argument("--limit", type=int, help="screen only the first N contingencies")
-    p.add_argument("--rule", default="gencls-fuel", help="dynamic-data rule for a MATPOWER case")
-    p.add_argument("--dyr", help="PSS/E DYR file overriding the rule per generator")
     p.add_argument("--out", default="screen", help="output stem: STEM.csv and STEM.png "
                    "(default screen)")
     p.add_argument("--checkpoint", metavar="FILE", help="save results after every task; rerun "
@@ -45,15 +48,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from synergrid.analysis.screen import plot_weakest, screen
-    from synergrid.case import load_case
-    from synergrid.case.typical import describe, with_typical_dynamics
     from synergrid.tuning.executors import DaskExecutor
 
-    case = load_case(args.case)
-    if case.matpower is not None and len(case.mac_con) == 0:
-        case = with_typical_dynamics(case, rule=args.rule, dyr=args.dyr)
-        print(describe(case))
-    for note in (case.matpower.notes() if case.matpower is not None else []):
+    case = load_case_from(args)
+    for note in case_notes(case):
         print(note)
     executor = None
     if args.dask is not None:
@@ -61,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = screen(case, args.contingencies, t_clear=args.t_clear, horizon=args.horizon,
                         fault_at=args.fault_at, cct=args.cct, dt=args.dt, chunk=args.chunk,
-                        executor=executor, checkpoint=args.checkpoint, limit=args.limit)
+                        executor=executor, checkpoint=args.checkpoint, limit=args.limit,
+                        **build_options(case, args))
     finally:
         if executor is not None:
             executor.close()

@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from synergrid.cli.caseargs import add_case_arguments, build_options, load_case_from
+from synergrid.cli.caseargs import add_case_arguments, build_options, case_notes, load_case_from
 from synergrid.errors import SynergridError
 
 #: Exit status of a run in which a batch element lost synchronism (a rotor angle left the
@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         raise SynergridError(f"--rtol is an option of --method radau, not of {args.method}")
     check_times(args)
     case = load_case_from(args)
+    for note in case_notes(case):
+        print(note)
     scenario = choose_scenario(case, args)
 
     from synergrid.dynamics import build
