@@ -193,3 +193,55 @@ def test_malformed_input_names_file_and_line(edit, line, words):
 def test_a_pst_file_still_refuses_inf():
     with pytest.raises(CaseFormatError, match="non-finite literal 'Inf'"):
         mlang.evaluate("x = [1 Inf];\n", "data.m")
+
+
+def _case39_with(data_dir, line: int, old: str, new: str) -> str:
+    """case39.m's text with ``old`` replaced by ``new`` on (1-based) ``line``."""
+    lines = read_text(data_dir / "matpower" / "case39.m").split("\n")
+    assert old in lines[line - 1]
+    lines[line - 1] = lines[line - 1].replace(old, new, 1)
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("0.0217", "0.02.17", ["unexpected '.17' in a matrix"]),               # a malformed number
+    ("0.0217", "0.0217x", ["malformed number '0.0217x'"]),
+    ("0.0217", "1e999", ["1e999 is out of the floating-point range"]),
+    ("0.0217", "0.0217 7", ["ragged matrix"]),
+    ("360;", "360; 7", ["ragged matrix"]),       # a second row on the line
+    ("0.0217", "NaN", ["non-finite literal 'NaN'"]),
+])
+def test_a_malformed_number_in_a_fast_path_block_names_its_line(data_dir, old, new, words):
+    """Rows of mpc.branch are read by the fast path; one bad entry sends the block to the
+    general reader, which names the line (line 165 is the 25th branch row)."""
+    text = _case39_with(data_dir, 165, old, new)
+    with pytest.raises(CaseFormatError) as info:
+        parse_matpower(text, source="case39.m")
+    assert (info.value.file, info.value.line) == ("case39.m", 165), str(info.value)
+    for w in words:
+        assert w in str(info.value)
+
+
+@pytest.mark.parametrize("edit", ["blank line", "comment line", "crlf", "row on the [ line",
+                                  "] on the last row", "two rows, one line"])
+def test_fast_path_lines_in_other_layouts(data_dir, edit, monkeypatch):
+    """Blank and comment lines inside a block, CRLF line ends, rows on the lines of the
+    brackets: each row keeps its own line, as the general reader gives it."""
+    text = read_text(data_dir / "matpower" / "case39.m")
+    if edit == "blank line":
+        text = text.replace("-360\t360;\n", "-360\t360;\n\n  \t\n", 1)
+    elif edit == "comment line":
+        text = text.replace("-360\t360;\n", "-360\t360;\n% a comment ] with a bracket\n", 1)
+    elif edit == "crlf":
+        text = text.replace("\n", "\r\n")
+    elif edit == "row on the [ line":
+        text = text.replace("mpc.branch = [\n", "mpc.branch = [", 1)
+    elif edit == "] on the last row":
+        text = text.replace(";\n];", "];", 1)
+    else:
+        text = text.replace("-360\t360;\n", "-360\t360; ", 1)
+    fast = mlang.evaluate(text, "case39.m", matpower=True)
+    slow = _general_path(monkeypatch, text, "case39.m")
+    for key, value in slow.values.items():
+        assert np.array_equal(fast.values[key], value), key
+        assert fast.lines[key] == slow.lines[key], key

@@ -127,12 +127,13 @@ def parse_matpower(text: str, name: str = "case", source: str | None = None) -> 
     isolated = bus[:, 1] == ISOLATED
     dropped = bus[isolated, 0]
     gen_on_isolated = np.isin(gen[:, 0], dropped)
-    case.tables["bus"] = _buses(bus[~isolated], [ln for ln, k in zip(bus_lines, isolated) if not k],
-                                gen, gen_lines, ~gen_on_isolated, basmva, file)
-    case.origin["bus"] = [ln for ln, k in zip(bus_lines, isolated) if not k]
+    kept_bus_lines = _kept(bus_lines, ~isolated)
+    case.tables["bus"] = _buses(bus[~isolated], kept_bus_lines, gen, gen_lines, ~gen_on_isolated,
+                                basmva, file)
+    case.origin["bus"] = kept_bus_lines
     keep = (branch[:, 10] != 0) & ~np.isin(branch[:, 0], dropped) & ~np.isin(branch[:, 1], dropped)
     case.tables["line"] = _branches(branch[keep])
-    case.origin["line"] = [ln for ln, k in zip(branch_lines, keep) if k]
+    case.origin["line"] = _kept(branch_lines, keep)
     special = {prefix + k for k in ("bus", "gen", "branch", "baseMVA", "gencost")}
     case.matpower = MatpowerData(
         version=version, gen=gen, gen_lines=gen_lines,
@@ -143,6 +144,13 @@ def parse_matpower(text: str, name: str = "case", source: str | None = None) -> 
                 if k.startswith(prefix) and k not in special and "." not in k[len(prefix):]
                 and v.size > 1})
     return case
+
+
+def _kept(lines: list[int], keep: np.ndarray) -> list[int]:
+    """The source lines of the rows ``keep`` selects (one numpy pass, not one per row)."""
+    if keep.all():
+        return list(lines)
+    return np.asarray(lines, dtype=np.int64)[keep].tolist()
 
 
 def _prefix(script: Script) -> str:

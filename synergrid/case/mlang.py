@@ -24,7 +24,6 @@ elements and ``[1 - 2]`` one, and ``'`` after whitespace opens a string.
 
 from __future__ import annotations
 
-import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -79,6 +78,11 @@ MAX_DEPTH = 256
 def _check_line_lengths(text: str, file: str | None) -> None:
     """Refuse a line longer than :data:`MAX_LINE_CHARS`, naming it, before tokenising."""
     if len(text) <= MAX_LINE_CHARS:
+        return
+    # A newline in every stretch of `half` characters keeps every line under 2 * half - 1
+    # characters: a few hundred find() calls decide it for any real file.
+    half = (MAX_LINE_CHARS + 1) // 2
+    if all(text.find("\n", k, k + half) >= 0 for k in range(0, len(text) - half, half)):
         return
     chars = np.frombuffer(text.encode("utf-8", "surrogatepass"), dtype=np.uint8)
     ends = np.concatenate([[-1], np.flatnonzero(chars == 10), [chars.size]])
@@ -234,6 +238,12 @@ _COMMENT = re.compile(r"%[^\n]*")
 _NUMERIC = b"0123456789.eE+- \t\n\r\f\v;Infi"
 _TWO_ROWS = re.compile(r";[ \t\r\f\v]*[^\s;]")     # a row after a ";" on the same line
 _NAME_LINE = re.compile(r"^[ \t\r\f\v;]*'((?:[^'\n]|'')*)'[ \t\r\f\v;]*$", re.MULTILINE)
+#: The same for names without a doubled quote (four times faster: no alternation).
+_PLAIN_NAME_LINE = re.compile(r"^[ \t\r\f\v;]*'([^'\n]*)'[ \t\r\f\v;]*$", re.MULTILINE)
+#: An ``Inf`` literal (MATLAB also reads ``inf``).
+_INF = re.compile(r"(?<![A-Za-z])[Ii]nf(?![A-Za-z])")
+#: Anything but the blanks and ";" a block holds between its rows.
+_DATUM = re.compile(rb"[^ \t\n\r\f\v;]")
 _BLANK = np.zeros(256, dtype=bool)
 _BLANK[[ord(c) for c in " \t\r\f\v\n;"]] = True
 
@@ -245,7 +255,8 @@ def _fast_block(text: str, i: int, line: int, space: bool,
     A plain block is a matrix of number literals (one row per line, ``;`` or a line end
     closing each row; comments allowed) or a cell array of quoted names.  Such a block is
     read by numpy's C parser (:func:`numpy.loadtxt`, exact decimal-to-binary rounding, as
-    ``float``) and a regular expression, at tens of MB/s, instead of token by token.
+    ``float``) and a regular expression, at tens of MB/s, instead of token by token; each
+    test on the block is one pass of C code over it (no Python per row or per number).
     Returns ``(token, position after the block, line after the block)``, or ``None``
     when the block is anything else (an expression, two rows on a line, a ragged or
     malformed row ...), which the general tokenizer and parser then read and report.
@@ -255,10 +266,9 @@ def _fast_block(text: str, i: int, line: int, space: bool,
     if j < 0:
         return None
     seg = text[i + 1:j]
+    newlines = seg.count("\n")
     if opener == "{":
-        return _fast_cell(seg, line, space, j)
-    if "[" in seg or "..." in seg or "'" in seg or '"' in seg:
-        return None
+        return _fast_cell(seg, line, space, j, newlines)
     if "%" in seg:
         if "%" in text[text.rfind("\n", i, j) + 1:j]:
             return None                       # the "]" found may sit in a comment
@@ -267,21 +277,45 @@ def _fast_block(text: str, i: int, line: int, space: bool,
         raw = seg.encode("ascii")
     except UnicodeEncodeError:
         return None
+    # anything but numbers, Inf, blanks and ";" ("[", quotes, names, operators ...) or a
+    # row after a ";" on the same line: the general reader (so does a continuation "...",
+    # which no number parses as)
     if raw.translate(None, _NUMERIC) or _TWO_ROWS.search(seg):
         return None
-    rows = _data_lines(raw) + line
-    if rows.size:
-        try:
-            value = np.loadtxt(io.StringIO(seg.replace(";", " ")), dtype=float, comments=None,
-                               ndmin=2)
-        except ValueError:
+    if _DATUM.search(raw) is None:
+        tok = Token("lit", "[...]", line, space, payload=(np.zeros((0, 0)), []))
+        return tok, j + 1, line + newlines
+    try:
+        # ";" ends a row and only blanks follow it on its line (_TWO_ROWS): to loadtxt it
+        # is the start of a comment
+        value = np.loadtxt(seg.split("\n"), dtype=float, comments=";", ndmin=2)
+    except ValueError:
+        return None
+    if not np.isfinite(value).all() and not (
+            allow_inf and np.isinf(value).sum() == len(_INF.findall(seg))):
+        return None                           # refused, or a literal out of range: reported
+    rows = _row_lines(seg, newlines, value.shape[0])
+    if rows is None:
+        rows = _data_lines(raw)
+        if rows.size != value.shape[0]:
             return None
-        if value.shape[0] != rows.size or not (allow_inf or np.isfinite(value).all()):
-            return None
-    else:
-        value = np.zeros((0, 0))
-    tok = Token("lit", "[...]", line, space, payload=(value, rows.tolist()))
-    return tok, j + 1, line + seg.count("\n")
+    tok = Token("lit", "[...]", line, space, payload=(value, (rows + line).tolist()))
+    return tok, j + 1, line + newlines
+
+
+def _row_lines(seg: str, newlines: int, count: int) -> np.ndarray | None:
+    """0-based line (within ``seg``) of each of ``count`` rows in the usual layout: ``[``
+    and ``]`` on lines of their own and one row on every line between (told from the ends
+    of ``seg`` alone, as each data line gives one row), else None (count line by line,
+    :func:`_data_lines`)."""
+    if newlines >= 1 and count == newlines - 1 and _blank(seg[:seg.find("\n")]) \
+            and _blank(seg[seg.rfind("\n") + 1:]):
+        return np.arange(1, count + 1)
+    return None
+
+
+def _blank(piece: str) -> bool:
+    return not piece.strip(" \t\r\f\v;")
 
 
 def _data_lines(raw: bytes) -> np.ndarray:
@@ -292,19 +326,23 @@ def _data_lines(raw: bytes) -> np.ndarray:
     return np.flatnonzero(np.logical_or.reduceat(data, starts))
 
 
-def _fast_cell(seg: str, line: int, space: bool, j: int) -> tuple[Token, int, int] | None:
+def _fast_cell(seg: str, line: int, space: bool, j: int,
+               newlines: int) -> tuple[Token, int, int] | None:
     """A cell array of quoted names, one per line (see _fast_block)."""
     if "%" in seg:
         return None
-    names = _NAME_LINE.findall(seg)
-    rows = _data_lines(seg.encode("utf-8", "surrogatepass"))
-    if len(names) != rows.size:
-        return None                           # not one name per line: the general reader
-    if "''" in seg:
+    quoted = "''" in seg
+    names = (_NAME_LINE if quoted else _PLAIN_NAME_LINE).findall(seg)
+    rows = _row_lines(seg, newlines, len(names))
+    if rows is None:
+        rows = _data_lines(seg.encode("utf-8", "surrogatepass"))
+        if len(names) != rows.size:
+            return None                       # not one name per line: the general reader
+    if quoted:
         names = [name.replace("''", "'") for name in names]
     lines = (rows + line).tolist()
     tok = Token("cell", "{...}", line, space, payload=(names, lines))
-    return tok, j + 1, line + seg.count("\n")
+    return tok, j + 1, line + newlines
 
 
 # ---------------------------------------------------------------------------------------
