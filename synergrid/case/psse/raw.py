@@ -17,7 +17,10 @@ record is accepted and ignored.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+
+import numpy as np
 
 from synergrid.case.psse.tokens import Field, integer, number, split_fields
 from synergrid.errors import CaseFormatError
@@ -139,32 +142,119 @@ class Transformer:
 
 @dataclass
 class RawFile:
-    """The sections of one RAW file that synergrid uses."""
+    """The sections of one RAW file that synergrid uses: a :class:`Table` per section
+    (:class:`Transformers` for the transformers)."""
 
     file: str
     version: int
     sbase: float
     frequency: float
-    sections: dict[str, list]
+    sections: dict[str, object]
 
 
-class _Lines:
-    """The data lines of a file (blank lines and ``@!`` header comments skipped), in order."""
+class Table:
+    """The records of one section as columns: ``num``/``int``/``text`` give a field of
+    every record at once (a record that leaves it blank, or ends before it, takes the
+    default; without a default that is an error at the record's line), ``lines`` the line
+    of each record.  Two kinds hold them: :class:`ArrayTable` (read by the fast path, every
+    number parsed) and :class:`RecordTable` (the record reader's :class:`Record` objects,
+    each field parsed when asked, with the record reader's messages)."""
 
-    def __init__(self, text: str, file: str, start: int):
-        self.file = file
-        self.items = [(k + 1, s) for k, s in enumerate(text.splitlines())
-                      if k + 1 > start and s.strip() and not s.lstrip().startswith("@!")]
-        self.pos = 0
+    kind: str
+    file: str
+    lines: np.ndarray
 
-    def next(self, what: str) -> tuple[int, list[Field]]:
-        if self.pos >= len(self.items):
-            last = self.items[-1][0] if self.items else None
-            raise CaseFormatError(f"the file ends inside the {what} (no '0' or 'Q' "
-                                  "record closes it)", self.file, last)
-        line, text = self.items[self.pos]
-        self.pos += 1
-        return line, split_fields(text, line, self.file)[0]
+    def __len__(self) -> int:
+        return int(self.lines.size)
+
+    def _column(self, name: str) -> np.ndarray:        # NaN where blank or absent
+        raise NotImplementedError
+
+    def num(self, name: str, default: float | None = None) -> np.ndarray:
+        v = self._column(name)
+        blank = np.isnan(v)
+        if blank.any():
+            if default is None:
+                k = int(np.flatnonzero(blank)[0])
+                raise CaseFormatError(f"{self.kind} record: field {name} is missing", self.file,
+                                      int(self.lines[k]))
+            v = np.where(blank, default, v)
+        return v
+
+    def int(self, name: str, default: int | None = None) -> np.ndarray:
+        v = self.num(name, None if default is None else float(default))
+        bad = np.flatnonzero(v != np.floor(v))
+        if bad.size:
+            k = int(bad[0])
+            raise CaseFormatError(f"{self.kind} record field {name} = '{v[k]:g}' is not a "
+                                  "whole number", self.file, int(self.lines[k]))
+        return v.astype(np.int64)
+
+    def text(self, name: str, default: str = "") -> list[str]:
+        raise NotImplementedError
+
+
+class ArrayTable(Table):
+    """A section read by the fast path: a float array (NaN: blank), the quoted fields."""
+
+    def __init__(self, kind: str, file: str, names: tuple[str, ...], values: np.ndarray,
+                 texts: dict[str, list], lines: np.ndarray):
+        self.kind, self.file, self.lines = kind, file, lines
+        self.index = {n: k for k, n in enumerate(names)}
+        self.values, self.texts = values, texts
+
+    def _column(self, name: str) -> np.ndarray:
+        k = self.index[name]
+        if k >= self.values.shape[1]:
+            return np.full(self.values.shape[0], np.nan)
+        return self.values[:, k]
+
+    def text(self, name: str, default: str = "") -> list[str]:
+        given = self.texts.get(name)
+        if given is None:
+            return [default] * len(self)
+        return list(map(str.strip, given))    # quoted text: never blank
+
+
+class RecordTable(Table):
+    """A section read record by record (:class:`Record`)."""
+
+    def __init__(self, kind: str, file: str, records: list[Record]):
+        self.kind, self.file, self.records = kind, file, records
+        self.lines = np.array([r.line for r in records], dtype=np.int64)
+
+    def _column(self, name: str) -> np.ndarray:
+        out = np.full(len(self.records), np.nan)
+        for k, rec in enumerate(self.records):
+            f = rec._field(name)
+            if f is not None:
+                out[k] = number(f, self.file, f"{rec.kind} record field {name}")
+        return out
+
+    def int(self, name: str, default: int | None = None) -> np.ndarray:
+        for rec in self.records:          # the record reader's message, at the field's line
+            f = rec._field(name)
+            if f is not None:
+                integer(f, self.file, f"{rec.kind} record field {name}")
+        return super().int(name, default)
+
+    def text(self, name: str, default: str = "") -> list[str]:
+        return [rec.text(name, default) for rec in self.records]
+
+
+@dataclass
+class Transformers:
+    """The transformer records: a table of their first lines, of their impedance lines and
+    of each winding's line (``windings[2]`` has a row for every transformer, blank for the
+    two-winding ones), and which have three windings (``K`` != 0)."""
+
+    head: Table
+    impedance: Table
+    windings: tuple[Table, Table, Table]
+    three: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.head)
 
 
 def _ends_section(fields: list[Field]) -> bool:
@@ -186,7 +276,9 @@ def _named(kind: str, names: tuple[str, ...], fields: list[Field], line: int,
 
 def parse_header(text: str, file: str) -> tuple[int, float, float]:
     """``(version, SBASE in MVA, BASFRQ in Hz)`` from the first line of a RAW file."""
-    first = text.splitlines()[0] if text.strip() else ""
+    end = text.find("\n")
+    first = (text.splitlines() or [""])[0] if end < 0 else \
+        (text[:end].splitlines() or [""])[0]                 # the first line alone
     fields, _ = split_fields(first, 1, file)
     if len(fields) < 3 or fields[1].text is None or fields[2].text is None:
         raise CaseFormatError("the first line must be 'IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ' "
@@ -204,53 +296,371 @@ def parse_header(text: str, file: str) -> tuple[int, float, float]:
     return version, sbase, freq
 
 
+#: A line whose first field is ``0`` or ``Q`` (unquoted): the end of a section or file.
+#: (Searched from the newline before a line: a pattern that starts with a literal
+#: character is searched at C speed, one that starts with ``^`` is tried at every position.)
+_END = re.compile(r"\n[ \t]*[0Qq](?=[ \t,/\n]|$)")
+#: A line holding nothing but blanks (searched from the newline before it).
+_BLANK_AFTER_NEWLINE = re.compile(r"\n[ \t]*(?=\n|$)")
+
+
+def _has_blank_line(chunk: str) -> bool:
+    """Whether some line of ``chunk`` holds nothing but blanks."""
+    first = chunk.find("\n")
+    return not chunk[:first if first >= 0 else len(chunk)].strip(" \t") or \
+        _BLANK_AFTER_NEWLINE.search(chunk) is not None
+
+
+class _Lines:
+    """The data lines of a file (blank lines and ``@!`` comments skipped), in order: one at
+    a time (:meth:`next`), or a section at once (:meth:`block`)."""
+
+    def __init__(self, text: str, file: str, start: int):
+        self.file, self.text = file, text
+        self.pos = 0                          # number - 1 of the next line
+        self.off = 0                          # its offset in the text
+        for _ in range(start):
+            self._skip_line()
+
+    def _skip_line(self) -> str:
+        end = self.text.find("\n", self.off)
+        end = len(self.text) if end < 0 else end
+        line = self.text[self.off:end]
+        self.off, self.pos = end + 1, self.pos + 1
+        return line
+
+    def _last_data_line(self) -> int | None:
+        lines = self.text.split("\n")
+        return next((j + 1 for j in range(len(lines) - 1, -1, -1)
+                     if lines[j].strip() and not lines[j].strip().startswith("@!")), None)
+
+    def _ends(self, what: str) -> None:
+        raise CaseFormatError(f"the file ends inside the {what} (no '0' or 'Q' record closes "
+                              "it)", self.file, self._last_data_line())
+
+    def next(self, what: str) -> tuple[int, str]:
+        """(number, text) of the next data line."""
+        while self.off <= len(self.text):
+            line = self._skip_line()
+            stripped = line.strip()
+            if stripped and not stripped.startswith("@!"):
+                return self.pos, line
+        self._ends(what)
+
+    def block(self, what: str) -> tuple[list[str], np.ndarray, str, int]:
+        """The data lines up to the next ``0`` or ``Q`` record, their numbers, which of the
+        two ended them and its line."""
+        text, start = self.text, self.off
+        at = start - 1                        # the newline before the first line
+        while True:
+            m = _END.search(text, at) if 0 <= at < len(text) else None
+            if m is None:
+                self._ends(what)
+            begin = m.start() + 1             # the line's first character
+            line = self.pos + 1 + text.count("\n", start, begin)
+            end = text.find("\n", begin)
+            end = len(text) if end < 0 else end
+            fields = split_fields(text[begin:end], line, self.file)[0]
+            if _ends_file(fields) or _ends_section(fields):
+                how = "Q" if _ends_file(fields) else "0"
+                break
+            at = end                          # "0 '..." : not an end after all
+        chunk = text[start:begin].removesuffix("\n")
+        first = self.pos + 1
+        self.off, self.pos = end + 1, line
+        if not chunk:
+            return [], np.zeros(0, dtype=np.int64), how, line
+        rows = chunk.split("\n")
+        if "@!" not in chunk and not _has_blank_line(chunk):
+            return rows, np.arange(first, first + len(rows), dtype=np.int64), how, line
+        keep = [(first + k, r) for k, r in enumerate(rows)
+                if r.strip() and not r.strip().startswith("@!")]
+        return [r for _, r in keep], np.array([k for k, _ in keep], dtype=np.int64), how, line
+
+    def rest(self) -> list[str]:
+        """The lines from the next one to the end of the file (:meth:`advance` past them)."""
+        return self.text[self.off:].split("\n")
+
+    def advance(self, lines: list[str]) -> None:
+        """Move past ``lines`` (the first lines :meth:`rest` gave)."""
+        self.off += sum(map(len, lines)) + len(lines)
+        self.pos += len(lines)
+
+
 def parse_raw(text: str, file: str) -> RawFile:
     """The records of the sections synergrid uses, with file and line for every field."""
     version, sbase, freq = parse_header(text, file)
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     lines = _Lines(text, file, start=3)
-    sections: dict[str, list] = {}
+    sections: dict[str, object] = {}
     ended = False
+    last_line = 3
     for section in SECTIONS[version]:
-        records: list = []
-        sections[section] = records
+        what = f"{section.replace('_', ' ')} data"
         if ended:
+            if section in LAYOUTS:
+                sections[section] = _empty(section, file)
             continue
-        while True:
-            line, fields = lines.next(f"{section.replace('_', ' ')} data")
-            if _ends_file(fields):
-                ended = True
-                break
-            if _ends_section(fields):
-                break
-            if section == "transformer":
-                records.append(_transformer(fields, line, lines, version, file))
-            elif section in LAYOUTS:
-                records.append(_named(section, layout(section, version), fields, line, file))
-        if ended:
+        if section == "transformer":
+            sections[section], how, last_line = _transformers(lines, version, file, what)
+        else:
+            rows, numbers, how, last_line = lines.block(what)
+            if section in LAYOUTS:
+                sections[section] = _table(section, layout(section, version), rows, numbers,
+                                           file)
+        if how == "Q":
+            ended = True
             order = SECTIONS[version]
             missing = [s for s in REQUIRED if order.index(s) >= order.index(section)]
             if missing:
                 raise CaseFormatError(f"'Q' ends the file before the end of the "
                                       f"{', '.join(m.replace('_', ' ') for m in missing)} "
-                                      "data", file, line)
+                                      "data", file, last_line)
         if section == "switched_shunt":
             break
+    for section in SECTIONS[version]:
+        if section in LAYOUTS and section not in sections:
+            sections[section] = _empty(section, file)
     return RawFile(file, version, sbase, freq, sections)
 
 
-def _transformer(fields: list[Field], line: int, lines: _Lines, version: int,
-                 file: str) -> Transformer:
-    head = _named("transformer", layout("transformer", version), fields, line, file)
-    three = head.int("K", 0) != 0
-    what = "transformer record (4 lines, 5 for three windings)"
-    zl, zf = lines.next(what)
-    impedance = _named("impedance", layout("impedance", version), zf, zl, file)
-    windings = []
-    for _ in range(3 if three else 2):
-        wl, wf = lines.next(what)
-        windings.append(_named("winding", layout("winding", version), wf, wl, file))
-    for rec in (impedance, *windings):
-        if not rec.fields or all(f.text is None for f in rec.fields.values()):
-            raise CaseFormatError(f"transformer record of line {line}: line {rec.line} "
-                                  "gives no data", file, rec.line)
-    return Transformer(head, impedance, tuple(windings))
+def _empty(kind: str, file: str) -> Table:
+    return RecordTable(kind, file, [])
+
+
+def _table(kind: str, names: tuple[str, ...], rows: list[str], numbers: np.ndarray,
+           file: str) -> Table:
+    """The records of data lines ``rows`` (at lines ``numbers``): by the fast path, else
+    record by record."""
+    fast = _fast_table(kind, names, rows, numbers, file)
+    if fast is not None:
+        return fast
+    return RecordTable(kind, file, [_named(kind, names, split_fields(t, ln, file)[0], ln, file)
+                                    for ln, t in zip(numbers.tolist(), rows)])
+
+
+def _transformers(lines: _Lines, version: int, file: str,
+                  what: str) -> tuple[Transformers, str, int]:
+    """The transformer section: 4 lines per record, 5 with three windings."""
+    groups: list[list[tuple[int, str]]] = [[], [], [], [], []]   # head, Z, w1, w2, w3
+    three = []
+    record = "transformer record (4 lines, 5 for three windings)"
+    rest = lines.rest()
+    first, k, n = lines.pos + 1, 0, len(rest)
+
+    def data(inside: str = record) -> tuple[int, str]:
+        nonlocal k
+        while k < n:
+            text = rest[k]
+            k += 1
+            stripped = text.strip()
+            if stripped and not stripped.startswith("@!"):
+                return first + k - 1, text
+        lines.advance(rest)
+        lines._ends(inside)
+
+    walked = _walk_transformers(rest, first, file)
+    if walked is not None:
+        groups, three, k, how, line = walked
+    while walked is None:
+        line, text = data(what)
+        head = text.lstrip()[:1]
+        if head in "0Qq" and head:
+            fields = split_fields(text, line, file)[0]
+            if _ends_file(fields) or _ends_section(fields):
+                how = "Q" if _ends_file(fields) else "0"
+                break
+        has_k = _third_field(text, line, file)
+        three.append(has_k)
+        groups[0].append((line, text))
+        groups[1].append(data())
+        groups[2].append(data())
+        groups[3].append(data())
+        if has_k:
+            groups[4].append(data())
+    lines.advance(rest[:k])
+    names = [layout(kind, version) for kind in ("transformer", "impedance", "winding",
+                                                "winding", "winding")]
+    kinds = ("transformer", "impedance", "winding", "winding", "winding")
+    tables = [_table(kind, n, [t for _, t in g], np.array([ln for ln, _ in g], dtype=np.int64),
+                     file) for kind, n, g in zip(kinds, names, groups)]
+    is_three = np.array(three, dtype=bool)
+    tables[4] = _Spread(tables[4], np.flatnonzero(is_three), tables[0].lines)
+    xf = Transformers(tables[0], tables[1], (tables[2], tables[3], tables[4]), is_three)
+    _check_transformer_lines(xf, groups, file)
+    return xf, how, line
+
+
+class _Spread(Table):
+    """A table of some records (``at``: their positions) seen as one of ``len(lines)``
+    records, the others blank (the third windings of a transformer section)."""
+
+    def __init__(self, table: Table, at: np.ndarray, lines: np.ndarray):
+        self.table, self.at = table, at
+        self.kind, self.file = table.kind, table.file
+        self.lines = lines.copy()
+        self.lines[at] = table.lines
+
+    def _column(self, name: str) -> np.ndarray:
+        out = np.full(self.lines.size, np.nan)
+        out[self.at] = self.table._column(name)
+        return out
+
+    def text(self, name: str, default: str = "") -> list[str]:
+        out = [default] * self.lines.size
+        for k, t in zip(self.at.tolist(), self.table.text(name, default)):
+            out[k] = t
+        return out
+
+
+def _walk_transformers(rest: list[str], first: int, file: str):
+    """The transformer section's lines grouped by a walk over the record heads alone,
+    when no blank or ``@!`` line lies among them (else None: the line-by-line walk):
+    (groups, three, lines used, how it ended, the end's line)."""
+    heads, three = [], []
+    k, n = 0, len(rest)
+    while k < n:
+        text = rest[k]
+        c = text.lstrip()[:1]
+        if not c or c == "@":
+            return None
+        if c in "0Qq":
+            fields = split_fields(text, first + k, file)[0]
+            if _ends_file(fields) or _ends_section(fields):
+                break
+        has_k = _third_field(text, first + k, file)
+        heads.append(k)
+        three.append(has_k)
+        k += 5 if has_k else 4
+    if k >= n:
+        return None
+    region = "\n".join(rest[:k])
+    if "@!" in region or (region and _has_blank_line(region)):
+        return None
+    how = "Q" if _ends_file(fields) else "0"
+    at = np.array(heads, dtype=np.int64)
+    is_three = np.array(three, dtype=bool)
+    groups = [[(first + j, rest[j]) for j in (at + d).tolist()] for d in range(4)]
+    groups.append([(first + j, rest[j]) for j in (at[is_three] + 4).tolist()])
+    return groups, three, k + 1, how, first + k
+
+
+def _third_field(text: str, line: int, file: str) -> bool:
+    """Whether a transformer's first line names a third winding (K != 0)."""
+    parts = text.split(",", 3)
+    if len(parts) == 4 and "'" not in parts[2] and '"' not in parts[2] and "/" not in parts[2]:
+        try:
+            return float(parts[2]) != 0
+        except ValueError:
+            pass
+    rec = _named("transformer", ("I", "J", "K"), split_fields(text, line, file)[0], line, file)
+    return rec.int("K", 0) != 0
+
+
+def _check_transformer_lines(xf: Transformers, groups, file: str) -> None:
+    """An impedance or winding line of a transformer must give some data."""
+    third = np.flatnonzero(xf.three)
+    tables = (xf.impedance, xf.windings[0], xf.windings[1], xf.windings[2].table)
+    for table, group, rows in zip(tables, groups[1:], (None, None, None, third)):
+        empty = _all_blank(table)
+        if empty.any():
+            k = int(np.flatnonzero(empty)[0])
+            head = int(xf.head.lines[k if rows is None else rows[k]])
+            raise CaseFormatError(f"transformer record of line {head}: line {group[k][0]} "
+                                  "gives no data", file, group[k][0])
+
+
+def _all_blank(table: Table) -> np.ndarray:
+    if isinstance(table, ArrayTable):
+        return np.isnan(table.values).all(axis=1) if table.values.shape[1] else \
+            np.ones(len(table), dtype=bool)
+    return np.array([not rec.fields or all(f.text is None for f in rec.fields.values())
+                     for rec in table.records], dtype=bool)
+
+
+# ---------------------------------------------------------------------------------------
+# The fast path: a section of plain comma-separated records, read by numpy's C parser.
+
+_QUOTED = re.compile(r"'([^'\n]*)'")
+_SLASH = re.compile(r"/[^\n]*")
+_EMPTY_FIELD = re.compile(r",(?=[ \t]*,)")
+_TRAILING_COMMA = re.compile(r",[ \t]*(?=\n|$)")
+_LEADING_COMMA = re.compile(r"\n[ \t]*,")
+#: Characters a section may hold once its quoted fields are marked (\x00) and its
+#: comments dropped.
+_PLAIN = b"0123456789.+-eEdD, \t\n\x00"
+
+
+def _fast_table(kind: str, names: tuple[str, ...], rows: list[str], lines: np.ndarray,
+                file: str) -> ArrayTable | None:
+    """The records of the data lines ``rows`` read at C speed, or None where they are anything but
+    comma-separated numbers and quoted text with the same layout on every line (blank
+    separators, double quotes, unquoted text, a ragged or malformed record ...): the
+    record reader then reads them, with its messages.
+
+    Every quoted field becomes a marker number (``inf``) and every blank field ``nan``;
+    :func:`numpy.loadtxt` parses the lines (exact decimal-to-binary rounding, as
+    ``float``); the markers must then stand in the same columns on every line, and those
+    columns must be the layout's text fields.
+    """
+    if not rows:
+        return ArrayTable(kind, file, names, np.zeros((0, 0)), {}, lines)
+    chunk = "\n".join(rows)
+    if '"' in chunk:
+        return None
+    quoted: list[str] = []
+    if "'" in chunk:
+        parts = _QUOTED.split(chunk)          # text, quoted, text, quoted, ..., text
+        quoted = parts[1::2]
+        chunk = "\x00".join(parts[0::2])
+        if "'" in chunk:
+            return None
+    if "/" in chunk:
+        chunk = _SLASH.sub("", chunk)
+    try:
+        raw = chunk.encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    if raw.translate(None, _PLAIN):
+        return None
+    if "d" in chunk or "D" in chunk:
+        chunk = chunk.replace("d", "e").replace("D", "E")
+    chunk = chunk.replace("\x00", "inf")
+    if _has_blank_line(chunk):
+        return None                          # a record holding only a comment
+    try:
+        values = np.loadtxt(chunk.split("\n"), delimiter=",", dtype=float, comments=None,
+                            ndmin=2)
+    except ValueError:                       # blank fields, or a malformed record
+        if _LEADING_COMMA.search("\n" + chunk) and kind != "winding":
+            return None                      # the record reader refuses it at its line
+        chunk = _LEADING_COMMA.sub("\nnan,", "\n" + chunk)[1:]
+        chunk = _TRAILING_COMMA.sub("", _EMPTY_FIELD.sub(",nan", chunk))
+        try:
+            values = np.loadtxt(chunk.split("\n"), delimiter=",", dtype=float,
+                                comments=None, ndmin=2)
+        except ValueError:
+            return None
+    if values.shape[0] != len(rows):
+        return None
+    marked = np.isinf(values)
+    texts: dict[str, list] = {}
+    if marked.any() or quoted:
+        pattern = marked[0]
+        if not (marked == pattern).all() or len(quoted) != pattern.sum() * len(rows):
+            return None
+        text_cols = [k for k, n in enumerate(names) if n in TEXT]
+        layout_marks = np.flatnonzero(pattern[:len(names)])
+        if any(names[k] not in TEXT for k in layout_marks):
+            return None                      # a quoted number: the record reader reads it
+        table = np.array(quoted, dtype=object).reshape(len(rows), -1)
+        order = {int(c): j for j, c in enumerate(np.flatnonzero(pattern))}
+        for k in text_cols:
+            if k in order:
+                texts[names[k]] = table[:, order[k]].tolist()
+            elif k < values.shape[1] and not np.isnan(values[:, k]).all():
+                return None                  # unquoted text: the record reader reads it
+        values = values.copy()
+        values[:, pattern] = np.nan           # no number stands for a text field
+    return ArrayTable(kind, file, names, values, texts, lines)

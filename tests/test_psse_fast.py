@@ -1,0 +1,119 @@
+"""The PSS/E RAW reader's fast path (whole sections parsed by numpy, converted a column at
+a time) against the record-by-record reader, the RAW writer's round trip, and malformed
+records inside fast-path sections (issue 21: reader speed)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from synergrid.case import read_matpower, validate
+from synergrid.case.psse import parse_raw_text, raw
+from synergrid.case.psse.write import dumps_raw
+from synergrid.errors import CaseDataError, CaseFormatError
+from synergrid.network import powerflow
+
+RAW_FILES = ("kundur", "ieee14", "ieee39", "npcc", "wecc", "wscc9", "wscc9_3wxfr",
+             "wscc9_variants", "N44_BC")
+
+
+def _read(text: str, source: str):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        case = parse_raw_text(text, name="t", source=source)
+    return case, sorted(str(w.message) for w in caught)
+
+
+def _same_case(a, b) -> None:
+    assert a.tables.keys() == b.tables.keys()
+    for key in a.tables:
+        assert np.array_equal(a.tables[key], b.tables[key]), key     # bit for bit
+    assert a.origin == b.origin
+    pa, pb = a.psse, b.psse
+    assert pa.circuits == pb.circuits and pa.star_buses == pb.star_buses
+    assert pa.generators == pb.generators
+
+
+@pytest.mark.parametrize("name", RAW_FILES)
+def test_fast_path_reads_what_the_record_reader_reads(data_dir, name, monkeypatch):
+    text = (data_dir / "psse" / f"{name}.raw").read_text()
+    fast, fast_notes = _read(text, f"{name}.raw")
+    monkeypatch.setattr(raw, "_fast_table", lambda *args: None)
+    slow, slow_notes = _read(text, f"{name}.raw")
+    _same_case(fast, slow)
+    assert fast_notes == slow_notes
+
+
+@pytest.fixture(scope="module")
+def activsg200_raw(data_dir):
+    case = validate(read_matpower(data_dir / "matpower" / "case_ACTIVSg200.m"))
+    return case, dumps_raw(case)
+
+
+def test_written_raw_reads_back_to_the_same_power_flow(activsg200_raw, monkeypatch):
+    case, text = activsg200_raw
+    back, notes = _read(text, "activsg200.raw")
+    assert not notes
+    for sections in (raw.ArrayTable,):
+        parsed = raw.parse_raw(text, "activsg200.raw")
+        assert all(isinstance(parsed.sections[k], sections)
+                   for k in ("bus", "load", "fixed_shunt", "generator", "branch"))
+    a = powerflow(case, tol=1e-10, enforce_q_limits=False)
+    b = powerflow(validate(back), tol=1e-10, enforce_q_limits=False)
+    assert np.abs(a.V - b.V).max() < 1e-12 and np.abs(a.theta - b.theta).max() < 1e-12
+    monkeypatch.setattr(raw, "_fast_table", lambda *args: None)
+    _same_case(back, _read(text, "activsg200.raw")[0])
+
+
+def test_written_raw_keeps_load_parts_and_phase_shifts(data_dir):
+    """ieee14's constant-current and -admittance load parts (load_con) and a phase shift
+    come back from the written file."""
+    case, _ = _read((data_dir / "psse" / "ieee14.raw").read_text(), "ieee14.raw")
+    line = case.tables["line"]
+    k = int(np.flatnonzero((line[:, 5] == 1) & (line[:, 4] != 0))[0])
+    line[k, 6] = 2.5                                  # a phase shifter with line charging
+    with pytest.warns(UserWarning, match="charging of 1 transformer"):
+        text = dumps_raw(case)
+    back, _ = _read(text, "ieee14_written.raw")
+    assert np.allclose(back.tables["load_con"], case.tables["load_con"], rtol=1e-12, atol=0)
+    shifted = back.tables["line"][back.tables["line"][:, 6] == 2.5]   # transformers last
+    assert shifted.shape[0] == 1 and shifted[0, 4] == 0
+    assert (shifted[0, :2] == line[k, :2]).all()
+    a = powerflow(validate(case), tol=1e-10, enforce_q_limits=False)
+    b = powerflow(validate(back), tol=1e-10, enforce_q_limits=False)
+    assert np.abs(a.V - b.V).max() < 1e-10 and np.abs(a.theta - b.theta).max() < 1e-10
+
+
+def _edit_record(text: str, section: str, row: int, field: int, new: str) -> tuple[str, int]:
+    """``text`` with field ``field`` (0-based) of record ``row`` of ``section`` replaced;
+    the line it stands on."""
+    lines = text.split("\n")
+    start = 3 if section == "BUS" else \
+        next(k for k, ln in enumerate(lines) if f"BEGIN {section} DATA" in ln) + 1
+    k = start + row
+    fields = lines[k].split(",")
+    fields[field] = new
+    lines[k] = ",".join(fields)
+    return "\n".join(lines), k + 1
+
+
+@pytest.mark.parametrize("section, field, new, kind, words", [
+    ("BRANCH", 3, "0.0O5", CaseFormatError, ["R = '0.0O5' is not a number"]),
+    ("BRANCH", 4, "", CaseFormatError, ["field X is missing"]),
+    ("BRANCH", 1, "99999", CaseDataError, ["bus 99999, which is not in the bus data"]),
+    ("LOAD", 5, "1e999", CaseFormatError, ["PL = '1e999' is not a finite number"]),
+    ("GENERATOR", 1, "'1", CaseFormatError, ["unterminated quoted text"]),
+    ("BUS", 3, "2.5", CaseFormatError, ["IDE = '2.5' is not a whole number"]),
+    ("BUS", 3, "8", CaseDataError, ["type IDE = 8"]),
+])
+def test_a_malformed_record_in_a_fast_path_section_names_its_line(activsg200_raw, section,
+                                                                  field, new, kind, words):
+    _, text = activsg200_raw
+    bad, line = _edit_record(text, section, 57, field, new)
+    with pytest.raises(kind) as info:
+        _read(bad, "bad.raw")
+    assert (info.value.file, info.value.line) == ("bad.raw", line), str(info.value)
+    for w in words:
+        assert w in str(info.value)
