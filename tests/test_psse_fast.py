@@ -117,3 +117,62 @@ def test_a_malformed_record_in_a_fast_path_section_names_its_line(activsg200_raw
     assert (info.value.file, info.value.line) == ("bad.raw", line), str(info.value)
     for w in words:
         assert w in str(info.value)
+
+
+def _dyr_files(data_dir):
+    return sorted((data_dir / "psse").glob("*.dyr"))
+
+
+def test_dyr_fast_path_reads_what_the_record_reader_reads(data_dir, monkeypatch):
+    """Every stored DYR file: the records of the fast path are those of the record reader,
+    in order, value for value and line for line; only files with ANDES's own records
+    (``Line 'Toggle' ...``, noted by the record reader) are left to the record reader."""
+    from synergrid.case.psse import dyr
+
+    taken = 0
+    for path in _dyr_files(data_dir):
+        text = path.read_text()
+        fast = dyr._fast_records(text, str(path))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with monkeypatch.context() as m:
+                m.setattr(dyr, "_fast_records", lambda *args: None)
+                try:
+                    slow = dyr.parse_dyr(text, str(path), "drop").records
+                except CaseFormatError:
+                    assert fast is None, path.name
+                    continue
+        assert (fast is None) == ("Toggle" in text), path.name
+        if fast is not None:
+            taken += 1
+            assert fast == slow, path.name
+    assert taken >= 15
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("6.5000 ", "-6.5000 ", ["T'do = -6.5000 must be > 0"]),
+    ("6.5000 ", "6.5O00 ", ["is not a number"]),
+    ("0.38000  /", "/", ["GENROU at bus 1 has 13 parameters"]),
+])
+def test_a_bad_dyr_record_is_reported_by_the_record_reader(data_dir, old, new, words):
+    from synergrid.case.psse import dyr
+
+    text = (data_dir / "psse" / "ieee14_all.dyr").read_text()
+    assert dyr._fast_records(text, "ieee14_all.dyr") is not None
+    bad = text.replace(old, new, 1)
+    assert bad != text and dyr._fast_records(bad, "bad.dyr") is None
+    with pytest.raises((CaseFormatError, CaseDataError)) as info:
+        dyr.parse_dyr(bad, "bad.dyr")
+    assert info.value.file == "bad.dyr" and info.value.line is not None
+    for w in words:
+        assert w in str(info.value)
+
+
+def test_dyr_fortran_exponents_read_as_e_exponents(data_dir):
+    from synergrid.case.psse import dyr
+
+    text = (data_dir / "psse" / "ieee14_all.dyr").read_text()
+    assert "E-01" in text
+    fortran = text.replace("E-01", "D-01").replace("E-02", "d-02")
+    assert dyr._fast_records(fortran, "f.dyr") == dyr._fast_records(text, "f.dyr")
+    assert dyr.parse_dyr(fortran, "f.dyr").records == dyr.parse_dyr(text, "f.dyr").records

@@ -128,6 +128,10 @@ def parse_dyr(text: str, file: str, unsupported: str = "error") -> DyrData:
         raise CaseFormatError(f"unsupported={unsupported!r}: choose one of "
                               f"{', '.join(UNSUPPORTED)}", file)
     data = DyrData(file)
+    fast = _fast_records(text, file)
+    if fast is not None:
+        data.records = fast
+        return data
     for fields, line in _records(text, file):
         if len(fields) < 3:
             raise CaseFormatError("a DYR record needs at least IBUS 'MODEL' ID", file, line)
@@ -158,6 +162,114 @@ def parse_dyr(text: str, file: str, unsupported: str = "error") -> DyrData:
                       "(no bus number), not PSS/E dynamic data; left out (events go in a "
                       "scenario file)", stacklevel=3)
     return data
+
+
+#: A quoted text (within one line).
+_QUOTED = re.compile(r"'[^'\n]*'")
+#: An empty field (two commas with nothing between).
+_EMPTY_FIELD = re.compile(r",[ \t]*,")
+#: A record start after a '/' (the record reader refuses it).
+_HIDDEN_RECORD = re.compile(r"""/[ \t]*\d+[ \t]*,?[ \t]*['"][A-Za-z]""")
+_COMMENT = re.compile(r"/[^\n]*")
+_FORTRAN_EXPONENT = re.compile(r"([0-9.])[dD](?=[+-]?[0-9])")
+_EXPONENT_LETTER = re.compile(r"[dD](?=[+-]?[0-9])")
+_SPACE = np.zeros(256, dtype=bool)
+_SPACE[[ord(c) for c in " \t\n\r\f\v"]] = True
+
+
+def _fast_records(text: str, file: str) -> list[DyrRecord] | None:
+    """Every record of ``text``, read without the field-by-field tokenizer, or None when
+    the text needs it (double quotes, a quoted text with a blank, comma or slash, an empty
+    field, a record after a '/', ANDES's records, a model the reader does not know ...) or
+    when any record fails a check: the record reader then reads the file and reports the
+    first problem with its own message and line.
+
+    Records are the pieces between slashes (each slash's comment dropped); a record's
+    fields are its blank- or comma-separated words; each model's parameters are checked
+    for all its records at once (count, sign, whole numbers, order)."""
+    if '"' in text or ("," in text and _EMPTY_FIELD.search(text)) or \
+            _HIDDEN_RECORD.search(text):
+        return None
+    quoted = "".join(_QUOTED.findall(text))
+    if quoted.count("'") != text.count("'") or any(c in quoted for c in " \t,/"):
+        return None                            # an unpaired quote, or a quoted blank ...
+    if any(text[m.start() - 1:m.start()] in "0123456789." and m.start()
+           for m in _EXPONENT_LETTER.finditer(text)):     # 1.0D-3: a Fortran exponent
+        text = _FORTRAN_EXPONENT.sub(r"\1E", text)
+        if "".join(_QUOTED.findall(text)) != quoted:
+            return None                        # ... or a quoted text that reads like one
+    text = _COMMENT.sub("/", text)
+    if text[text.rfind("/") + 1:].strip():
+        return None                            # the last record is not ended by '/'
+    try:
+        raw = text.encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    words = np.array((text.replace(",", " ") if "," in text else text)
+                     .replace("/", " / ").split(), dtype=object)
+    ends = np.flatnonzero(words == "/")
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    keep = ends > starts                       # "/ /": no record between
+    starts, ends = starts[keep], ends[keep]
+    if not starts.size:
+        return []
+    if (ends - starts < 3).any():
+        return None
+    # the line of each record: that of its first character after the slash before it
+    chars = np.frombuffer(raw, dtype=np.uint8)
+    solid = np.flatnonzero(~_SPACE[chars])
+    after = solid.searchsorted(np.concatenate([[0], np.flatnonzero(chars == 47) + 1]))
+    firsts = solid[after[after < solid.size]]
+    firsts = firsts[chars[firsts] != 47]       # a piece that holds a record
+    lines = np.flatnonzero(chars == 10).searchsorted(firsts) + 1
+    if lines.size != starts.size:
+        return None
+    buses = words[starts].tolist()
+    if not "".join(buses).isdigit():
+        return None                            # ANDES's records (no bus number) ...
+    given = words[starts + 1]
+    canon = {w: w.strip("'").upper() for w in set(given.tolist())}
+    names = np.array([canon[w] for w in given.tolist()], dtype=object)
+    id_of = {w: w.strip("'") or "1" for w in set(words[starts + 2].tolist())}
+    ids = [id_of[w] for w in words[starts + 2].tolist()]
+    bus_numbers = list(map(int, buses))
+    out: list[DyrRecord | None] = [None] * starts.size
+    for name in set(names.tolist()):
+        model = MODELS.get(name)
+        if model is None:
+            return None
+        rows = np.flatnonzero(names == name)
+        if (ends[rows] - starts[rows] != model.count + 3).any():
+            return None                        # another parameter count: its own message
+        at = starts[rows][:, None] + 3 + np.arange(model.count)
+        try:
+            values = words[at].astype(float)
+        except ValueError:
+            return None
+        if not _plausible(model, values):
+            return None
+        pnames = [p.name for p in model.params]
+        for k, row in zip(rows.tolist(), values.tolist()):
+            out[k] = DyrRecord(name, bus_numbers[k], ids[k], dict(zip(pnames, row)),
+                               int(lines[k]), file)
+    return out
+
+
+def _plausible(model: DyrModel, values: np.ndarray) -> bool:
+    """Whether every record of ``model`` passes the checks :func:`_record` makes."""
+    if not np.isfinite(values).all():
+        return False
+    for k, p in enumerate(model.params):
+        v = values[:, k]
+        if p.check == "positive" and not (v > 0).all() or \
+                p.check == "nonnegative" and not (v >= 0).all() or \
+                p.check == "integer" and not (v == np.floor(v)).all():
+            return False
+    for names in model.ordered:
+        cols = values[:, [model.index[n] for n in names]]
+        if (np.diff(cols, axis=1) > 0).any():
+            return False
+    return True
 
 
 def _record(model: DyrModel, bus: int, fields: list[Field], line: int, file: str) -> DyrRecord:
