@@ -220,8 +220,18 @@ class Case:
         return p, q
 
     def copy(self) -> "Case":
-        """A deep copy (arrays included)."""
-        return copy.deepcopy(self)
+        """A deep copy (arrays included).  The lists of source lines (``origin``, a
+        MATPOWER file's ``gen_lines``) hold only integers, so a list copy of each is already
+        a deep one: they are handed to :func:`copy.deepcopy` as done (a 70,000-bus case
+        has a quarter of a million line numbers, which deepcopy would walk one by one)."""
+        memo: dict = {}
+        lists = list(self.origin.values())
+        if self.matpower is not None:
+            lists.append(getattr(self.matpower, "gen_lines", None))
+        for lines in lists:
+            if isinstance(lines, list) and all(type(x) is int for x in lines):
+                memo[id(lines)] = list(lines)
+        return copy.deepcopy(self, memo)
 
     def with_table(self, name: str, array: np.ndarray) -> "Case":
         """A copy of the case with matrix ``name`` replaced (padded to full width)."""

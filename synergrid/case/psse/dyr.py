@@ -310,12 +310,13 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
     machines: dict[tuple[int, str], DyrRecord] = {}
     seen: dict[tuple[int, str], int] = {}
     controllers: list[DyrRecord] = []
+    kind = {name: MODELS[name].kind for name in {rec.model for rec in data.records}}
     for rec in data.records:
         if (rec.bus, rec.id) not in info.generators:
             raise CaseDataError(f"{rec.model} names generator {rec.id!r} at bus {rec.bus}, "
                                 f"which is not an in-service generator of {info.raw_file}",
                                 table=rec.model, file=file, line=rec.line)
-        if MODELS[rec.model].kind == "machine":
+        if kind[rec.model] == "machine":
             if (rec.bus, rec.id) in seen:
                 raise CaseDataError(f"generator {rec.id!r} at bus {rec.bus} has two machine "
                                     f"models (lines {seen[(rec.bus, rec.id)]} and "
