@@ -29,7 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import print_table  # noqa: E402
+from common import Skip, print_table  # noqa: E402
 
 #: Slower than the baseline by more than this fraction misses the target (issue 19).
 TOLERANCE = 0.05
@@ -83,11 +83,14 @@ def run_tree(tree: Path, repeat: int, out: Path) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--baseline", type=Path, action="append", required=True, metavar="TREE",
+    p.add_argument("--baseline", type=Path, action="append", default=[], metavar="TREE",
                    help="an older synergrid checkout (may be given more than once)")
     p.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
     p.add_argument("--repeat", type=int, default=5, help="timed calls per round (default 5)")
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
+    if not args.baseline:
+        raise Skip("needs an older checkout to compare with: --baseline TREE (e.g. "
+                   "git worktree add /tmp/before <commit>)")
     trees = {"this": HERE, **{f"baseline{k + 1}": t.resolve()
                               for k, t in enumerate(args.baseline)}}
     load0 = os.getloadavg()[0]
