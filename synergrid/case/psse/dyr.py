@@ -224,6 +224,7 @@ def _fast_records(text: str, file: str) -> list[DyrRecord] | None:
     lines = np.flatnonzero(chars == 10).searchsorted(firsts) + 1
     if lines.size != starts.size:
         return None
+    at_line = lines.tolist()
     buses = words[starts].tolist()
     if not "".join(buses).isdigit():
         return None                            # ANDES's records (no bus number) ...
@@ -251,7 +252,7 @@ def _fast_records(text: str, file: str) -> list[DyrRecord] | None:
         pnames = [p.name for p in model.params]
         for k, row in zip(rows.tolist(), values.tolist()):
             out[k] = DyrRecord(name, bus_numbers[k], ids[k], dict(zip(pnames, row)),
-                               int(lines[k]), file)
+                               at_line[k], file)
     return out
 
 
