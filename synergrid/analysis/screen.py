@@ -227,7 +227,7 @@ def _system(spec: dict, batch: int | None = None):
     if key not in _SYSTEMS:
         models = {int(n): m for n, m in zip(base.machine_numbers, spec["models"])}
         _SYSTEMS[key] = build(base.case, base.op, models=models, batch=batch,
-                              ignore=tuple(spec["ignore"]), torque=spec["torque"])
+                               ignore=tuple(spec["ignore"]), torque=spec["torque"])
     system = _SYSTEMS[key]
     system._networks = base._networks
     return system
