@@ -34,7 +34,7 @@ import numpy as np
 
 from synergrid._io import write_csv
 from synergrid.studies import comparison as C
-from synergrid.studies.reproduce.result import StudyResult
+from synergrid.studies.reproduce.result import StudyResult, shown_table
 from synergrid.tuning.objective import DT, METHOD
 
 #: summary.csv's columns.
@@ -431,6 +431,9 @@ def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> StudyRe
     table = [{k: r[k] for k in COLUMNS} for r in rows]
     res.tables.append(write_csv(out / "summary.csv", [[r[k] for k in COLUMNS] for r in table],
                                 list(COLUMNS)))
+    res.shown.append(shown_table("Robust controller summary (summary.csv): outcome, J, "
+                                 "CCT (ms) and damping ratio per study, plant, scenario and "
+                                 "controller", COLUMNS, [[r[k] for k in COLUMNS] for r in table]))
     res.tables.append(write_csv(out / "details.csv", [[r.get(k, "") for k in DETAIL]
                                                       for r in rows], list(DETAIL)))
     checks = targets(table)

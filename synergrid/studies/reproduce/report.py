@@ -9,7 +9,9 @@ The report opens with the count of claims per verdict, the front table (every cl
 words with the dissertation's number and ours, its verdict, and a link to its study's
 section) and the readings matrix (for every claim of the dissertation, the combinations
 of readings under which it holds and those under which it does not: the claims'
-``under``).  One section per study follows.
+``under``), then the list of the tables printed in full (a study's ``shown``: the robust
+study's summary) with a link to each.  One section per study follows, with its shown
+tables after its claims.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ class Link:
 
 @dataclass
 class Block:
-    """One element of the report: ``kind`` is "h1", "h2", "p", "table" or "figure";
+    """One element of the report: ``kind`` is "h1", "h2", "h3", "p", "table" or "figure";
     ``anchor`` names a heading so that a :class:`Link` can point at it."""
 
     kind: str
@@ -122,7 +124,28 @@ def front_blocks(results: Sequence[StudyResult]) -> list[Block]:
                           c["verdict"], gains_reading(r)))
     doc += [Block("h2", "Claims", anchor="claims"), Block("table", rows=front)]
     doc += matrix_blocks(results)
+    listed = [(Link(r.study, anchor(r.study)), Link(t["title"], shown_anchor(r.study, k)),
+               str(len(t["rows"])))
+              for r in results for k, t in enumerate(r.shown)]
+    if listed:
+        doc += [Block("h2", "Tables in full", anchor="tables"),
+                Block("table", rows=[("study", "table", "rows")] + listed)]
     return doc
+
+
+def shown_anchor(study: str, k: int) -> str:
+    """The anchor of the ``k``-th table a study's section prints in full."""
+    return f"{anchor(study)}-table-{k + 1}"
+
+
+def shown_blocks(r: StudyResult) -> list[Block]:
+    """The tables of a study printed in full (its ``shown``), each under its title."""
+    out = []
+    for k, t in enumerate(r.shown):
+        out += [Block("h3", t["title"], anchor=shown_anchor(r.study, k)),
+                Block("table", rows=[t["columns"]] + [[fmt(v) for v in row]
+                                                      for row in t["rows"]])]
+    return out
 
 
 def matrix_blocks(results: Sequence[StudyResult]) -> list[Block]:
@@ -179,6 +202,7 @@ def blocks(results: Sequence[StudyResult]) -> list[Block]:
             rows.append((f"{c['id']}: {c['claim']}", fmt(c["dissertation"]), fmt(c["ours"]),
                          c["verdict"], c["reason"], fmt(c["readings"])))
         doc.append(Block("table", rows=rows))
+        doc += shown_blocks(r)
         doc += _retuned_blocks(r)
         if r.tables:
             doc.append(Block("p", "Tables: " + ", ".join(f"{r.study}/{t}" for t in r.tables)))
@@ -231,9 +255,9 @@ def to_markdown(doc: Sequence[Block]) -> str:
     for b in doc:
         if b.kind == "h1":
             lines += [f"# {b.text}", ""]
-        elif b.kind == "h2":
+        elif b.kind in ("h2", "h3"):
             lines += ([f'<a id="{b.anchor}"></a>', ""] if b.anchor else []) + \
-                [f"## {b.text}", ""]
+                [f"{'#' * int(b.kind[1])} {b.text}", ""]
         elif b.kind == "p":
             lines += [b.text, ""]
         elif b.kind == "table":
@@ -257,7 +281,7 @@ def to_html(doc: Sequence[Block], root: Path) -> str:
              "</head><body>"]
     for b in doc:
         e = html.escape
-        if b.kind in ("h1", "h2"):
+        if b.kind in ("h1", "h2", "h3"):
             ident = f' id="{e(b.anchor)}"' if b.anchor else ""
             parts.append(f"<{b.kind}{ident}>{e(b.text)}</{b.kind}>")
         elif b.kind == "p":

@@ -16,6 +16,11 @@ object with ``claims``, a list of dicts, ``figures`` and ``tables``, lists of pa
 - ``readings``: the open points (M-, R-, N-points of docs/theory.md §10) and the
   assumptions the numbers depend on.
 
+A study may also hand back ``shown``: tables the report prints in its section (each a dict
+of ``title``, ``columns`` and ``rows``, checked by :func:`shown_table`), for a table whose
+every row the reader needs (the robust study's summary.csv); the rest of its tables are
+listed by file name.
+
 A claim may also have ``under``: the same claim judged under other combinations of
 readings (:func:`under`), a list of ``{"readings", "verdict", "ours"}`` dicts.  The
 claim's own verdict is that of the default readings; the report's readings matrix lists,
@@ -55,7 +60,8 @@ class StudyResult:
     dicts of :data:`CLAIM_FIELDS` (:func:`claim`), ``figures`` and ``tables`` the files
     written.  ``system``, ``scenario`` and ``controllers`` describe the study for the
     report, derived from the objects it ran (:mod:`synergrid.studies.describe`);
-    ``seconds`` is its wall time; ``retuned`` what ``--retune`` did.
+    ``seconds`` is its wall time; ``retuned`` what ``--retune`` did; ``shown`` the tables
+    the report prints in full (:func:`shown_table`).
 
     A study with more to hand back (its runs, a table of them) subclasses this type;
     ``result.json`` holds the fields of this class only (:data:`SAVED`).
@@ -75,6 +81,7 @@ class StudyResult:
     seconds: float = 0.0
     error: str = ""
     retuned: dict = field(default_factory=dict)
+    shown: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """The fields of ``result.json`` (:data:`SAVED`) as plain JSON values."""
@@ -115,6 +122,18 @@ def under(readings: str, verdict: str, ours: str) -> dict:
     if verdict not in VERDICTS:
         raise SynergridError(f"under {readings}: verdict {verdict!r} is not one of {VERDICTS}")
     return {"readings": str(readings), "verdict": verdict, "ours": str(ours)}
+
+
+def shown_table(title: str, columns: Sequence[str], rows: Sequence[Sequence]) -> dict:
+    """A table the report prints in the study's section (a study's ``shown``): its
+    ``title``, ``columns`` and ``rows`` (each as long as ``columns``)."""
+    columns = [str(c) for c in columns]
+    rows = [list(r) for r in rows]
+    bad = [r for r in rows if len(r) != len(columns)]
+    if bad:
+        raise SynergridError(f"table {title!r}: a row of {len(bad[0])} cells for "
+                             f"{len(columns)} columns: {bad[0]}")
+    return {"title": str(title), "columns": columns, "rows": _plain(rows)}
 
 
 def holds(verdict: str) -> bool:
@@ -160,7 +179,8 @@ def where_it_holds(c: Mapping) -> str:
 def normalise(study: str, title: str, chapter: str, out, *, quick: bool,
               seconds: float) -> StudyResult:
     """A study's returned object as a checked :class:`StudyResult`; the reason of a claim
-    that does not hold gains where it does (:func:`where_it_holds`)."""
+    that does not hold gains where it does (:func:`where_it_holds`), and a claim that
+    differs without any reason is refused."""
     try:
         claims = [dict(c) for c in out.claims]
         figures = [str(p) for p in out.figures]
@@ -187,10 +207,15 @@ def normalise(study: str, title: str, chapter: str, out, *, quick: bool,
         where = where_it_holds(c)
         if where and where not in c["reason"]:
             c["reason"] = f"{c['reason']}; {where}" if c["reason"] else where
+        if c["verdict"] == "differs" and not str(c["reason"]).strip():
+            raise SynergridError(f"study {study}: claim {c['id']} differs without a reason "
+                                 "(name the reading or the mechanism measured)")
         c["dissertation"], c["ours"] = _plain(c["dissertation"]), _plain(c["ours"])
         c["readings"] = _plain(c.get("readings"))
+    shown = [shown_table(t["title"], t["columns"], t["rows"])
+             for t in getattr(out, "shown", ())]
     return StudyResult(study=study, title=title, chapter=chapter, claims=claims,
-                       figures=figures, tables=tables,
+                       figures=figures, tables=tables, shown=shown,
                        system=str(getattr(out, "system", "")),
                        scenario=str(getattr(out, "scenario", "")),
                        controllers=str(getattr(out, "controllers", "")),
