@@ -211,7 +211,7 @@ def test_supervisor_through_the_env_reproduces_the_studys_run():
     from synergrid.learning.plant import operating_condition
 
     study_run = rl_supervisor._run_one(operating_condition("oc1", with_pss=True),
-                                       rl_supervisor._scenario("oc1", False)[1], "one_axis",
+                                       rl_supervisor._scenario("oc1")[1], "one_axis",
                                        rl_supervisor.CONFIGURATIONS[3],
                                        rl_supervisor.SYNERGETIC_DT)
     s = study_run.supervised

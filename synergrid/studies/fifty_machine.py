@@ -40,7 +40,10 @@ READINGS = ["M1", "M3", "M5", "M6", "M9", "N1", "P2"]
 BASES = {"machine base = system base, 100 MVA (default)": None,
          "own rating, 1778 / 2352 MVA": {1: 1778.0, 2: 2352.0, 5: 1778.0, 6: 2352.0},
          "data50m.m unit rating, 889 / 2352 MVA": {1: 889.0, 2: 2352.0, 5: 889.0, 6: 2352.0}}
-#: Horizon of the quick runs (s); the full run uses the objectives' t_f.
+#: Horizon (s) of the quick PSO runs (``reproduce c3-50m --retune --quick`` and the robust
+#: controller's tuning); the comparison itself runs the objectives' t_f with or without
+#: ``quick``: over 3 s the claim held under no reading on the two-axis plant, over t_f it
+#: holds under the own ratings with the PSS limits, so the short horizon changed a verdict.
 QUICK_HORIZON = 3.0
 
 
@@ -73,7 +76,8 @@ def retuning() -> Retuning:
     """What ``reproduce c3-50m --retune`` tunes (docs/theory.md §6 ranges): the synergetic
     controllers and the PSSs (K, Tw, T1, T2 with T3 = T1, T4 = T2, as Table 3.4) of
     generators 1, 2, 5, 6, on the one-axis plant, J of eq 3.76 over the study's horizon
-    (the quick one with ``--quick``: the retune follows the comparison it serves)."""
+    (:data:`QUICK_HORIZON` with ``--quick``, to keep the PSO affordable; the comparison
+    then scores the tuned gains over t_f)."""
     from synergrid import cases
 
     pss = tuple(f"pss{m}" for m in PSS_GAINS)
@@ -98,15 +102,15 @@ def describe(quick: bool = False, gains: dict | None = None):
     from synergrid import cases
 
     case = cases.load("ieee50")
-    return C.describe([case], [scenario(quick)], configurations(gains), case)
+    return C.describe([case], [scenario(False)], configurations(gains), case)
 
 
 def run(*, out_dir: Path, quick: bool = False, progress: bool = True,
         gains: dict | None = None) -> C.ComparisonResult:
     """The comparison on both plants; figures and tables in ``out_dir``.
 
-    ``quick``: a 3 s horizon (J over it) instead of the objectives' t_f; the order of the
-    configurations is decided in the first swings.  ``gains``: tuned gains by
+    ``quick`` changes nothing here: the comparison runs the objectives' t_f either way
+    (:data:`QUICK_HORIZON`; the 26 runs take about 20 s).  ``gains``: tuned gains by
     configuration key (``reproduce --retune``, :func:`retuning`).
     """
     from tqdm.auto import tqdm
@@ -116,7 +120,7 @@ def run(*, out_dir: Path, quick: bool = False, progress: bool = True,
     started = time.perf_counter()
     out = Path(out_dir)
     case = cases.load("ieee50")
-    sc = scenario(quick)
+    sc = scenario(False)
     configs = configurations(gains)
     res = C.ComparisonResult("c3-50m", **describe(quick, gains)._asdict())
     variants = reading_configurations(configs["syn"], case)

@@ -68,9 +68,11 @@ TIE_LINE = (101, 13, 1)
 CONTROLLED = (2, 3)
 #: Open points the RL results depend on (docs/learning.md, docs/control.md).
 RL_READINGS = ["R1", "R2", "R3", "R4", "R6", "R7", "R8", "R9", "M3", "M5", "M6"]
-#: Quick mode (a smoke run; its numbers are not the study's): horizon (s) and the step of
-#: the synergetic runs (s), four times the study's.
-QUICK_T_END, QUICK_SYNERGETIC_DT = 4.0, 2e-4
+#: Quick mode: the step of the synergetic runs (s), four times the study's, over the same
+#: 20 s.  (A 4 s quick horizon changed verdicts: the PSS is lost at 3.9-8.6 s under the
+#: OC2 near-end readings and some synergetic runs at 6.2-9.8 s, and Fig 5.13's K range is
+#: one over 20 s.)
+QUICK_SYNERGETIC_DT = 2e-4
 #: R7: the episodes the Q-tables are carried over in that reading (the last one is scored).
 R7_EPISODES = 12
 #: The box of the supervisor's gains (R3's clamp, the rl1a bounds): [0.7, 1.3] x nominal.
@@ -135,7 +137,7 @@ def describe(scenario: str, quick: bool = False) -> D.Description:
     plants, the scenario and its steps, and the configurations."""
     from synergrid.learning.plant import operating_condition
 
-    oc, sc = _scenario(scenario, quick)
+    oc, sc = _scenario(scenario)
     case = operating_condition(oc, with_pss=True)
     step = QUICK_SYNERGETIC_DT if quick else SYNERGETIC_DT
     return D.Description(
@@ -157,21 +159,20 @@ def _setup(case, label: str) -> tuple:
             table52_controllers() if synergetic else ())
 
 
-def distribution(name: str, *, t_end: float = 20.0, dt: float = SYNERGETIC_DT,
-                 quick: bool = False):
+def distribution(name: str, *, t_end: float = 20.0, dt: float = SYNERGETIC_DT):
     """The environments' :class:`~synergrid.envs.ScenarioDistribution` that gives this
-    study's scenario ``name`` in every episode (cut at ``t_end``, or at
-    :data:`QUICK_T_END` with ``quick``; step ``dt``)."""
+    study's scenario ``name`` in every episode (cut at ``t_end``; step ``dt``)."""
     from synergrid.envs.core import ScenarioDistribution
 
-    oc, scenario = _scenario(name, quick)
+    oc, scenario = _scenario(name)
     scenario = scenario.until(t_end) if t_end < scenario.t_end else scenario
     return ScenarioDistribution(scenarios=((oc, scenario.with_dt(dt)),), t_end=t_end, dt=dt)
 
 
-def _scenario(name: str, quick: bool, clearing: int = 0):
+def _scenario(name: str, clearing: int = 0):
     """(operating condition, Scenario) of study ``name`` under its clearing reading
-    number ``clearing`` (0: the default), from examples/scenarios/."""
+    number ``clearing`` (0: the default), from examples/scenarios/ (20 s, with or without
+    ``quick``)."""
     from synergrid.simulate import load_scenario
     from synergrid.studies.demo import scenario_path
 
@@ -180,17 +181,18 @@ def _scenario(name: str, quick: bool, clearing: int = 0):
                              f"{', '.join(SCENARIOS)}")
     oc2 = SCENARIOS[name][1]
     sc = load_scenario(scenario_path(RD.CHAPTER5[name][clearing].file))
-    return ("oc2" if oc2 else "oc1"), (sc.until(QUICK_T_END) if quick else sc)
+    return ("oc2" if oc2 else "oc1"), sc
 
 
 def run(scenario: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> Chapter5Study:
     """Run chapter 5's ``scenario`` ("oc1", "oc2-I", "oc2-II"); write figures and tables
-    to ``out_dir``.  ``quick`` shortens the horizon to :data:`QUICK_T_END` s and runs the
-    synergetic configurations at :data:`QUICK_SYNERGETIC_DT` (a smoke run)."""
+    to ``out_dir``.  ``quick`` runs the synergetic configurations at
+    :data:`QUICK_SYNERGETIC_DT` instead of :data:`~.demo.SYNERGETIC_DT`, over the same
+    20 s."""
     from synergrid.learning.plant import operating_condition
 
-    oc = _scenario(scenario, quick)[0]
+    oc = _scenario(scenario)[0]
     case = operating_condition(oc, with_pss=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -204,14 +206,14 @@ def run(scenario: str, *, out_dir: Path, quick: bool = False,
         for key in job:
             if key not in done:
                 clearing, plant, label, variant, episodes = key
-                done[key] = _run_one(case, _scenario(scenario, quick, clearing)[1], plant,
+                done[key] = _run_one(case, _scenario(scenario, clearing)[1], plant,
                                      label, step, variant=variant, episodes=episodes)
                 if bar is not None:
                     bar.update(1)
             runs.append(done[key])
         sets.append((text, runs, part))
     runs = sets[0][1]
-    ceilings = {plant: ceiling(case, _scenario(scenario, quick)[1], plant, step,
+    ceilings = {plant: ceiling(case, _scenario(scenario)[1], plant, step,
                                _find(runs, plant, CONFIGURATIONS[2]))
                 for plant in PLANTS}
     if bar is not None:

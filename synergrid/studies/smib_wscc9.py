@@ -485,14 +485,37 @@ def _tqo_note(sweep: dict, w) -> str:
             f"{np.nanmin(pss):.3g}-{np.nanmax(pss):.3g}: the design model assumes E'_d = 0")
 
 
+def exciter_only_mode(plant: Plant) -> complex:
+    """The least-damped oscillatory mode (1/s) of the exciter-only SMIB on ``plant``,
+    linearised at its operating point (:func:`synergrid.analysis.modal.modes`): a positive
+    real part is why the exciter-only run loses synchronism whatever the fault."""
+    from synergrid.analysis.modal import modes
+    from synergrid.dynamics import build
+    from synergrid.studies.demo import smib_case
+
+    bare = smib_case(svc=plant.svc).copy()
+    bare.tables.pop("pss_con")
+    models = None if plant.model is None else uniform_models(bare, plant.model)
+    ev = modes(build(bare, models=models)).eigenvalues
+    ev = ev[ev.imag > 0]
+    return complex(ev[np.argmax(ev.real)])
+
+
 def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
     J = _smib_values(runs, w)
     lost = [r.controller for r in runs if not r.ok]
     if lost:
         pair = "holds" if J[2] < J[1] else "does not hold"
-        return (f"{', '.join(lost)} lost synchronism on this plant; synergetic < PSS "
-                f"{pair}" + ("; without the SVC the exciter-only SMIB is small-signal "
-                             "unstable (docs/control.md)" if not plant.svc else ""))
+        text = f"{', '.join(lost)} lost synchronism on this plant; synergetic < PSS {pair}"
+        if SMIB_CONTROLLERS[0] in lost:
+            mode = exciter_only_mode(plant)
+            text += (f"; the exciter-only SMIB {'with' if plant.svc else 'without'} the SVC "
+                     f"has the electromechanical mode {mode.real:+.3g} ± {mode.imag:.3g}j "
+                     "1/s (linearised at the operating point): "
+                     + ("small-signal unstable, so its swing grows after any fault and its J "
+                        "is not finite" if mode.real > 0 else "small-signal stable, so the "
+                        "fault itself takes it out of synchronism"))
+        return text
     volt = np.array([r.terms[0, 2] * w[2] for r in runs]) / J
     ratio = J[2] / J[1]
     swing = [_peak_to_peak(runs[0].result, a, a + 2.0) for a in (2.0, T_FINAL - 2.0)]

@@ -241,6 +241,12 @@ def _best_claim(res, plant, runs, best, text, dissertation, readings,
     if not wins:
         reason += (f"; {label} is {100 * (values[label] / min(values.values()) - 1):.1f} % "
                    "above the smallest")
+        one = next((c for c in res.claims if c["id"] == f"{res.study}.one-axis"), None)
+        if plant == "two-axis" and one is not None and one["verdict"] == "reproduced":
+            reason += (f"; it holds on the one-axis plant, the controller's design model "
+                       f"(E'_d = 0: {one['ours'].split(': ', 1)[-1]}), so the q-axis "
+                       "transient the design leaves out is what moves the order (c3-smib's "
+                       "two-axis claim measures it on the SMIB)")
     if multimachine:
         reason += C.angle_readings(list(runs.values()))
     res.claims.append(C.claim(

@@ -211,7 +211,7 @@ def _case_two(out: Path, progress: bool, configs: dict) -> C.ComparisonResult:
                 res.runs[(plant, key)] = res.runs[(plant, f"{key} {chosen[plant]}")]
     for plant in C.PLANTS:
         pss, syn, g0 = (res.runs[(plant, k)] for k in ("pss", "syn", "syn_g0"))
-        verdict, reason = _case_two_verdict(pss, syn, g0)
+        verdict, reason = _case_two_verdict(pss, syn, g0, bolted_ms(scenario(chosen[plant])))
         matrix = []
         for reading in RD.CASE_II:
             p = res.runs[(plant, f"pss {reading.file}")]
@@ -238,8 +238,18 @@ def _case_two(out: Path, progress: bool, configs: dict) -> C.ComparisonResult:
     return res
 
 
-def _case_two_verdict(pss: C.Run, syn: C.Run, g0: C.Run | None) -> tuple[str, str]:
-    """Verdict and reason of case II's claim: the PSS lost, the synergetic run not."""
+def bolted_ms(sc) -> float:
+    """How long (ms) the scenario's first fault is fed from both ends: from the fault to
+    the first event after it (the near end opened, the line tripped or the fault cleared)."""
+    events = list(sc.events)
+    k = next(i for i, ev in enumerate(events) if ev.kind == "fault")
+    return 1e3 * (events[k + 1].t - events[k].t)
+
+
+def _case_two_verdict(pss: C.Run, syn: C.Run, g0: C.Run | None,
+                      bolted: float | None = None) -> tuple[str, str]:
+    """Verdict and reason of case II's claim: the PSS lost, the synergetic run not.
+    ``bolted``: how long the fault is fed from both ends (ms), for the reason."""
     if not pss.ok and syn.ok:
         return "reproduced", "the PSS loses synchronism and the synergetic controllers do not"
     if pss.ok:
@@ -249,6 +259,10 @@ def _case_two_verdict(pss: C.Run, syn: C.Run, g0: C.Run | None) -> tuple[str, st
     if g0 is not None and g0.ok:
         reason += (f"; with Γ = 0 they complete ({g0.describe()}), so the adaptive estimate "
                    "winds up while the bolted fault is on")
+    elif g0 is not None:
+        reason += (f"; with Γ = 0 too ({g0.describe()}), so the adaptive estimate is not "
+                   "the cause: this plant does not survive the fault fed from both ends for "
+                   f"{bolted:.0f} ms under any of the three controllers")
     return "differs", reason
 
 
