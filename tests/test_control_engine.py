@@ -15,7 +15,7 @@ from synergrid.control import laws as L
 from synergrid.control.design_model import DesignModel, DesignNetwork
 from synergrid.dynamics import build
 from synergrid.engine import controllers as host
-from synergrid.devices import machines
+from synergrid.devices import exciters, machines
 from synergrid.engine.build import initial_stage
 from synergrid.errors import SimulationError
 from synergrid.simulate import Scenario, load_scenario, simulate
@@ -85,6 +85,8 @@ def test_a_controller_reads_only_its_own_machine():
         host.gather(c, C, x[0], sig[0], mp, sp, net, W.E, W.Vr, np.ones(2), clean)
         xp = np.full_like(x[0], np.nan)
         xp[NS * i:NS * (i + 1)] = x[0, NS * i:NS * (i + 1)]
+        e = system.offsets.exc + exciters.NS * system.mac_exc[i]     # its own exciter
+        xp[e:e + exciters.NS] = x[0, e:e + exciters.NS]
         sp_ = np.full_like(sig[0], np.nan)
         sp_[i] = sig[0, i]
         mpp = np.full_like(mp, np.nan)

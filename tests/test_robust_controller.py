@@ -69,15 +69,33 @@ def test_phi_is_exponential_away_from_the_limits(variant):
 
 
 def test_design_model_runs_the_robust_kernel():
-    """The same run through the faithful controller gives the same trajectory (both laws
-    share the field law); the robust kernel is the one evaluated (kind ROBUST)."""
+    """Without its reactive-power term (q_damp = 0) the robust law runs the faithful
+    controller's trajectory (both share the field law); with it, another one; the robust
+    kernel is the one evaluated (kind ROBUST)."""
     net = DesignNetwork.smib()
-    a = DesignModel(net, [robust_smib(variant="B")]).simulate(
-        perturbed(DesignModel(net, [robust_smib(variant="B")])), 1.0, 1e-3)
-    f = SynergeticExciterController(machine=1, alpha=ALPHA, K=K, output="A", variant="B")
-    b = DesignModel(net, [f]).simulate(perturbed(DesignModel(net, [f])), 1.0, 1e-3)
+
+    def run(ctl):
+        model = DesignModel(net, [ctl])
+        return model.simulate(perturbed(model), 1.0, 1e-3)
+
+    a = run(robust_smib(variant="B", q_damp=0.0))
+    b = run(SynergeticExciterController(machine=1, alpha=ALPHA, K=K, output="A", variant="B"))
     assert np.allclose(a.phi, b.phi, rtol=0, atol=1e-12)
+    c = run(robust_smib(variant="B", q_damp=5.0))
+    assert np.abs(c.delta - b.delta).max() > 1e-4
     assert RobustSynergeticExciterController.kind == L.ROBUST
+
+
+def test_the_reactive_power_term_is_part_of_phi_and_reaches_zero():
+    """R.9-R.10: phi_R = phi - kappa_Q (omega0/2H) z_Q.  On the design model (no coupling)
+    phi_R decays as e^{-t/K} like the faithful phi (the law knows z_Q's rate), and z_Q
+    is the lag of Q_e - Q_e0 with time constant T_Q."""
+    net = DesignNetwork.smib()
+    ctl = robust_smib(variant="B", q_damp=5.0, q_time=0.2)
+    model = DesignModel(net, [ctl])
+    run = model.simulate(perturbed(model), 2.0, 1e-3)
+    assert exponential_error(run, [K])[0] < 1e-8
+    assert np.abs(run.z[:, 0, L.Z_QF]).max() > 1e-4          # the filter did move
 
 
 def test_lyapunov_function_never_increases_inside_the_bounds():
@@ -167,20 +185,27 @@ def test_anti_windup_stops_the_adaptation_at_the_ceiling_and_during_a_fault():
     big[L.M_DELTA] += 0.6
     big[L.M_PE] -= 0.5
     out, phi, dz = rates(p, big)
-    assert out in (p[L.OUTMIN], p[L.OUTMAX])
+    lo, hi = L.deliverable(p, big)      # V_TR = V_T0 to rounding: the pre-disturbance range
+    assert out in (lo, hi) and np.allclose((lo, hi), (p[L.OUTMIN], p[L.OUTMAX]), atol=1e-9)
     assert dz[L.Z_C1] == 0.0 and dz[L.Z_C2] == 0.0
-    fault = m.copy()              # the same small swing with the terminal voltage collapsed
-    fault[L.M_VT] = 0.5 * m0[L.M_VT]
-    assert rates(p, fault)[2][:2].tolist() == [0.0, 0.0]
-    # the exciter's ceiling seen from local data: the terminal voltage 0.1 pu low, the
-    # small swing's request is past what the exciter can deliver; the output is the V_s
-    # that puts E_fd0 + K_A (V_T0 - V_T + V_s) exactly at V_Rmax, and adaptation stops
+    fault = m.copy()              # the same small swing with the terminal voltage collapsed:
+    fault[L.M_VT] = 0.5 * m0[L.M_VT]   # adaptation stopped, the output withdrawn (R.11)
+    out, _, dz = rates(p, fault)
+    assert dz[:2].tolist() == [0.0, 0.0] and out == 0.0
+    # the exciter's ceiling seen from local data: its transducer reads the terminal voltage
+    # 0.1 pu low, the small swing's request is past what the exciter can deliver; the
+    # output is the V_s that puts E_fd0 + K_A (V_T0 - V_TR + V_s) exactly at V_Rmax, and
+    # adaptation stops
     sag = m.copy()
-    sag[L.M_VT] = m0[L.M_VT] - 0.1
+    sag[L.M_VT] = sag[L.M_VTR] = m0[L.M_VT] - 0.1
     out, _, dz = rates(p, sag)
     efd0, ka = kundur_system().vex0[0, 1], 200.0
-    assert efd0 + ka * (m0[L.M_VT] - sag[L.M_VT] + out) == pytest.approx(10.0, abs=1e-9)
+    assert efd0 + ka * (m0[L.M_VT] - sag[L.M_VTR] + out) == pytest.approx(10.0, abs=1e-9)
     assert dz[L.Z_C1] == 0.0 and dz[L.Z_C2] == 0.0
+    # the range follows what the exciter measures (V_TR), not the instantaneous V_T
+    lag = m.copy()
+    lag[L.M_VT] = m0[L.M_VT] - 0.1
+    assert L.deliverable(p, lag) == L.deliverable(p, m)
 
 
 def test_projection_rate_law():
@@ -202,7 +227,7 @@ def test_output_limits_are_fractions_of_the_exciters_range():
     assert p[L.OUTMAX] == pytest.approx(0.25 * (10.0 - efd0) / ka)
     assert p[L.VFAULT] == pytest.approx(0.7 * m0[L.M_VT])
     m = m0.copy()
-    m[L.M_VT] += 0.04              # the range follows half the voltage deviation (track)
+    m[L.M_VTR] += 0.04             # the range follows half the voltage deviation (track)
     assert L.deliverable(p, m) == pytest.approx((p[L.OUTMIN] + 0.02, p[L.OUTMAX] + 0.02))
     assert callable(exciter_range)
 
@@ -218,6 +243,10 @@ def test_bad_robust_configurations_are_named():
         kundur_system(out_low=-0.1)
     with pytest.raises(SimulationError, match="track must be in"):
         kundur_system(track=1.5)
+    with pytest.raises(SimulationError, match="q_time"):
+        kundur_system(q_time=0.0)
+    with pytest.raises(SimulationError, match="angle='delta'"):
+        RobustSynergeticExciterController(machine=2, alpha=1.0, angle="integral")
 
 
 def test_the_robust_law_reads_its_own_machine_only():
@@ -243,9 +272,11 @@ def test_the_robust_law_reads_its_own_machine_only():
         host.gather(c, C, stage.x[0], stage.sig[0], system.mac_p[0], system.svc_p[0],
                     stage.net, W.E, W.Vr, np.ones(2), clean)
         x = np.full_like(stage.x[0], np.nan)
-        from synergrid.devices import machines
+        from synergrid.devices import exciters, machines
         o = machines.NS * i
         x[o:o + machines.NS] = stage.x[0, o:o + machines.NS]
+        e = system.offsets.exc + exciters.NS * system.mac_exc[i]     # its own exciter
+        x[e:e + exciters.NS] = stage.x[0, e:e + exciters.NS]
         sig = np.full_like(stage.sig[0], np.nan)
         sig[i] = stage.sig[0, i]
         poisoned = np.zeros(L.NM)

@@ -81,8 +81,7 @@ def test_the_robust_configuration_keeps_the_faithful_gains():
         for f, r in zip(faithful, robust):
             assert (f.machine, f.alpha, f.K, f.kc, f.gamma1, f.gamma2, f.variant, f.sigma) == \
                 (r.machine, r.alpha, r.K, r.kc, r.gamma1, r.gamma2, r.variant, r.sigma)
-            assert (r.bound, r.out_low, r.out_high, r.track, r.v_fault) == \
-                (Rob.bound, Rob.out_low, Rob.out_high, Rob.track, Rob.v_fault)
+            assert all(getattr(r, n) == getattr(Rob, n) for n in R.ROBUST_RANGES)
 
 
 @pytest.mark.slow

@@ -394,7 +394,9 @@ class RobustSynergeticExciterController(SynergeticExciterController):
     out_low: float = 0.829
     out_high: float = 0.811
     track: float = 0.801
-    v_fault: float = 0.592
+    v_fault: float = 0.8
+    q_damp: float = 3.4
+    q_time: float = 0.3
     adaptation: str = "lyapunov"
 
     prefix: ClassVar[str] = "rsyn"
@@ -403,7 +405,9 @@ class RobustSynergeticExciterController(SynergeticExciterController):
         **{k: v for k, v in SynergeticExciterController.tunable.items()
            if k not in ("out_min", "out_max")},
         "bound": (L.C1MAX,), "out_low": (L.OUTMIN,), "out_high": (L.OUTMAX,),
-        "track": (L.TRACK,), "v_fault": (L.VFAULT,)}
+        "track": (L.TRACK,), "v_fault": (L.VFAULT,), "q_damp": (L.QDAMP,),
+        "q_time": (L.QTIME,)}
+    state_names: ClassVar[tuple[str, ...]] = ("c1_hat", "c2_hat", "z_Q")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -411,6 +415,10 @@ class RobustSynergeticExciterController(SynergeticExciterController):
             raise SimulationError("the robust controller adapts with the Lyapunov law of "
                                   "docs/theory.md §2.4 only (adaptation='lyapunov')",
                                   device=self.describe())
+        if self.angle != "delta":
+            raise SimulationError("the robust controller takes x1 = delta - delta0 (angle="
+                                  "'delta'); its third state filters Q_e (docs/theory.md "
+                                  "eq R.10)", device=self.describe())
         if self.output_limit != "none" or self.out_min is not None or self.out_max is not None:
             raise SimulationError("the robust controller sets its own output limits "
                                   "(out_low, out_high, fractions of the exciter's range); "
@@ -436,6 +444,9 @@ class RobustSynergeticExciterController(SynergeticExciterController):
         p[:, L.ADAPT] = L.ADAPT_LYAPUNOV
         p[:, L.VT0] = local.m0[:, L.M_VT]
         p[:, L.TRACK] = self.track
+        p[:, L.QDAMP] = self.q_damp
+        p[:, L.QTIME] = self.q_time
+        p[:, L.QE0] = local.m0[:, L.M_QE]
         if self.output == "B":
             if local.exc_gain is None:
                 raise SimulationError(f"output mode B: {local.name} has no exciter",
@@ -448,6 +459,8 @@ class RobustSynergeticExciterController(SynergeticExciterController):
         self._require((p[:, L.VFAULT] >= 0) & (p[:, L.VFAULT] < 1),
                       "v_fault must be in [0, 1) (a fraction of the pre-fault V_T)")
         self._require((p[:, L.TRACK] >= 0) & (p[:, L.TRACK] <= 1), "track must be in [0, 1]")
+        self._require(p[:, L.QDAMP] >= 0, "q_damp must be >= 0")
+        self._require(p[:, L.QTIME] > 0, "q_time (the filter of z_Q, eq R.10) must be > 0")
         if self.output == "A":
             super()._check(p)
             return

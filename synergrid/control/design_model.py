@@ -108,7 +108,7 @@ class DesignNetwork:
         m[L.M_PE] = Eq[i] * Iq[i]
         m[L.M_QE] = vq * Id[i] - vd * Iq[i]
         m[L.M_ID], m[L.M_IQ] = Id[i], Iq[i]
-        m[L.M_VT] = np.hypot(vd, vq)
+        m[L.M_VT] = m[L.M_VTR] = np.hypot(vd, vq)      # no exciter: no transducer lag
         m[L.M_EQP] = Eq[i]
         m[L.M_BSVC] = self.bsvc(t) if self.bsvc is not None else 0.0
         m[L.M_SIGNAL] = omega[i]

@@ -27,11 +27,14 @@ from synergrid.devices.pss import conventional  # the lead-lag law is the PSS de
 # Local measurements of one generator (machine base, per unit; angle in rad).
 #: rotor angle (synchronous frame), speed, electrical power, terminal reactive power,
 #: d- and q-axis currents, terminal voltage, q-axis transient emf, the susceptance of an
-#: SVC at the generator's own station (chapter-4 SMIB+SVC form), and the input signal of
-#: a lead-lag controller (speed, power, tie-line power or bus voltage, as configured).
-M_DELTA, M_OMEGA, M_PE, M_QE, M_ID, M_IQ, M_VT, M_EQP, M_BSVC, M_SIGNAL = range(10)
-NM = 10
-MEASUREMENT_NAMES = ("delta", "omega", "Pe", "Qe", "Id", "Iq", "Vt", "Eqp", "Bsvc", "signal")
+#: SVC at the generator's own station (chapter-4 SMIB+SVC form), the input signal of
+#: a lead-lag controller (speed, power, tie-line power or bus voltage, as configured), and
+#: the terminal voltage as the machine's own exciter measures it (its transducer output
+#: V_TR; V_t where it has none).
+M_DELTA, M_OMEGA, M_PE, M_QE, M_ID, M_IQ, M_VT, M_EQP, M_BSVC, M_SIGNAL, M_VTR = range(11)
+NM = 11
+MEASUREMENT_NAMES = ("delta", "omega", "Pe", "Qe", "Id", "Iq", "Vt", "Eqp", "Bsvc", "signal",
+                     "Vtr")
 
 # ---------------------------------------------------------------------------------------
 # Controller kinds: the faithful synergetic (and sliding-mode) law, the lead-lag
@@ -43,11 +46,12 @@ SYNERGETIC, LEADLAG, ROBUST = 0, 1, 2
  OUTMAX, ANGLE, H, D, TDOP, XD, XDP, W0, PM0, DELTA0, BII, X1N, X2N, SVC, UF0, BIAS,
  ADAPT) = range(30)
 # The robust variant's row adds: the projection bounds of c1^, c2^ (R.3), the terminal
-# voltage below which the fault is taken to be on (R.5), and the pre-disturbance terminal
+# voltage below which the fault is taken to be on (R.5), the pre-disturbance terminal
 # voltage about which its output range moves and the share of the deviation it follows
-# (R.2).
-C1MAX, C2MAX, VFAULT, VT0, TRACK = range(30, 35)
-NP = 35
+# (R.2), and the reactive-power term of its macro-variable (R.9): its weight kappa_Q, the
+# time constant T_Q of its filter and the pre-disturbance Q_e.
+C1MAX, C2MAX, VFAULT, VT0, TRACK, QDAMP, QTIME, QE0 = range(30, 38)
+NP = 38
 #: Relative width of the band inside the projection bound where an outward rate is
 #: scaled down to zero at the bound (the smooth projection of docs/theory.md eq R.4).
 PROJECTION_LAYER = 0.1
@@ -70,8 +74,10 @@ ANGLE_DELTA, ANGLE_INTEGRAL = 0.0, 1.0
 #: sigma = -1).
 ADAPT_LITERAL, ADAPT_LYAPUNOV = 0.0, 1.0
 
-# States of the synergetic controller.
+# States of the synergetic controller.  The robust law keeps x1 = delta - delta0 and uses
+# the third state for the filtered reactive-power deviation z_Q of its macro-variable (R.9).
 Z_C1, Z_C2, Z_X1 = range(3)
+Z_QF = Z_X1
 NZ = 3
 
 # The lead-lag controllers (PSS, SVC damping) fill their row with the columns of the
@@ -114,19 +120,22 @@ def svc_driving_point(x1n: float, x2n: float, bsvc: float) -> float:
 
 
 @njit(cache=True)
-def field_law(p: np.ndarray, m: np.ndarray, x1: float, dhat: float) -> tuple[float, float]:
+def field_law(p: np.ndarray, m: np.ndarray, x1: float, dhat: float, extra: float = 0.0,
+              extra_rate: float = 0.0) -> tuple[float, float]:
     """u_f of the synergetic (or sliding-mode) law for given x1 and estimate d^: (u_f, phi).
 
     x2 = omega - 1, x3 = P_e - P_m0 (1.5); phi (3.47); v_f from K phi' + phi = 0 with
     the coupling estimate d^ (2.3; sliding mode replaces phi/K by the reaching law);
     inversion to u_f (3.59 variant A, 4.22 variant B) with the I_q guard (M11).
+    ``extra`` is a term added to phi whose rate ``extra_rate`` the law knows (the robust
+    law's reactive-power term, R.9-R.10; zero for the faithful law).
     """
     h, dmp, tdo, w0 = p[H], p[D], p[TDOP], p[W0]
     a = p[ALPHA]
     x2 = m[M_OMEGA] - 1.0
     x3 = m[M_PE] - p[PM0]
-    phi = macro_variable(a, dmp, h, w0, x1, x2, x3)
-    r = reaching(phi, p[K], p[ETA], p[EPS], p[REACH])
+    phi = macro_variable(a, dmp, h, w0, x1, x2, x3) + extra
+    r = reaching(phi, p[K], p[ETA], p[EPS], p[REACH]) + extra_rate
     vf = (x3 + 2.0 * h * tdo * a * a * x2 - tdo * (2.0 * a - dmp / (2.0 * h)) * (dmp * x2 + x3)
           + 2.0 * h * tdo / w0 * r - p[SIGMA] * tdo * dhat)
     eqp, idm, iqm = m[M_EQP], m[M_ID], m[M_IQ]
@@ -211,14 +220,15 @@ def projected_rate(c: float, rate: float, bound: float) -> float:
 @njit(cache=True)
 def deliverable(p: np.ndarray, m: np.ndarray) -> tuple[float, float]:
     """The output range of the robust law, docs/theory.md eq (R.2): [OUTMIN, OUTMAX] in
-    mode A; in mode B the same shifted by TRACK (V_T - V_T0).  At TRACK = 1 the type-0
-    exciter's field E_fd0 + K_A (V_T0 - V_T + V_s), estimated from local data alone, stays
+    mode A; in mode B the same shifted by TRACK (V_TR - V_T0), V_TR the exciter's own
+    transducer output.  At TRACK = 1 the type-0 exciter's field E_fd0 + K_A (V_T0 - V_TR +
+    V_s), estimated from local data alone, stays
     within the fractions of its range that OUTMIN, OUTMAX hold at the pre-disturbance
     voltage, whatever the voltage; at TRACK = 0 the range is that of the pre-disturbance
     voltage, and the regulator's own response to the voltage is left alone."""
     if p[OUTPUT] == OUTPUT_A:
         return p[OUTMIN], p[OUTMAX]
-    shift = p[TRACK] * (m[M_VT] - p[VT0])
+    shift = p[TRACK] * (m[M_VTR] - p[VT0])
     return p[OUTMIN] + shift, p[OUTMAX] + shift
 
 
@@ -226,31 +236,39 @@ def deliverable(p: np.ndarray, m: np.ndarray) -> tuple[float, float]:
 def robust(p: np.ndarray, m: np.ndarray, z: np.ndarray, dz: np.ndarray) -> tuple[float, float]:
     """The robust adaptive synergetic law, docs/theory.md §2.7: (output, phi), rates in dz.
 
-    The law of :func:`synergetic` with the estimates read through their bounds (R.3), the
-    Lyapunov adaptation of 2.4 for the sigma in use (R.1) projected onto the bounds (R.4), the
-    output limited to what the exciter can deliver (:func:`deliverable`, R.2), and the
-    adaptation stopped (R.6) while the requested output lies outside that range (the
-    exciter at its ceiling, or at the fraction of it allowed) or while the terminal
-    voltage is below VFAULT (a fault on, seen from the machine's own terminals).
+    The law of :func:`synergetic` (x1 = delta - delta0) with the macro-variable extended by
+    the filtered reactive-power deviation of the machine (R.9-R.10: phi_R = phi -
+    kappa_Q (omega0/2H) z_Q, T_Q z_Q' = Q_e - Q_e0 - z_Q, its rate known to the law), the
+    estimates read through their bounds (R.3), the Lyapunov adaptation of 2.4 for the sigma
+    in use (R.1) projected onto the bounds (R.4), the output limited to what the exciter
+    can deliver (:func:`deliverable`, R.2), and the adaptation stopped (R.6) while the
+    requested output lies outside that range (the exciter at its ceiling, or at the
+    fraction of it allowed) or while the terminal voltage is below VFAULT (a fault on,
+    seen from the machine's own terminals).  While the fault is on the output is withdrawn
+    (R.11): V_s = 0 in mode B (the AVR's own field forcing acts alone), the ceiling in
+    mode A.
     """
-    if p[ANGLE] == ANGLE_INTEGRAL:
-        x1 = z[Z_X1]
-    else:
-        x1 = m[M_DELTA] - p[DELTA0]
+    x1 = m[M_DELTA] - p[DELTA0]
     x3 = m[M_PE] - p[PM0]
     c1 = clip(z[Z_C1], -p[C1MAX], p[C1MAX])
     c2 = clip(z[Z_C2], -p[C2MAX], p[C2MAX])
-    uf, phi = field_law(p, m, x1, c1 * x3 + c2 * x3 * x3)
+    zq = z[Z_QF]
+    dzq = (m[M_QE] - p[QE0] - zq) / p[QTIME]
+    wq = p[QDAMP] * p[W0] / (2.0 * p[H])
+    uf, phi = field_law(p, m, x1, c1 * x3 + c2 * x3 * x3, -wq * zq, -wq * dzq)
     y = requested_output(p, uf)
     lo, hi = deliverable(p, m)
     out = clip(y, lo, hi)
-    frozen = y != out or m[M_VT] < p[VFAULT]
+    fault = m[M_VT] < p[VFAULT]
+    if fault:
+        out = 0.0 if p[OUTPUT] == OUTPUT_B else hi
+    frozen = y != out or fault
     g = -p[SIGMA]
     r1 = 0.0 if frozen else g * p[GAMMA1] * phi * x3
     r2 = 0.0 if frozen else g * p[GAMMA2] * phi * x3 * x3
     dz[Z_C1] = projected_rate(z[Z_C1], r1, p[C1MAX])
     dz[Z_C2] = projected_rate(z[Z_C2], r2, p[C2MAX])
-    dz[Z_X1] = p[W0] * (m[M_OMEGA] - 1.0)
+    dz[Z_QF] = dzq
     return out, phi
 
 

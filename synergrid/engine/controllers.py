@@ -48,8 +48,10 @@ class ControllerArrays:
     """What the compiled stage needs about the controllers of a System.
 
     ``kind`` (nctl,) law kind; ``site`` (nctl,) machine row (generator controllers) or
-    SVC index; ``signal`` (nctl, 4): signal code, two bus/machine rows, and the index of
-    the SVC whose susceptance a SMIB+SVC law measures (-1: none); ``route`` (nctl, 2):
+    SVC index; ``signal`` (nctl, 4): signal code, two bus/machine rows (a generator
+    controller: its machine row, and the state index of its exciter's transducer output
+    V_TR, -1: none), and the index of the SVC whose susceptance a SMIB+SVC law measures
+    (-1: none); ``route`` (nctl, 2):
     destination and exciter/machine/SVC index; ``y`` (nctl, 2): the branch admittances
     of a tie-line signal (self, mutual) at the measuring end; ``p`` (B, nctl, NP) the
     parameter rows; ``z0`` (B, nctl * NZ) the initial states.
@@ -147,6 +149,7 @@ def attach(system, controllers, overrides: dict[str, dict], stage) -> Controller
         signal[k, 0] = SIG_POWER if getattr(c, "input", "speed") == "power" else SIG_SPEED
         signal[k, 1] = i
         signal[k, 3] = _station_svc(system, c)
+        signal[k, 2] = _transducer_state(system, i)
         if c.target == TO_FIELD:
             if i in field_owner:
                 raise SimulationError(f"machine {c.machine}'s field voltage is already driven by "
@@ -233,6 +236,17 @@ def driving_point_susceptance(system, net, i: int) -> np.ndarray:
     if not system.svc_bus.size:
         out[:] = out[0]
     return out * base
+
+
+def _transducer_state(system, i: int) -> int:
+    """The state index of machine ``i``'s exciter transducer output V_TR (E-1), or -1
+    where the machine has no exciter or its T_R is below the lag's threshold (V_TR = V_t)."""
+    from synergrid.devices.blocks import T_MIN
+
+    e = system.mac_exc[i]
+    if e < 0 or np.any(system.exc_p[:, e, exciters.TR] < T_MIN):
+        return -1
+    return int(system.offsets.exc + exciters.NS * e + exciters.VTR)
 
 
 def _station_svc(system, c) -> int:
@@ -322,6 +336,7 @@ def gather(c: int, C: ControllerStatic, x: np.ndarray, sig: np.ndarray, mac_p: n
         m[laws.M_IQ] = sig[i, IQ]
         m[laws.M_VT] = sig[i, VT]
         m[laws.M_EQP] = x[o + machines.EQP]
+        m[laws.M_VTR] = x[signal[c, 2]] if signal[c, 2] >= 0 else m[laws.M_VT]
         q = signal[c, 3]
         if q >= 0:
             m[laws.M_BSVC] = svc.susceptance(svc_p[q], x, C.off_svc + svc.NS * q) * mpot

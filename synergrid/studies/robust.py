@@ -43,7 +43,8 @@ COLUMNS = ("study", "plant", "scenario", "controller", "outcome", "J", "cct_ms",
 CONTROLLERS = ("exciter", "pss", "synergetic", "robust")
 #: The robust variant's own constants, tuned once (:func:`tune`), with their PSO ranges.
 ROBUST_RANGES = {"bound": (0.0, 20.0), "out_low": (0.02, 1.0), "out_high": (0.1, 1.0),
-                 "track": (0.0, 1.0), "v_fault": (0.3, 0.9)}
+                 "track": (0.0, 1.0), "v_fault": (0.3, 0.95), "q_damp": (0.0, 20.0),
+                 "q_time": (0.02, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -247,45 +248,51 @@ def stability_rows(name: str, plant: str, quick: bool, controllers=CONTROLLERS,
 
 
 #: The scenarios the defaults are tuned on (study, scenario, plant): one of each system,
-#: both plants where the targets name them, and two faults held close to the exciter
-#: alone's critical clearing time (:func:`cct_probe`).  The full PSO budget and the quick
-#: one (particles, iterations).
+#: both plants where the targets name them, and three faults held close to the critical
+#: clearing time of the exciter alone or the PSS (:func:`cct_probe`).  The full PSO budget
+#: and the quick one (particles, iterations).
 TUNING = (("c3-smib", None, "two-axis"), ("c4-smib-fault", None, "two-axis"),
           ("c3-9bus", None, "one-axis"), ("c3-tas-I", None, "one-axis"),
           ("c3-tas-I", None, "two-axis"),
           ("c3-tas-II", "kundur-ch5-oc2-scenario2-near017 (ours)", "one-axis"),
           ("c3-tas-II", "kundur-ch5-oc2-scenario1", "two-axis"),
           ("c3-50m", None, "one-axis"),
-          ("probe", "kundur", "one-axis"), ("probe", "wscc9", "one-axis"))
+          ("probe", "kundur", "one-axis"), ("probe", "wscc9", "one-axis"),
+          ("probe", "wscc9-long", "two-axis"))
 PSO_FULL, PSO_QUICK = (10, 8), (4, 2)
-#: The clearing times (s) of the probe faults: the exciter alone's CCT on the one-axis
-#: plant less 5 ms, so that a controller that shortens the CCT is penalised in J.
-PROBE_CLEARING = {"kundur": 0.210, "wscc9": 0.300}
+#: The probe faults: name -> (CCT case, clearing time in s).  kundur: the exciter alone's
+#: CCT on the one-axis plant less 5 ms, so that a controller that shortens the CCT is
+#: penalised in J; wscc9: 0.3 s; wscc9-long: 0.95 s, near the longest clearing time the
+#: CCT search tries, which the exciter alone and the PSS survive on the two-axis plant.
+PROBES = {"kundur": ("kundur", 0.210), "wscc9": ("wscc9", 0.300),
+          "wscc9-long": ("wscc9", 0.950)}
 SEED = 17
 #: The cost of a tuning scenario the robust controller loses (a completed one costs its
 #: J / J_ref, about 1 where it matches the reference).
 LOST_COST = 100.0
 
 
-def cct_probe(name: str) -> Entry:
-    """The CCT fault of ``name`` (smallsignal's main fault, line tripped) cleared at
-    :data:`PROBE_CLEARING`, scored with J like every comparison."""
+def cct_probe(probe: str) -> Entry:
+    """The CCT fault of :data:`PROBES` ``probe`` (smallsignal's main fault of its case,
+    line tripped) cleared at its time, scored with J like every comparison."""
     from synergrid.analysis.cct import parse_fault
     from synergrid.analysis.objectives import T_FINAL
     from synergrid.simulate.scenario import Scenario
     from synergrid.studies import smallsignal
 
+    name, t_clear = PROBES[probe]
+
     def scenario(quick: bool):
         fault = parse_fault(smallsignal.MAIN_FAULT[name])
-        return Scenario(t_end=T_FINAL, dt=DT, events=fault.events(PROBE_CLEARING[name]),
-                        name=f"{fault.describe()} cleared at {PROBE_CLEARING[name]} s")
+        return Scenario(t_end=T_FINAL, dt=DT, events=fault.events(t_clear),
+                        name=f"{fault.describe()} cleared at {t_clear} s")
 
     def configs():
         c = stability_configurations(name)
         del c["robust"]
         return c
 
-    return Entry("probe", name, lambda: smallsignal.load(name), scenario, configs)
+    return Entry("probe", probe, lambda: smallsignal.load(name), scenario, configs)
 
 
 def _tuning_entry(study: str, scenario: str | None) -> Entry:
@@ -300,8 +307,8 @@ class TuningObjective:
     objectives.ise`, lost runs at the objectives' penalty), J_ref the PSS's J on that
     scenario, else the faithful controller's, else the exciter alone's: one batched
     simulation of the swarm per scenario.  The columns of a row are :data:`ROBUST_RANGES`'
-    names, shared by every robust controller of a scenario.  The 50-machine part runs at
-    its quick horizon (3 s): the PSO's one expensive scenario."""
+    names, shared by every robust controller of a scenario.  Every scenario runs at the
+    comparison's horizon (``quick``: the studies' quick horizons)."""
 
     def __init__(self, quick: bool = False, progress: bool = False):
         from synergrid.tuning.objective import ParameterSpace
@@ -309,8 +316,7 @@ class TuningObjective:
         self.scenarios = []
         for study, scenario, plant in TUNING:
             entry = _tuning_entry(study, scenario)
-            # the 50-machine system at its quick horizon (3 s) to keep the PSO affordable
-            short = quick or study == "c3-50m"
+            short = quick
             runs = j_runs(entry, plant, short, controllers=("pss", "synergetic", "exciter"))
             ref = next(float(runs[k].J[0]) for k in ("pss", "synergetic", "exciter")
                        if runs[k].ok)
@@ -539,11 +545,9 @@ def _claim(c: Check) -> dict:
     reason = ("; ".join(_describe_row(r) for r in c.failures) if c.failures else
               "every row of summary.csv meets it")
     if c.id.startswith("damping") and c.failures:
-        reason += ("; the robust law linearises to the faithful law at the operating point "
-                   "(the estimates enter at second order, the projection, the limits and the "
-                   "freeze are inactive there), so its small-signal modes are those of the "
-                   "seed's gains, which the robust constants cannot move (figure "
-                   "robust_damping_*)")
+        reason += ("; at the operating point the robust law linearises to the faithful law "
+                   "plus its reactive-power term (R.9), so only q_damp and q_time of its "
+                   "constants move the modes (figure robust_damping_*)")
     return C.claim(f"robust.{c.id}", f"Target ({c.plant}): the robust synergetic controller "
                    f"{c.text}", None, ours, "new result", reason, READINGS)
 
@@ -601,12 +605,25 @@ def spread(result) -> np.ndarray:
         return np.max(d, axis=1) - np.min(d, axis=1)
 
 
+def common_swing(result) -> np.ndarray:
+    """The mean over the machines (infinite buses left out) of delta_i - delta_i0 (deg) of
+    batch element 0: the common swing of the whole system against the synchronous frame,
+    which J (each machine's angle against its own pre-fault angle) weighs once per
+    machine."""
+    from synergrid.analysis.objectives import ANGLE_REFERENCE, angle_deviation, infinite_buses
+
+    moving = ~infinite_buses(result)
+    return np.degrees(angle_deviation(result, ANGLE_REFERENCE)[:, 0][:, moving].mean(axis=1))
+
+
 def _run_figure(out, stem, title, runs, traces) -> list[Path]:
     def lines(signal):
         return [(r.label + ("" if r.ok else f" (lost {r.result.status[0].t:.2f} s)"),
                  r.result.t, signal(r)) for r in runs]
 
     panels = [("rotor-angle spread (deg)", lines(lambda r: spread(r.result))),
+              ("mean over machines of delta - delta0 (deg; J's common part)",
+               lines(lambda r: common_swing(r.result))),
               ("E_fd, controlled gens (pu)",
                [(f"{r.label} gen {m}", r.result.t, r.result.Efd[:, 0, r.result.machine_index(m)])
                 for r in runs[1:] for m in _controlled(r)[:2]])]
@@ -655,8 +672,8 @@ def _damping_figure(out, stem, plant) -> list[Path]:
     from synergrid.studies.figures import new_figure, save_both
 
     case = smallsignal.load("kundur")
-    fig = new_figure(1, f"Why: kundur ({plant}) electromechanical modes; the robust law "
-                     "linearises to the faithful one", height=4.0)
+    fig = new_figure(1, f"Why: kundur ({plant}) electromechanical modes of the four "
+                     "controllers", height=4.0)
     ax = fig.axes[0]
     for (key, cfg), marker in zip(stability_configurations("kundur").items(), "o^sx"):
         base = C.configuration_case(case, cfg)
@@ -678,6 +695,7 @@ __all__ = [
     "TUNING",
     "Entry",
     "TuningObjective",
+    "common_swing",
     "configurations",
     "describe",
     "j_rows",
