@@ -367,6 +367,10 @@ class RobustSynergeticExciterController(SynergeticExciterController):
 
     The faithful law of :class:`SynergeticExciterController` with the same gains, and:
 
+    - the macro-variable phi_R = phi - ``q_damp`` (omega0/2H) z_Q, z_Q the lag with time
+      constant ``q_time`` of the machine's own Q_e - Q_e0, reached by K phi_R' + phi_R = 0
+      (eq R.9-R.10: the controlled rotor lets its angle follow its reactive power, which
+      damps the swing of the machines it would otherwise hold against);
     - the estimates c1^, c2^ kept in [-c̄_k, c̄_k] by projection, c̄_k = ``bound`` / T'_do
       from the machine's own T'_do (eq R.3-R.4): the estimated coupling then never exceeds
       ``bound`` times the machine's own field-decay term x3/T'_do (per pu of x3);
@@ -374,29 +378,30 @@ class RobustSynergeticExciterController(SynergeticExciterController):
       (c_k^' = -sigma Gamma_k phi x3^k, R.1), stopped (R.6) while the requested output is
       outside the range of R.2 (the exciter at its ceiling, or at the fraction allowed),
       and while the terminal voltage is below ``v_fault`` times its pre-disturbance value
-      (a fault on, seen at the machine's own terminals, R.5);
+      (a fault on, seen at the machine's own terminals, R.5), when the output is also
+      withdrawn (R.11: V_s = 0 in mode B, the AVR alone; the ceiling in mode A);
     - in output mode B, the output limited to the fractions ``out_low``, ``out_high`` of
       the exciter's range below and above E_fd0 (:func:`exciter_range`), shifted by
-      ``track`` (V_T - V_T0): at ``track`` = 1 the range is what the exciter can deliver
-      at the measured terminal voltage, at 0 the one at the pre-disturbance voltage (R.2);
-      mode A keeps the exciter's V_R limits.
+      ``track`` (V_TR - V_T0), V_TR the exciter's own transducer output: at ``track`` = 1
+      the range is what the exciter can deliver at the voltage it measures, at 0 the one
+      at the pre-disturbance voltage (R.2); mode A keeps the exciter's V_R limits.
 
-    The defaults of ``bound``, ``out_low``, ``out_high``, ``track`` and ``v_fault`` were
-    tuned once,
+    The defaults of ``bound``, ``out_low``, ``out_high``, ``track``, ``v_fault``,
+    ``q_damp`` and ``q_time`` were tuned once,
     by the PSO on the comparisons' objective over the scenarios of the robust study
     (docs/control.md, "Robust variant"), never per study.
     """
 
     # The PSO's best of 10 particles x 8 iterations (80 evaluations, seed 17) on
-    # synergrid.studies.robust.TuningObjective at the kundur operating point with taps
-    # (main 7f17197), rounded to three decimals.
-    bound: float = 5.003
-    out_low: float = 0.829
-    out_high: float = 0.811
-    track: float = 0.801
-    v_fault: float = 0.8
-    q_damp: float = 3.4
-    q_time: float = 0.3
+    # synergrid.studies.robust.TuningObjective (11 scenarios, the comparisons' J at their
+    # full horizons), rounded to three decimals.
+    bound: float = 6.136
+    out_low: float = 0.859
+    out_high: float = 0.942
+    track: float = 0.678
+    v_fault: float = 0.301
+    q_damp: float = 12.949
+    q_time: float = 0.804
     adaptation: str = "lyapunov"
 
     prefix: ClassVar[str] = "rsyn"
