@@ -97,3 +97,71 @@ def test_quick_study_writes_the_summary(tmp_path):
     assert {x["controller"] for x in rows} == set(R.CONTROLLERS)
     assert {x["outcome"] for x in rows} <= {"completed", "lost"}
     assert len(r.claims) == 8
+
+
+def _least_damped(name, key, plant, **constants):
+    from synergrid.analysis.modal import modes
+    from synergrid.dynamics import build
+    from synergrid.studies import comparison as C
+    from synergrid.studies import smallsignal
+
+    case = smallsignal.load(name)
+    cfg = R.stability_configurations(name, **constants)[key]
+    base = C.configuration_case(case, cfg)
+    return smallsignal._least_damped(modes(build(base, models=C.one_axis(base, C.PLANTS[plant]),
+                                                 controllers=cfg.controllers)))
+
+
+@pytest.mark.parametrize("plant", ["one-axis", "two-axis"])
+def test_the_reactive_power_term_damps_the_inter_area_mode_beyond_the_pss(plant):
+    """The damping target's direction (kundur, the study's CCT case): without its
+    reactive-power term the robust law has the faithful law's modes, below the PSS's
+    inter-area damping; with its default term, above it."""
+    pss = _least_damped("kundur", "pss", plant)
+    faithful = _least_damped("kundur", "synergetic", plant)
+    bare = _least_damped("kundur", "robust", plant, q_damp=0.0)
+    robust = _least_damped("kundur", "robust", plant)
+    assert bare.kind[0] == robust.kind[0] == pss.kind[0] == "inter-area"
+    assert bare.damping[0] == pytest.approx(faithful.damping[0], abs=1e-9)
+    assert bare.damping[0] < pss.damping[0] < robust.damping[0]
+
+
+def test_the_common_swing_splits_the_angle_term_of_J_exactly():
+    """k1 Σ_i ∫ (δ_i − δ_i0)² = k1 Σ_i ∫ (δ_i − δ_i0 − m)² + k1 N ∫ m², m the mean."""
+    import numpy as np
+
+    from synergrid import cases
+    from synergrid.analysis.objectives import ISE_WEIGHTS, integrate, ise_terms
+    from synergrid.simulate import Event, Scenario, simulate
+
+    r = simulate(cases.load("kundur"), Scenario(t_end=10.0, dt=0.01, events=(
+        Event(0.1, "fault", bus=3), Event(0.2, "clear_fault", bus=3))), method="rk4",
+        progress=False)
+    total = ISE_WEIGHTS[0] * ise_terms(r)[0, :, 0].sum()
+    m = np.radians(R.common_swing(r))
+    d = r.delta[:, 0] - r.delta[:1, 0]
+    rel = ISE_WEIGHTS[0] * integrate(r.t, ((d - m[:, None]) ** 2).sum(axis=1), 0.0, 10.0)
+    assert R.common_part(r) > 0
+    assert R.common_part(r) + rel == pytest.approx(total, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_wscc9_two_axis_survives_a_one_second_fault_like_the_exciter_alone():
+    """The CCT target's direction on wscc9 (two-axis): the exciter alone survives the main
+    fault held 1 s (the CCT search's t_max); so does the robust controller."""
+    from synergrid.analysis.cct import parse_fault
+    from synergrid.dynamics import build
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Scenario
+    from synergrid.studies import comparison as C
+    from synergrid.studies import smallsignal
+
+    case = smallsignal.load("wscc9")
+    sc = Scenario(t_end=5.0, dt=R.DT, events=parse_fault(smallsignal.MAIN_FAULT["wscc9"])
+                  .events(1.0))
+    for key in ("exciter", "robust"):
+        cfg = R.stability_configurations("wscc9")[key]
+        base = C.configuration_case(case, cfg)
+        system = build(base, models=C.one_axis(base, C.PLANTS["two-axis"]),
+                       controllers=cfg.controllers)
+        assert simulate(system, sc, method=R.METHOD, progress=False).status[0].ok, key

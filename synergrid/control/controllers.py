@@ -393,15 +393,15 @@ class RobustSynergeticExciterController(SynergeticExciterController):
     """
 
     # The PSO's best of 10 particles x 8 iterations (80 evaluations, seed 17) on
-    # synergrid.studies.robust.TuningObjective (11 scenarios, the comparisons' J at their
+    # synergrid.studies.robust.TuningObjective (13 scenarios, the comparisons' J at their
     # full horizons), rounded to three decimals.
-    bound: float = 6.136
-    out_low: float = 0.859
-    out_high: float = 0.942
-    track: float = 0.678
+    bound: float = 4.594
+    out_low: float = 0.839
+    out_high: float = 0.930
+    track: float = 0.662
     v_fault: float = 0.301
-    q_damp: float = 12.949
-    q_time: float = 0.804
+    q_damp: float = 11.281
+    q_time: float = 0.840
     adaptation: str = "lyapunov"
 
     prefix: ClassVar[str] = "rsyn"

@@ -258,14 +258,15 @@ TUNING = (("c3-smib", None, "two-axis"), ("c4-smib-fault", None, "two-axis"),
           ("c3-tas-II", "kundur-ch5-oc2-scenario1", "two-axis"),
           ("c3-50m", None, "one-axis"),
           ("probe", "kundur", "one-axis"), ("probe", "wscc9", "one-axis"),
-          ("probe", "wscc9-long", "two-axis"))
+          *(("probe", f"wscc9-{t}", "two-axis") for t in ("0.70", "0.85", "1.00")))
 PSO_FULL, PSO_QUICK = (10, 8), (4, 2)
 #: The probe faults: name -> (CCT case, clearing time in s).  kundur: the exciter alone's
 #: CCT on the one-axis plant less 5 ms, so that a controller that shortens the CCT is
-#: penalised in J; wscc9: 0.3 s; wscc9-long: 0.95 s, near the longest clearing time the
-#: CCT search tries, which the exciter alone and the PSS survive on the two-axis plant.
+#: penalised in J; wscc9: 0.3 s; wscc9-<t>: three long clearing times up to the longest
+#: the CCT search tries (1 s), all of which the exciter alone and the PSS survive on the
+#: two-axis plant.
 PROBES = {"kundur": ("kundur", 0.210), "wscc9": ("wscc9", 0.300),
-          "wscc9-long": ("wscc9", 0.950)}
+          **{f"wscc9-{t:.2f}": ("wscc9", t) for t in (0.70, 0.85, 1.00)}}
 SEED = 17
 #: The cost of a tuning scenario the robust controller loses (a completed one costs its
 #: J / J_ref, about 1 where it matches the reference).
@@ -440,6 +441,12 @@ def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> StudyRe
     res.tables.append(write_csv(out / "details.csv", [[r.get(k, "") for k in DETAIL]
                                                       for r in rows], list(DETAIL)))
     checks = targets(table)
+    for c in checks:
+        for r in c.failures:
+            runs = kept.get((r["study"], r["scenario"], r["plant"]))
+            if c.id.startswith("J") and runs is not None:
+                r["split"] = ", ".join(f"{k} {common_part(runs[k].result):.4g}"
+                                       for k in ("pss", "robust"))
     res.claims += [_claim(c) for c in checks]
     res.figures += _ratio_figure(out, table)
     traces = C.Traces()
@@ -536,7 +543,9 @@ def _describe_row(r: dict) -> str:
         what = "lost"
     else:
         what = f"J = {r['J']:.4g}"
-    return f"{r['study']} {r['scenario']}: robust {what} ({r['ref']})"
+    split = (f"; of J, the common swing of all machines (k1 N ∫ mean(δ − δ0)²) is "
+             f"{r['split']}" if "split" in r else "")
+    return f"{r['study']} {r['scenario']}: robust {what} ({r['ref']}{split})"
 
 
 def _claim(c: Check) -> dict:
@@ -614,6 +623,17 @@ def common_swing(result) -> np.ndarray:
 
     moving = ~infinite_buses(result)
     return np.degrees(angle_deviation(result, ANGLE_REFERENCE)[:, 0][:, moving].mean(axis=1))
+
+
+def common_part(result) -> float:
+    """The part of J (eq 3.76) that the common swing of all machines makes,
+    k1 N ∫ m² dt, m = :func:`common_swing` in rad: the angle term splits exactly into it and
+    k1 Σ_i ∫ (δ_i − δ_i0 − m)² dt, since the deviations from their mean sum to zero."""
+    from synergrid.analysis.objectives import ISE_WEIGHTS, T_FINAL, infinite_buses, integrate
+
+    m = np.radians(common_swing(result))
+    n = int((~infinite_buses(result)).sum())
+    return float(ISE_WEIGHTS[0] * n * integrate(result.t, m ** 2, 0.0, T_FINAL))
 
 
 def _run_figure(out, stem, title, runs, traces) -> list[Path]:
@@ -695,6 +715,7 @@ __all__ = [
     "TUNING",
     "Entry",
     "TuningObjective",
+    "common_part",
     "common_swing",
     "configurations",
     "describe",
