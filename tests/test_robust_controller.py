@@ -188,10 +188,13 @@ def test_anti_windup_stops_the_adaptation_at_the_ceiling_and_during_a_fault():
     lo, hi = L.deliverable(p, big)      # V_TR = V_T0 to rounding: the pre-disturbance range
     assert out in (lo, hi) and np.allclose((lo, hi), (p[L.OUTMIN], p[L.OUTMAX]), atol=1e-9)
     assert dz[L.Z_C1] == 0.0 and dz[L.Z_C2] == 0.0
-    fault = m.copy()              # the same small swing with the terminal voltage collapsed:
-    fault[L.M_VT] = 0.5 * m0[L.M_VT]   # adaptation stopped, the output withdrawn (R.11)
-    out, _, dz = rates(p, fault)
+    fault = m.copy()              # the same small swing with the terminal voltage collapsed
+    fault[L.M_VT] = 0.99 * p[L.VFAULT]     # below v_fault V_T0: adaptation stopped, the
+    out, _, dz = rates(p, fault)           # output withdrawn (R.11)
     assert dz[:2].tolist() == [0.0, 0.0] and out == 0.0
+    fault[L.M_VT] = 1.01 * p[L.VFAULT]     # just above: the law acts and adapts again
+    out, _, dz = rates(p, fault)
+    assert out != 0.0 and dz[L.Z_C1] != 0.0
     # the exciter's ceiling seen from local data: its transducer reads the terminal voltage
     # 0.1 pu low, the small swing's request is past what the exciter can deliver; the
     # output is the V_s that puts E_fd0 + K_A (V_T0 - V_TR + V_s) exactly at V_Rmax, and
