@@ -309,6 +309,12 @@ def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi) -> int:
             for i in range(n):
                 J[i, j] = 0.0
             continue
+        if f0[j] == 0.0 and (x[j] >= hi[j] or x[j] <= lo[j]):
+            # held on a limit (a non-windup rate pushing outwards): the held mode's column,
+            # zero; a difference into the interior would mix in the free mode's rate
+            for i in range(n):
+                J[i, j] = 0.0
+            continue
         dj = FD_STEP * max(1.0, abs(x[j]))
         if x[j] + dj > hi[j]:
             dj = -dj
