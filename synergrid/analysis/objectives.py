@@ -105,6 +105,8 @@ def ise_terms(result, *, t_final: float | None = T_FINAL, machines: Sequence[int
     """
     t_end = _horizon(result, t_final)
     cols = _machine_columns(result, machines)
+    if reference is None and result.integrals is not None:
+        return _integrals(result, ("ddelta2", "domega2", "dVt2"), 0.0, t_end)[:, cols]
     d_delta = angle_deviation(result, reference)[:, :, cols]
     d_omega = result.omega[:, :, cols] - 1.0
     d_vt = result.Vt[:, :, cols] - result.Vt[:1, :, cols]
@@ -128,9 +130,12 @@ def itae(result, *, weights: Sequence[float] = ITAE_WEIGHTS, t_start: float = 0.
     if not 0.0 <= t_start < t_end:
         raise SynergridError(f"itae: t_start must lie in [0, {t_end:g}) s, got {t_start:g}")
     cols = _machine_columns(result, machines)
-    pe = result.Pe[:, :, cols]
-    if case is not None:
-        pe = pe * (case.basmva / _machine_bases(result, case)[cols])
+    to_base = 1.0 if case is None else case.basmva / _machine_bases(result, case)[cols]
+    if result.integrals is not None:
+        terms = _integrals(result, ("t_dPe", "t_domega", "t_dVt"), t_start, t_end)[:, cols]
+        per = kp * to_base * terms[..., 0] + kw * terms[..., 1] + kv * terms[..., 2]
+        return penalise(result, per if per_machine else per.sum(axis=1), t_end, penalty)
+    pe = result.Pe[:, :, cols] * to_base
     d_pe = np.abs(pe - pe[:1])
     d_omega = np.abs(result.omega[:, :, cols] - 1.0)
     d_vt = np.abs(result.Vt[:, :, cols] - result.Vt[:1, :, cols])
@@ -228,6 +233,17 @@ def integrate(t: np.ndarray, f: np.ndarray, t_start: float, t_end: float) -> np.
     inner = np.flatnonzero((t > t_start) & (t < t_end))
     grid = np.concatenate([[t_start], t[inner], [t_end]])
     return np.trapezoid(_interpolate(t, f, grid), grid, axis=0)
+
+
+def _integrals(result, names: Sequence[str], t_start: float, t_end: float) -> np.ndarray:
+    """(B, nmac, len(names)): the integrals ``names`` (``Result.integrals`` columns) over
+    [t_start, t_end], from the run's own integrals (docs/theory.md eq (13.11)); between two
+    rows they are interpolated linearly."""
+    from synergrid.engine.result import INTEGRALS
+
+    q = result.integrals[..., [INTEGRALS.index(n) for n in names]]
+    ends = _interpolate(np.asarray(result.t, dtype=float), q, np.array([t_start, t_end]))
+    return ends[1] - ends[0]
 
 
 def penalise(result, values: np.ndarray, t_final: float, penalty: float = PENALTY) -> np.ndarray:

@@ -295,6 +295,9 @@ class Outputs(NamedTuple):
     - ``svc``: (rows, B, nsvc) SVC susceptances (pu, system base).
     - ``ind``: (rows, B, nind, 3) induction machines' slip, P, Q (``IND_OUT``).
     - ``ctl``: (rows, B, nctl, 2) each controller's output (pu) and phi.
+    - ``quad``: (rows, B, nmac, NQ) the integrals of the objectives' integrands from t = 0
+      (``Result.integrals``, columns ``result.INTEGRALS``), filled by method radau only
+      (NQ = 0 unless asked: docs/theory.md eq (13.11)).
     """
 
     machine: np.ndarray
@@ -304,17 +307,19 @@ class Outputs(NamedTuple):
     svc: np.ndarray
     ind: np.ndarray
     ctl: np.ndarray
+    quad: np.ndarray
 
     @classmethod
     def empty(cls, system, rows: int, fill: float = np.nan,
-              voltages: bool = True) -> "Outputs":
+              voltages: bool = True, integrals: int = 0) -> "Outputs":
         """Output arrays of ``rows`` rows for every element of ``system``, set to ``fill``;
-        without ``voltages`` ``V`` has no bus columns and the step skips computing them."""
+        without ``voltages`` ``V`` has no bus columns and the step skips computing them;
+        ``integrals`` the columns of ``quad``."""
         B, nmac = system.batch_size, system.models.size
         nbus = len(system.case.bus) if voltages else 0
         shapes = ((nmac, N_OUT), (nbus,), (system.pss_mac.size,), (nmac,),
                   (system.svc_bus.size,), (system.ind_bus.size, len(IND_OUT)),
-                  (len(system.controllers), 2))
+                  (len(system.controllers), 2), (nmac, integrals))
         return cls(*(np.full((rows, B) + shape, fill, dtype=complex if name == "V" else float)
                      for name, shape in zip(cls._fields, shapes)))
 

@@ -35,7 +35,8 @@ from numba import njit
 from synergrid.devices import machines
 from synergrid.engine.integrator import (_check, _copy, _record, _record_devices,
                                          _record_voltages, element)
-from synergrid.engine.protocol import NSIG, StatusCode
+from synergrid.engine.protocol import NSIG, PE, VT, StatusCode
+from synergrid.engine.result import INTEGRALS
 from synergrid.engine.stage import evaluate
 from synergrid.errors import SimulationError
 
@@ -105,6 +106,14 @@ H_START = 1e-4
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-8
 
+#: Columns of the objectives' integrals (``Result.integrals``, docs/theory.md eq (13.11)).
+NQ = len(INTEGRALS)
+#: Integration weights of the cubic through the integrand at s = 0, c_1, c_2, 1 of a step:
+#: column m of row k is the coefficient of s^(m+1)/(m+1) in the integral from 0 to s of
+#: the k-th Lagrange polynomial (docs/theory.md eq (13.11)), for the rows inside a step.
+_NODES = np.r_[0.0, C]
+QUAD_ROWS = np.linalg.inv(np.vander(_NODES, 4, increasing=True)).T / np.arange(1.0, 5.0)
+
 
 class Memory(NamedTuple):
     """What every batch element keeps between calls (arrays over the batch B).
@@ -115,6 +124,10 @@ class Memory(NamedTuple):
     - ``limits``: (B,) a signature of the states sitting on a limit.
     - ``stats``: (B, 5) steps, rejected steps, Jacobian evaluations, stage evaluations,
       forced steps (columns :data:`STATS`).
+    - ``qref``: (B, nmac, 3) each machine's angle, V_T and P_e at t = 0, from which the
+      integrands of the objectives' integrals deviate; ``qsum``: (B, nmac, NQ) those
+      integrals from t = 0 to the element's time; ``qset``: (B,) whether ``qref`` is set
+      (docs/theory.md eq (13.11)).
     """
 
     h: np.ndarray
@@ -122,11 +135,16 @@ class Memory(NamedTuple):
     jac_ok: np.ndarray
     limits: np.ndarray
     stats: np.ndarray
+    qref: np.ndarray
+    qsum: np.ndarray
+    qset: np.ndarray
 
     @classmethod
-    def empty(cls, B: int, nx: int) -> Memory:
+    def empty(cls, B: int, nx: int, nmac: int = 0) -> Memory:
         return cls(h=np.zeros(B), jac=np.zeros((B, nx, nx)), jac_ok=np.zeros(B, np.int64),
-                   limits=np.zeros(B, np.int64), stats=np.zeros((B, len(STATS)), np.int64))
+                   limits=np.zeros(B, np.int64), stats=np.zeros((B, len(STATS)), np.int64),
+                   qref=np.zeros((B, nmac, 3)), qsum=np.zeros((B, nmac, NQ)),
+                   qset=np.zeros(B, np.int64))
 
 
 class Tolerances(NamedTuple):
@@ -166,6 +184,8 @@ class Scratch(NamedTuple):
     order: np.ndarray    # (nx,) the elimination order of the LUs (machine states last)
     tr: np.ndarray       # (nx,) real scratch of the permuted solves
     tc: np.ndarray       # (nx,) complex scratch of the permuted solves
+    G: np.ndarray        # (3, nmac, NQ) the integrands at the stages of the last step
+    G0: np.ndarray       # (nmac, NQ) the integrands at the step's start
 
 
 # ---------------------------------------------------------------- dense linear algebra
@@ -285,6 +305,48 @@ def _rms(v, scale) -> float:
 
 
 @njit(cache=True, _nrt=False)
+def _integrand(t, x, sig, ref, g) -> None:
+    """g (nmac, NQ): the integrands of ``Result.integrals`` at time ``t``, state ``x``
+    with the signals ``sig`` of its stage (docs/theory.md eq (13.11))."""
+    for i in range(g.shape[0]):
+        dd = x[machines.NS * i + machines.DELTA] - ref[i, 0]
+        dw = x[machines.NS * i + machines.OMEGA] - 1.0
+        dv = sig[i, VT] - ref[i, 1]
+        dp = sig[i, PE] - ref[i, 2]
+        g[i, 0] = dd * dd
+        g[i, 1] = dw * dw
+        g[i, 2] = dv * dv
+        g[i, 6] = abs(dp)
+        g[i, 7] = abs(dw)
+        g[i, 8] = abs(dv)
+        g[i, 3] = t * g[i, 6]
+        g[i, 4] = t * g[i, 7]
+        g[i, 5] = t * g[i, 8]
+
+
+@njit(cache=True, _nrt=False)
+def _quad_row(out, qsum, s, h, G0, G) -> None:
+    """out (nmac, NQ): the integrals at s = (t - t_n)/h inside the step just taken, from
+    those at its start ``qsum`` and the cubic through its integrands ``G0``, ``G``
+    (docs/theory.md eq (13.11))."""
+    for i in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            out[i, c] = qsum[i, c]
+    if s <= 0.0:
+        return
+    for k in range(4):
+        wk = 0.0
+        sp = s
+        for m in range(4):
+            wk += QUAD_ROWS[k, m] * sp
+            sp *= s
+        wk *= h
+        for i in range(out.shape[0]):
+            for c in range(out.shape[1]):
+                out[i, c] += wk * (G0[i, c] if k == 0 else G[k - 1, i, c])
+
+
+@njit(cache=True, _nrt=False)
 def _limit_signature(x, lo, hi) -> int:
     """A number that changes when the set of states on a limit changes."""
     sig = 0
@@ -330,10 +392,12 @@ def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin) -> tuple:
+def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin, t, qref, quad) -> tuple:
     """Simplified Newton on the stage increments in the transformed variables
     (docs/theory.md eq (13.3), eq (13.5), eq (13.7)),
-    from the starting guess in ``R.Z``.  Returns (converged, iterations, rate, evaluations)."""
+    from the starting guess in ``R.Z``; the step starts at time ``t``.  With ``quad`` the
+    integrands of the objectives' integrals (deviations from ``qref``) at the stages go to
+    ``R.G`` (docs/theory.md eq (13.11)).  Returns (converged, iterations, rate, evaluations)."""
     n = x.size
     Z, Wt, F = R.Z, R.Wt, R.F
     mr = MU_REAL / h
@@ -352,6 +416,8 @@ def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin) -> tuple:
             evals += 1
             if _stage(S, P, seg, R.xn, F[i], W, R, lin) < 0:
                 return False, it + 1, rate, evals
+            if quad:
+                _integrand(t + C[i] * h, R.xs, R.sig, qref, R.G[i])
         acc = 0.0
         for j in range(n):
             fr = TI_RADAU[0, 0] * F[0, j] + TI_RADAU[0, 1] * F[1, j] + TI_RADAU[0, 2] * F[2, j]
@@ -459,10 +525,12 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
     span = t1 - t0
     tiny = 1e-12 * max(1.0, abs(t1))
     Z, Q, xn = R.Z, R.Q, R.xn
+    quad = lin is None and O.quad.shape[3] > 0     # the objectives' integrals kept
     for b in range(b_lo, b_hi):
         if not alive[b]:
             continue
         xb = x[b]
+        qref, qsum = M.qref[b], M.qsum[b]
         P = element(A, b)
         lo, hi = P.lo, P.hi
         J = M.jac[b]
@@ -497,8 +565,9 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
             while True:
                 row = r_next < nrec and t0 + r_next * dt < t_new - tiny or \
                     (r_next == 0 and nrec > 0)
+                s_row = (t0 + r_next * dt - t) / hs
                 if row:
-                    _dense(xb, Q, (t0 + r_next * dt - t) / hs, R.fx)
+                    _dense(xb, Q, s_row, R.fx)
                     out = R.F[0]
                     xe = R.fx
                 else:
@@ -509,8 +578,28 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 st[EVALUATIONS] += 1
                 if _stage(S, P, seg, xe, out, W, R, lin) < 0 and not row:
                     failed = True
+                if quad and not row and not failed:
+                    if M.qset[b] == 0:              # t = 0: the references of the integrands
+                        for i in range(nmac):
+                            qref[i, 0] = R.xs[machines.NS * i + machines.DELTA]
+                            qref[i, 1] = R.sig[i, VT]
+                            qref[i, 2] = R.sig[i, PE]
+                            for c in range(NQ):
+                                qsum[i, c] = 0.0
+                        M.qset[b] = 1
+                    elif t_new > t:                 # the step just taken, eq (13.11)
+                        for i in range(nmac):
+                            for c in range(NQ):
+                                qsum[i, c] += hs * (A_RADAU[2, 0] * R.G[0, i, c] +
+                                                    A_RADAU[2, 1] * R.G[1, i, c] +
+                                                    A_RADAU[2, 2] * R.G[2, i, c])
+                    _integrand(t_new, R.xs, R.sig, qref, R.G0)
                 if lin is None and (row or (done and record_end)):
-                    _row(k0 + (r_next if row else nrec), b, S, P, net, W, R, O)
+                    k_row = k0 + (r_next if row else nrec)
+                    _row(k_row, b, S, P, net, W, R, O)
+                    if quad:
+                        _quad_row(O.quad[k_row, b], qsum, s_row if row else 0.0, hs, R.G0,
+                                  R.G)
                 if not row:
                     break
                 r_next += 1
@@ -584,13 +673,18 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                         sx = 1.0 + C[i] * hs / h_old
                         Z[i, j] = sx * (Q[0, j] + sx * (Q[1, j] + sx * Q[2, j])) - q1 \
                             if have_q else 0.0
-                ok, iters, rate, n_ev = _newton(S, P, seg, xb, hs, newton_tol, W, R, lin)
+                ok, iters, rate, n_ev = _newton(S, P, seg, xb, hs, newton_tol, W, R, lin, t,
+                                                qref, quad)
                 st[EVALUATIONS] += n_ev
                 if not ok and hs <= H_MIN:
                     # the shortest step still fails: explicit Euler, a fresh Jacobian
                     for i in range(3):
                         for j in range(nx):
                             Z[i, j] = C[i] * hs * R.f0[j]
+                        if quad:                    # the integrands: those at the start
+                            for q in range(nmac):
+                                for c in range(NQ):
+                                    R.G[i, q, c] = R.G0[q, c]
                     st[FORCED] += 1
                     M.jac_ok[b] = 0
                     err = 1.0 / 16.0
@@ -667,7 +761,8 @@ def scratch(system, tol: Tolerances) -> Scratch:
                    live=np.array(["unused" not in n for n in system.state_names()]),
                    tol=tol,
                    order=elimination_order(system), tr=np.zeros(nx),
-                   tc=np.zeros(nx, dtype=np.complex128))
+                   tc=np.zeros(nx, dtype=np.complex128),
+                   G=np.zeros((3, system.models.size, NQ)), G0=np.zeros((system.models.size, NQ)))
 
 
 def elimination_order(system) -> np.ndarray:
@@ -705,7 +800,7 @@ class RadauStepper:
             raise SimulationError("method radau integrates the physical formulation; build "
                                   "the system without pst_compat")
         self.tol = tol
-        self.memory = Memory.empty(system.batch_size, system.n_states)
+        self.memory = Memory.empty(system.batch_size, system.n_states, system.models.size)
         self._stepper = stepper
         self._scratch = [scratch(system, tol) for _ in range(stepper.threads)]
 

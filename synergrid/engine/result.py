@@ -26,6 +26,13 @@ MACHINE_SIGNALS = ("delta", "omega", "Efd", "vex", "Vt", "Pe", "Qe")
 #: Bus signals.
 BUS_SIGNALS = ("V", "theta")
 
+#: Columns of :attr:`Result.integrals`, per machine, each the integral from t = 0 of
+#: (docs/theory.md eq (13.11)): the squared deviations of J (eq 3.70/3.76) of the angle
+#: (own, rad), the speed (from 1 pu) and the terminal voltage, then the time-weighted and
+#: the plain absolute deviations of P_e (system base), speed and V_T of ITAE (eq 5.4).
+INTEGRALS = ("ddelta2", "domega2", "dVt2", "t_dPe", "t_domega", "t_dVt", "dPe", "domega",
+             "dVt")
+
 #: Units of the standard signals.
 DEFAULT_UNITS: dict[str, str] = {
     "t": "s",
@@ -83,6 +90,9 @@ class Result:
     the per-element parameter overrides of the run.  ``stats`` (error-controlled
     methods only, else empty) counts per element (B,) the ``steps`` taken, the steps
     ``rejected``, the ``jacobians`` evaluated and the stage ``evaluations`` made.
+    ``integrals`` (method radau only, else None): (nt, B, nmac, len(:data:`INTEGRALS`))
+    the objectives' integrals from t = 0 to each row, integrated by the method itself
+    (docs/theory.md eq (13.11)), which the objectives read instead of the rows.
     """
 
     t: np.ndarray
@@ -103,6 +113,7 @@ class Result:
     params: dict | None = None
     extra_numbers: dict[str, np.ndarray] = field(default_factory=dict)
     stats: dict[str, np.ndarray] = field(default_factory=dict)
+    integrals: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float)
@@ -194,6 +205,7 @@ class Result:
             units=dict(self.units), params=params,
             extra_numbers={k: v.copy() for k, v in self.extra_numbers.items()},
             stats={k: np.asarray(v)[idx] for k, v in self.stats.items()},
+            integrals=None if self.integrals is None else self.integrals[:, idx],
         )
 
     # ------------------------------------------------------------------ export

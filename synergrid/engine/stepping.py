@@ -132,7 +132,8 @@ class Simulation:
                       for s, g in zip(self.segments, _pst_ghosts(self.segments))]
         self._lines = [line_status(system, s.topology) for s in self.segments]
         B, nmac, npss = system.batch_size, system.models.size, system.pss_mac.size
-        self.outputs = Outputs.empty(system, rows, voltages=voltages)
+        self.outputs = Outputs.empty(system, rows, voltages=voltages,
+                                     integrals=radau.NQ if method == "radau" else 0)
         self.x = system.x0.copy()
         self.vr = np.broadcast_to(system.v_retained0, (B, system.retained.size)).copy()
         self.hold = np.zeros((B, npss))
@@ -495,7 +496,8 @@ def _result(system, t, outs: Outputs, status, t_stop) -> Result:
                   delta=sig["delta"], omega=sig["omega"], Efd=sig["Efd"], vex=sig["vex"],
                   Vt=sig["Vt"], Pe=sig["Pe"], Qe=sig["Qe"], V=V,
                   theta=theta, status=statuses, extra=extra, units=units,
-                  params=system.params, extra_numbers=extra_numbers)
+                  params=system.params, extra_numbers=extra_numbers,
+                  integrals=outs.quad if outs.quad.shape[3] else None)
 
 
 __all__ = ["Simulation", "SimulationState", "Piece", "CHUNK"]
