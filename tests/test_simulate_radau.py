@@ -214,21 +214,14 @@ def _studies():
              chapter5.CONTROLLED, "itae")]
 
 
-#: Measured misses of the 0.1 % target (docs/theory.md §13.6): the SMIB synergetic law's
-#: jump at the fault (forced steps), the SMIB PSS run without SVC, OC1's ITAE.
-_MISSED = pytest.mark.xfail(strict=True, reason="J not within 0.1 % (docs/theory.md §13.6)")
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("study", [pytest.param(0, marks=_MISSED, id="smib-svc"),
-                                   pytest.param(1, marks=_MISSED, id="smib"),
-                                   pytest.param(2, id="case-I"),
-                                   pytest.param(3, marks=_MISSED, id="oc1-itae")])
+@pytest.mark.parametrize("study", [pytest.param(0, id="smib-svc"), pytest.param(1, id="smib"),
+                                   pytest.param(2, id="case-I"), pytest.param(3, id="oc1-itae")])
 def test_every_study_J_agrees_with_rk4_at_5e_5(study):
     """J (eq 3.76; ITAE eq 5.34 for OC1) at radau's default tolerances within 0.1 % of rk4
-    at 5e-5 s, both on rows 5e-5 s apart: J is a trapezoid over the rows, whose own error
-    at the events' jumps grows with the row spacing for any integrator (docs/theory.md
-    §13.6)."""
+    at 5e-5 s (J the trapezoid over its rows 5e-5 s apart).  radau's J is its own
+    integral (docs/theory.md eq (13.11)), whatever its rows: they are the objective's
+    5e-4 s here."""
     import dataclasses
 
     from synergrid.studies.demo import compare
@@ -236,9 +229,108 @@ def test_every_study_J_agrees_with_rk4_at_5e_5(study):
     name, case, scenario, runs, controlled, index = _studies()[study]
     path = scenario_path(scenario)
     J = {}
-    for method in ("rk4", "radau"):
+    for method, dt in (("rk4", 5e-5), ("radau", 5e-4)):
         done = compare(case.copy(), path, [dataclasses.replace(r) for r in runs],
-                       controlled=controlled, dt=5e-5, method=method)
+                       controlled=controlled, dt=dt, method=method)
         J[method] = np.array([getattr(r, index) for r in done])
+        assert (done[0].result.integrals is not None) == (method == "radau")
     assert np.all(np.isfinite(J["rk4"]))
     assert np.abs(J["radau"] / J["rk4"] - 1.0).max() < 1e-3, (name, J)
+
+
+def test_integrals_do_not_depend_on_the_rows_and_match_a_fine_trapezoid(smib):
+    """J and ITAE from the method's own integrals (docs/theory.md eq (13.11)): the same on
+    rows 1 ms and 0.25 s apart (the rows do not change the steps), and, over a window
+    without events (1 to 3 s, where a trapezoid on rows 0.1 ms apart errs by ~1e-8),
+    equal to that trapezoid over the same run's dense rows; over the whole run, with the
+    fault's jumps, within the fine trapezoid's own error."""
+    from synergrid.analysis.objectives import ise, itae
+
+    sc = load_scenario(scenario_path("smib")).until(3.0)
+    fine = simulate(smib, sc.with_dt(1e-4), method="radau", voltages=False)
+    coarse = simulate(smib, sc.with_dt(0.25), method="radau", voltages=False)
+    assert fine.integrals.shape == fine.delta.shape + (len(radau.INTEGRALS),)
+    for cost, options in ((ise, {}), (itae, {}), (itae, {"t_start": 1.0})):
+        a = cost(fine, t_final=3.0, **options)
+        b = cost(coarse, t_final=3.0, **options)
+        assert b == pytest.approx(a, rel=1e-9)
+    rows = fine.select(0)
+    rows.integrals = None                               # the trapezoid over the rows
+    smooth = (itae(fine, t_start=1.0, t_final=3.0), itae(rows, t_start=1.0, t_final=3.0))
+    assert smooth[0] == pytest.approx(smooth[1], rel=1e-6)
+    whole = (ise(fine, t_final=3.0), ise(rows, t_final=3.0))
+    assert whole[0] == pytest.approx(whole[1], rel=1e-3)
+    assert whole[0] != pytest.approx(whole[1], rel=1e-9)   # the rows' jump error is seen
+
+
+def test_field_limit_holds_and_releases_as_with_rk4():
+    """The SMIB exciter's E_fd (T_A = 15 ms, K_A = 200, non-windup at +-15) sits on its
+    ceiling during the fault and leaves it when the regulator asks for less, at the time
+    rk4 at 5e-5 s leaves it (the held-mode Jacobian column, docs/theory.md §13.2: before
+    it, radau left 2.5 ms late and the chapter-3 J was 4 % off)."""
+    system = build(cases.load("smib"))
+    sc = load_scenario(scenario_path("smib")).until(1.0).with_dt(5e-5)
+    ref = simulate(system, sc, method="rk4", voltages=False)
+    r = simulate(system, sc, method="radau", voltages=False)
+    efd, efd_ref = r.Efd[:, 0, 0], ref.Efd[:, 0, 0]
+    assert efd.max() <= 15.0 and efd.min() >= -15.0
+    on = np.flatnonzero(efd_ref >= 15.0)
+    assert on.size > 100
+    released = on[-1] + 1                               # the first row below the ceiling
+    assert np.all(efd[on] == 15.0)
+    assert efd[released] < 15.0
+    assert np.abs(efd - efd_ref).max() < 1e-3
+
+
+#: One exciter record of each PSS/E type on every kundur machine (tests/test_exciters_psse.py,
+#: test_psse_controls.py, test_exciters_scrx_ieeet2.py, test_exciter_ieeet1.py records).
+_LIMIT_RECORDS = {
+    "IEEEX1": "0.02 50.0 0.06 2.0 1.0 4.0 -4.0 -0.05 0.5 0.08 1.0 0 2.5 0.1 3.5 0.4",
+    "EXDC2": "0.02 20.0 0.02 1.0 1.0 5.2 -4.16 1.0 0.83 0.0754 1.246 0 2.5 0.08 3.5 0.3",
+    "ESDC2A": "0.02 300.0 0.01 2.0 1.0 4.95 -4.9 0.0 1.33 0.0675 0.6 0 3.05 0.279 2.29 0.117",
+    "EXST1": "0.02 0.5 -0.5 1.0 10.0 200.0 0.02 5.0 -5.0 0.05 0.02 1.0",
+    "ESST3A": "0.02 0.2 -0.2 8.0 1.0 5.0 200.0 0.1 5.0 -5.0 1.0 6.15 0.0 6.9 0.2 0.081 5.8 "
+              "20.0 0.4 1.0 0.0",
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", sorted(_LIMIT_RECORDS))
+def test_each_exciters_limits_hold_under_radau(model, tmp_path):
+    """Each PSS/E exciter of the limit tests on kundur through a bolted fault that drives
+    its regulator onto its limits: every limited state stays within its bounds at every
+    row, and E_fd follows rk4 at 5e-5 s (limits hit and left at the same times)."""
+    import warnings
+
+    from synergrid.case import load_case
+
+    data = __import__("pathlib").Path(__file__).parent / "data"
+    text = (data / "kundur_genrou.dyr").read_text()
+    path = tmp_path / f"k_{model}.dyr"
+    path.write_text(text + "".join(f"{b} '{model}' 1 {_LIMIT_RECORDS[model]} /\n"
+                                   for b in (1, 2, 3, 4)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        system = build(load_case(data / "kundur.raw", dyr=path))
+    sc = load_scenario(scenario_path("kundur")).until(2.0).with_dt(5e-5)
+    breaks = tuple(np.round(np.arange(0.01, 2.0, 0.01), 9))
+    lo, hi = system.lo[0], system.hi[0]
+    limited = np.isfinite(lo) | np.isfinite(hi)
+    runs, on_limit = {}, {}
+    for method in ("rk4", "radau"):
+        sim = Simulation(system, sc, method=method, breaks=breaks, voltages=False)
+        hits = np.zeros(system.n_states, dtype=bool)
+        for t in breaks + (None,):
+            sim.advance(t)
+            x = sim.x[0]
+            if method == "radau":         # held within its limits (rk4's by its next stage)
+                assert np.all(x >= lo) and np.all(x <= hi), sim.time
+            hits |= limited & ((x <= lo) | (x >= hi))
+        runs[method], on_limit[method] = sim.result(), hits
+    ref, r = runs["rk4"], runs["radau"]
+    assert ref.status[0].ok and r.status[0].ok
+    assert on_limit["rk4"].any(), "the fault must drive a limited state onto its limit"
+    assert np.array_equal(on_limit["radau"], on_limit["rk4"])
+    efd, efd_ref = r.Efd[:, 0], ref.Efd[:, 0]
+    swing = np.abs(efd_ref - efd_ref[0]).max()
+    assert np.abs(efd - efd_ref).max() < 1e-2 * swing

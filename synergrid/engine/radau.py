@@ -20,6 +20,8 @@ eq (13.10)); what follows is how the code maps onto them.
 - Steps end exactly at the end of every interval (events and breaks are interval ends);
   rows of the recording grid inside a step are filled from the collocation polynomial
   (docs/theory.md eq (13.10)) and one evaluation there for the recorded signals.
+- The objectives' integrals (J, ITAE) are integrated by the method at its own stages
+  (docs/theory.md eq (13.11)), into ``Outputs.quad`` (``Result.integrals``).
 
 ``lin`` (a matrix A, or None) integrates dx/dt = A x instead of the system: the same code
 path, used by the tests of the method's order and stability.
@@ -361,7 +363,8 @@ def _limit_signature(x, lo, hi) -> int:
 @njit(cache=True, _nrt=False)
 def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi) -> int:
     """Forward-difference Jacobian of the stage at ``x`` (docs/theory.md eq (13.6); a state
-    on its upper limit is stepped downwards).  Returns the evaluations made, -1 if one failed."""
+    near its upper limit is stepped downwards, one held on a limit gets a zero column,
+    §13.2).  Returns the evaluations made, -1 if one failed."""
     n = x.size
     xj = R.xn
     _copy(xj, x)

@@ -84,17 +84,32 @@ def integrand(w: LocalWindow, kappa=KAPPA, time_weighted: bool = True) -> np.nda
 
 
 def performance(w: LocalWindow, *, window: str = "window", time_weighted: bool = True,
-                kappa=KAPPA, previous: np.ndarray | None = None) -> np.ndarray:
+                kappa=KAPPA, previous: np.ndarray | None = None,
+                integrals: np.ndarray | None = None, base=1.0) -> np.ndarray:
     """J_i (B,) of the window (see the module docstring).  ``window="cumulative"`` adds the
-    window's integral to ``previous`` (the cumulative J of the sample before)."""
+    window's integral to ``previous`` (the cumulative J of the sample before).
+    ``integrals`` (2, B, NQ): the machine's ``Result.integrals`` row at the window's
+    start and end (method radau, docs/theory.md eq (13.11)), which then give the
+    window's integral instead of the trapezoid over its rows; ``base`` (B,) the factor of
+    its P_e (system base) onto the machine's base."""
     if window not in WINDOWS:
         raise SynergridError(f"window must be one of {', '.join(WINDOWS)}, got {window!r}")
     f = integrand(w, kappa, time_weighted)
     if window == "instantaneous":
         return f[-1]
-    dt = np.diff(w.t)[:, None]
-    # Summed along contiguous rows, one per element: the same rounding in a batch as alone.
-    J = np.ascontiguousarray((0.5 * dt * (f[1:] + f[:-1])).T).sum(axis=1)
+    if integrals is not None:
+        from synergrid.engine.result import INTEGRALS
+
+        names = ("t_dPe", "t_domega", "t_dVt") if time_weighted else ("dPe", "domega", "dVt")
+        d = integrals[1] - integrals[0]
+        k1, k2, k3 = kappa
+        J = k1 * base * d[:, INTEGRALS.index(names[0])] + \
+            k2 * d[:, INTEGRALS.index(names[1])] + k3 * d[:, INTEGRALS.index(names[2])]
+    else:
+        dt = np.diff(w.t)[:, None]
+        # Summed along contiguous rows, one per element: the same rounding in a batch as
+        # alone.
+        J = np.ascontiguousarray((0.5 * dt * (f[1:] + f[:-1])).T).sum(axis=1)
     if window == "cumulative" and previous is not None:
         J = J + previous
     return J

@@ -112,11 +112,15 @@ class SampledRun:
             self._pre = [pre_fault(self.sim.outputs.machine, i) for i in self._machine]
         self.taken += 1
         previous = self._J if self.index.window == "cumulative" else None
-        self._J = np.stack([performance(self.window(a), window=self.index.window,
-                                        time_weighted=self.index.time_weighted,
-                                        kappa=self.index.kappa,
-                                        previous=None if previous is None else previous[:, a])
-                            for a in range(len(self.keys))], axis=1)
+        quad = self.sim.outputs.quad
+        self._J = np.stack([
+            performance(self.window(a), window=self.index.window,
+                        time_weighted=self.index.time_weighted, kappa=self.index.kappa,
+                        previous=None if previous is None else previous[:, a],
+                        integrals=None if quad.shape[3] == 0 else
+                        quad[[self._start, self.sim.row], :, self._machine[a]],
+                        base=self._base[a])
+            for a in range(len(self.keys))], axis=1)
 
     def window(self, a: int) -> LocalWindow:
         """Agent ``a``'s local window: its machine's rows of the latest interval."""
