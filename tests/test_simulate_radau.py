@@ -214,9 +214,17 @@ def _studies():
              chapter5.CONTROLLED, "itae")]
 
 
+#: OC1's reference is not converged: rk4's ITAE at 5e-5 / 2.5e-5 / 1.25e-5 s is 41.914 /
+#: 42.075 / 42.042 (its chattering E_fd between the clip's limits follows the step), radau's
+#: 42.037 at rtol 1e-6 and 42.041 at 1e-8 (docs/theory.md §13.6); see the next test.
+_UNCONVERGED = pytest.mark.xfail(strict=True, reason="rk4 at 5e-5 s is itself 3e-3 off "
+                                 "its own finer steps on OC1's ITAE")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("study", [pytest.param(0, id="smib-svc"), pytest.param(1, id="smib"),
-                                   pytest.param(2, id="case-I"), pytest.param(3, id="oc1-itae")])
+                                   pytest.param(2, id="case-I"),
+                                   pytest.param(3, id="oc1-itae", marks=_UNCONVERGED)])
 def test_every_study_J_agrees_with_rk4_at_5e_5(study):
     """J (eq 3.76; ITAE eq 5.34 for OC1) at radau's default tolerances within 0.1 % of rk4
     at 5e-5 s (J the trapezoid over its rows 5e-5 s apart).  radau's J is its own
@@ -236,6 +244,25 @@ def test_every_study_J_agrees_with_rk4_at_5e_5(study):
         assert (done[0].result.integrals is not None) == (method == "radau")
     assert np.all(np.isfinite(J["rk4"]))
     assert np.abs(J["radau"] / J["rk4"] - 1.0).max() < 1e-3, (name, J)
+
+
+@pytest.mark.slow
+def test_oc1_itae_agrees_with_rk4_where_rk4_has_converged():
+    """OC1's ITAE (eq 5.34, Table 5.2 controllers): radau at its defaults within 0.1 % of
+    rk4 at 1.25e-5 s, where halving rk4's step from 2.5e-5 s changes it by 8e-4 (from
+    5e-5 s by 3.8e-3: the reference of the previous test is not converged there)."""
+    import dataclasses
+
+    from synergrid.studies.demo import compare
+
+    name, case, scenario, runs, controlled, index = _studies()[3]
+    path = scenario_path(scenario)
+    J = {}
+    for method, dt in (("rk4", 1.25e-5), ("radau", 5e-4)):
+        done = compare(case.copy(), path, [dataclasses.replace(r) for r in runs],
+                       controlled=controlled, dt=dt, method=method)
+        J[method] = np.array([getattr(r, index) for r in done])
+    assert np.abs(J["radau"] / J["rk4"] - 1.0).max() < 1e-3, J
 
 
 def test_integrals_do_not_depend_on_the_rows_and_match_a_fine_trapezoid(smib):

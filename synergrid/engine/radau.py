@@ -184,6 +184,8 @@ class Scratch(NamedTuple):
     live: np.ndarray     # (nx,) bool: a state with dynamics (False: a padding slot)
     tol: Tolerances      # the tolerances and the longest step
     order: np.ndarray    # (nx,) the elimination order of the LUs (machine states last)
+    act: np.ndarray      # (nx,) that order, the states J couples first (:func:`_factor`)
+    active: np.ndarray   # (1,) how many states J couples
     tr: np.ndarray       # (nx,) real scratch of the permuted solves
     tc: np.ndarray       # (nx,) complex scratch of the permuted solves
     G: np.ndarray        # (3, nmac, NQ) the integrands at the stages of the last step
@@ -192,9 +194,9 @@ class Scratch(NamedTuple):
 
 # ---------------------------------------------------------------- dense linear algebra
 @njit(cache=True, _nrt=False)
-def _lu(M, piv) -> bool:
-    """LU factorisation of ``M`` in place, partial pivoting; False if singular."""
-    n = M.shape[0]
+def _lu(M, piv, n) -> bool:
+    """LU factorisation of the leading ``n`` x ``n`` block of ``M`` in place, partial
+    pivoting; False if singular."""
     for k in range(n):
         p = k
         big = abs(M[k, k].real) + abs(M[k, k].imag)     # |re| + |im|: enough to pivot
@@ -222,9 +224,8 @@ def _lu(M, piv) -> bool:
 
 
 @njit(cache=True, _nrt=False)
-def _lu_solve(M, piv, b) -> None:
-    """Solve ``M x = b`` in place with the factors of :func:`_lu`."""
-    n = M.shape[0]
+def _lu_solve(M, piv, b, n) -> None:
+    """Solve ``M x = b`` (the leading ``n`` entries) in place with the factors of :func:`_lu`."""
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -246,29 +247,53 @@ def _lu_solve(M, piv, b) -> None:
 @njit(cache=True, _nrt=False)
 def _factor(J, h, R: Scratch) -> bool:
     """LR = MU_REAL/h I - J and LC = MU_COMPLEX/h I - J, factorised (docs/theory.md
-    eq (13.5)), their rows and columns in the order ``R.order``."""
+    eq (13.5)), their rows and columns in the order ``R.order`` with the states that J
+    leaves uncoupled (their row and column zero: padding, unused model slots, states held
+    on a limit, algebraic slots) moved out: for those the matrices are diagonal, and the
+    LUs cover only the ``R.active[0]`` coupled ones (``R.act``, docs/theory.md §13.2)."""
     n = J.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
-    order = R.order
+    order, act = R.order, R.act
+    m = 0
+    k = n
     for i in range(n):
         oi = order[i]
+        coupled = False
         for j in range(n):
-            R.LR[i, j] = -J[oi, order[j]]
-            R.LC[i, j] = -J[oi, order[j]]
+            if J[oi, j] != 0.0 or J[j, oi] != 0.0:
+                coupled = True
+                break
+        if coupled:
+            act[m] = oi
+            m += 1
+        else:
+            k -= 1
+            act[k] = oi
+    R.active[0] = m
+    for i in range(m):
+        oi = act[i]
+        for j in range(m):
+            R.LR[i, j] = -J[oi, act[j]]
+            R.LC[i, j] = -J[oi, act[j]]
         R.LR[i, i] += mr
         R.LC[i, i] += mc
-    return _lu(R.LR, R.pr) and _lu(R.LC, R.pc)
+    return _lu(R.LR, R.pr, m) and _lu(R.LC, R.pc, m)
 
 
 @njit(cache=True, _nrt=False)
-def _solve(M, piv, order, b, tmp) -> None:
-    """Solve in place with a factorisation of :func:`_factor` (``b`` in state order)."""
-    for i in range(b.size):
-        tmp[i] = b[order[i]]
-    _lu_solve(M, piv, tmp)
-    for i in range(b.size):
-        b[order[i]] = tmp[i]
+def _solve(M, piv, R: Scratch, d, b, tmp) -> None:
+    """Solve in place with a factorisation of :func:`_factor` (``b`` in state order; ``d``
+    the diagonal, MU/h, of the uncoupled states)."""
+    act = R.act
+    m = R.active[0]
+    for i in range(m):
+        tmp[i] = b[act[i]]
+    _lu_solve(M, piv, tmp, m)
+    for i in range(m):
+        b[act[i]] = tmp[i]
+    for i in range(m, b.size):
+        b[act[i]] = b[act[i]] / d
 
 
 # ---------------------------------------------------------------- the stage
@@ -428,8 +453,8 @@ def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin, t, qref, quad) -> tuple:
             fb = TI_RADAU[2, 0] * F[0, j] + TI_RADAU[2, 1] * F[1, j] + TI_RADAU[2, 2] * F[2, j]
             R.dr[j] = fr - mr * Wt[0, j]
             R.dc[j] = complex(fa, fb) - mc * complex(Wt[1, j], Wt[2, j])
-        _solve(R.LR, R.pr, R.order, R.dr, R.tr)
-        _solve(R.LC, R.pc, R.order, R.dc, R.tc)
+        _solve(R.LR, R.pr, R, mr, R.dr, R.tr)
+        _solve(R.LC, R.pc, R, mc, R.dc, R.tc)
         for j in range(n):
             a = R.dr[j] / R.scale[j]
             b = R.dc[j].real / R.scale[j]
@@ -465,7 +490,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
     for j in range(n):
         err[j] = R.f0[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                             + E_RADAU[2] * Z[2, j]) / h
-    _solve(R.LR, R.pr, R.order, err, R.tr)
+    _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
     norm = _rms(err, R.scale)
     evals = 0
     if improve and norm > 1.0:
@@ -477,7 +502,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
         for j in range(n):
             err[j] = R.fx[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                                 + E_RADAU[2] * Z[2, j]) / h
-        _solve(R.LR, R.pr, R.order, err, R.tr)
+        _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
         norm = _rms(err, R.scale)
     return norm, evals
 
@@ -763,7 +788,8 @@ def scratch(system, tol: Tolerances) -> Scratch:
                    first=np.zeros(system.retained.size, dtype=np.complex128),
                    live=np.array(["unused" not in n for n in system.state_names()]),
                    tol=tol,
-                   order=elimination_order(system), tr=np.zeros(nx),
+                   order=elimination_order(system), act=np.zeros(nx, np.int64),
+                   active=np.zeros(1, np.int64), tr=np.zeros(nx),
                    tc=np.zeros(nx, dtype=np.complex128),
                    G=np.zeros((3, system.models.size, NQ)), G0=np.zeros((system.models.size, NQ)))
 
