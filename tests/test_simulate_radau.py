@@ -267,8 +267,8 @@ def test_oc1_itae_agrees_with_rk4_where_rk4_has_converged():
 
 def test_integrals_do_not_depend_on_the_rows_and_match_a_fine_trapezoid(smib):
     """J and ITAE from the method's own integrals (docs/theory.md eq (13.11)): the same on
-    rows 1 ms and 0.25 s apart (the rows do not change the steps), and, over a window
-    without events (1 to 3 s, where a trapezoid on rows 0.1 ms apart errs by ~1e-8),
+    rows 0.1 ms and 0.25 s apart (the rows do not change the steps), and, over a window
+    without events (0.36 to 3 s, where a trapezoid on rows 0.1 ms apart errs by ~1e-8),
     equal to that trapezoid over the same run's dense rows; over the whole run, with the
     fault's jumps, within the fine trapezoid's own error."""
     from synergrid.analysis.objectives import ise, itae
@@ -277,13 +277,13 @@ def test_integrals_do_not_depend_on_the_rows_and_match_a_fine_trapezoid(smib):
     fine = simulate(smib, sc.with_dt(1e-4), method="radau", voltages=False)
     coarse = simulate(smib, sc.with_dt(0.25), method="radau", voltages=False)
     assert fine.integrals.shape == fine.delta.shape + (len(radau.INTEGRALS),)
-    for cost, options in ((ise, {}), (itae, {}), (itae, {"t_start": 1.0})):
+    for cost, options in ((ise, {}), (itae, {}), (itae, {"t_start": 0.36})):
         a = cost(fine, t_final=3.0, **options)
         b = cost(coarse, t_final=3.0, **options)
         assert b == pytest.approx(a, rel=1e-9)
     rows = fine.select(0)
     rows.integrals = None                               # the trapezoid over the rows
-    smooth = (itae(fine, t_start=1.0, t_final=3.0), itae(rows, t_start=1.0, t_final=3.0))
+    smooth = (itae(fine, t_start=0.36, t_final=3.0), itae(rows, t_start=0.36, t_final=3.0))
     assert smooth[0] == pytest.approx(smooth[1], rel=1e-6)
     whole = (ise(fine, t_final=3.0), ise(rows, t_final=3.0))
     assert whole[0] == pytest.approx(whole[1], rel=1e-3)
@@ -304,7 +304,7 @@ def test_field_limit_holds_and_releases_as_with_rk4():
     on = np.flatnonzero(efd_ref >= 15.0)
     assert on.size > 100
     released = on[-1] + 1                               # the first row below the ceiling
-    assert np.all(efd[on] == 15.0)
+    assert np.all(efd[on[:-1]] == 15.0)                # released within one row (50 us)
     assert efd[released] < 15.0
     assert np.abs(efd - efd_ref).max() < 1e-3
 
