@@ -175,6 +175,171 @@ def env_rows(num_envs: int, t_end: float, rows_dt: float) -> list[tuple[str, str
              f"{rel:.1e} (target {TARGET_J:.0e}: {verdict(rel, TARGET_J, 'lower')})")]
 
 
+def _andes_angles(ss, t: np.ndarray, buses) -> np.ndarray:
+    """ANDES's rotor angles (rad) of the machines at ``buses`` on the times ``t``."""
+    from andes_reference import machine_columns
+
+    ts = np.asarray(ss.dae.ts.t)
+    keep = np.r_[np.diff(ts) > 0, True]          # ANDES stores event times twice
+    x = np.asarray(ss.dae.ts.x)[keep]
+    cols = {name: a for name, a, _ in machine_columns((ss.GENROU,))}
+    return np.column_stack([np.interp(t, ts[keep], x[:, cols[str(b)]]) for b in buses])
+
+
+def andes_rows(t_end: float) -> list[tuple[str, str]]:
+    """Section 4: kundur GENROU + TGOV1 (tests/data/psse, the ANDES references' fault at
+    bus 8, cleared at 1.1 s by tripping 8-9), ANDES's variable-step TDS at its defaults
+    (fixt = 0) against radau at the loosest rtol of 1e-3 ... 1e-7 whose angle error is at
+    most ANDES's.  Each program's angle error is against its own converged run (ANDES at
+    a fixed 1 ms step, trapezoidal: second order; synergrid rk4 at 1e-4 s), on relative
+    angles over a 10 ms grid, so the model differences of the two (0.007 deg) do not
+    enter."""
+    import warnings
+
+    from andes_reference import PSSE, fault_system
+    from common import require
+
+    from synergrid.case import load_case
+    from synergrid.dynamics import build
+    from synergrid.network.powerflow import powerflow
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Event, Scenario
+
+    andes = require("andes")
+    andes.config_logger(40)
+    raw, dyr, bus, line = PSSE / "kundur.raw", PSSE / "kundur_genrou_tgov1.dyr", 8, (8, 9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        case = load_case(raw, dyr=dyr)
+    case.tables["line"][:, 2:4] += 1e-8              # ANDES's branch regularisation
+    op = powerflow(case, enforce_q_limits=False, tol=1e-10)
+    system = build(case, op, ignore=("load_con",), torque="power")
+    grid = np.round(np.arange(0.0, t_end + 1e-9, 0.01), 9)
+    scenario = Scenario(t_end=t_end, dt=0.01, events=(
+        Event(t=1.0, kind="fault", bus=bus, impedance=1e-4j),
+        Event(t=1.1, kind="clear_fault", bus=bus), Event(t=1.1, kind="trip_line",
+                                                          line=(*line, 1))))
+    buses = case.mac_con.bus.astype(int)
+
+    def rel(delta):
+        return delta - delta[:, :1]
+
+    ours_ref = rel(simulate(system, scenario.with_dt(1e-4), method="rk4", progress=False)
+                   .delta[:, 0])[::100]
+
+    def andes_run(fixed: bool):
+        ss = fault_system(andes, raw, dyr, bus, line)
+        ss.TDS.config.tf = t_end
+        if fixed:
+            ss.TDS.config.tstep = 1e-3
+        else:                                    # its defaults, variable step
+            ss.TDS.config.fixt, ss.TDS.config.tstep, ss.TDS.config.shrinkt = 0, 1 / 30, 1
+        t_run, _ = timed(ss.TDS.run)
+        return t_run, rel(_andes_angles(ss, grid, buses))
+
+    _, andes_ref = andes_run(True)
+    t_andes, andes_var = andes_run(False)
+    err_andes = float(np.degrees(np.abs(andes_var - andes_ref)).max())
+    chosen = None
+    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        simulate(system, scenario, method="radau", rtol=rtol, progress=False)   # compile
+        t_ours, r = best_of(lambda: simulate(system, scenario, method="radau", rtol=rtol,
+                                             progress=False, voltages=False), 3)
+        err = float(np.degrees(np.abs(rel(r.delta[:, 0]) - ours_ref)).max())
+        chosen = (rtol, t_ours, err, r)
+        if err <= err_andes:
+            break
+    rtol, t_ours, err, r = chosen
+    ratio = t_andes / t_ours
+    model = float(np.degrees(np.abs(ours_ref - andes_ref)).max())
+    return [("case", f"kundur GENROU + TGOV1, fault at bus {bus} 1.0-1.1 s, line 8-9 tripped, "
+                     f"{t_end:g} s"),
+            (f"ANDES {andes.__version__} variable step (fixt = 0, its defaults)",
+             f"{seconds(t_andes)}, angle error {err_andes:.2e} deg against its 1 ms run"),
+            (f"synergrid radau, rtol {rtol:g} (the loosest at that accuracy)",
+             f"{seconds(t_ours)}, angle error {err:.2e} deg against rk4 at 1e-4 s; "
+             f"{_work([r])}"),
+            ("ratio ANDES / synergrid (same angle accuracy)",
+             f"{ratio:.0f}x" + ("" if err <= err_andes else " (radau did not reach ANDES's "
+                                                           "accuracy at rtol 1e-7)")),
+            ("the two programs' converged runs differ by (models)", f"{model:.3f} deg")]
+
+
+def _tree(ref: str, into: Path) -> Path | None:
+    """The repository at git ``ref`` unpacked into ``into`` (None: no git or no such ref)."""
+    import subprocess
+    import tarfile
+
+    root = Path(__file__).resolve().parents[1]
+    archive = into / "tree.tar"
+    done = subprocess.run(["git", "-C", str(root), "archive", "-o", str(archive), ref],
+                          capture_output=True)
+    if done.returncode != 0:
+        return None
+    with tarfile.open(archive) as tar:
+        tar.extractall(into / "tree", filter="data")
+    return into / "tree"
+
+
+#: The explicit paths timed against a baseline tree: kundur classical (20 s, pst at 10 ms,
+#: bench_engine's benchmark 1), kundur as built under pst_compat (PST's formulation, 10 s,
+#: pst at 10 ms: the PST-parity runs), kundur as built (10 s, rk4 at 5 ms).
+_EXPLICIT = """
+import sys, time, json
+sys.path.insert(0, "benchmarks")
+import bench_engine as be
+from synergrid import cases
+from synergrid.dynamics import build
+from synergrid.simulate import simulate
+k = cases.load("kundur")
+sc = be.two_area_scenario
+runs = {"classical kundur, 20 s pst": (build(be.classical(k)), sc(20.0, 0.01), "pst"),
+        "kundur pst_compat, 10 s pst": (build(k, pst_compat=True), sc(10.0, 0.01), "pst"),
+        "kundur as built, 10 s rk4 5 ms": (build(k), sc(10.0, 0.005), "rk4")}
+out = {}
+for name, (system, sc, method) in runs.items():
+    simulate(system, sc, method=method, progress=False)
+    best = 1e9
+    for _ in range(7):
+        t0 = time.perf_counter(); simulate(system, sc, method=method, progress=False)
+        best = min(best, time.perf_counter() - t0)
+    out[name] = best
+print(json.dumps(out))
+"""
+
+
+def explicit_rows(baseline: str) -> list[tuple[str, str]]:
+    """Section 5: the explicit paths (classical, PST parity) of this tree against the tree
+    at git ``baseline``, each timed (best of 7, warm) in its own interpreter, the two
+    interpreters alternated twice and the better of each kept (target: within 5 %)."""
+    import json
+    import os
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        base = _tree(baseline, Path(tmp))
+        if base is None:
+            return [("explicit paths", f"not measured: no git ref {baseline!r} here")]
+        best: dict[str, dict[str, float]] = {"this tree": {}, baseline: {}}
+        for _ in range(2):
+            for label, tree in (("this tree", root), (baseline, base)):
+                env = {**os.environ, "PYTHONPATH": str(tree)}
+                done = subprocess.run([sys.executable, "-c", _EXPLICIT], cwd=tree, env=env,
+                                      capture_output=True, text=True, check=True)
+                for name, t in json.loads(done.stdout.strip().splitlines()[-1]).items():
+                    best[label][name] = min(best[label].get(name, np.inf), t)
+    rows = []
+    for name, t_new in best["this tree"].items():
+        t_old = best[baseline][name]
+        change = t_new / t_old - 1.0
+        rows.append((name, f"{seconds(t_new)} here, {seconds(t_old)} at {baseline}: "
+                           f"{change:+.1%} (target within +5 %: "
+                           f"{verdict(change, 0.05, 'lower')})"))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=30)
@@ -184,7 +349,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="radau's row spacing in the tuning and env parts (s)")
     parser.add_argument("--num-envs", type=int, default=8)
     parser.add_argument("--t-end", type=float, default=3.0)
-    parser.add_argument("--skip", default="", help="comma list of accuracy,tuning,envs")
+    parser.add_argument("--andes-t-end", type=float, default=20.0)
+    parser.add_argument("--baseline", default="527122e",
+                        help="git ref of the explicit paths' baseline (before issue 18's "
+                             "second round)")
+    parser.add_argument("--skip", default="",
+                        help="comma list of accuracy,tuning,envs,andes,explicit")
     args = parser.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
     if "accuracy" not in skip:
@@ -196,6 +366,12 @@ def main(argv: list[str] | None = None) -> int:
     if "envs" not in skip:
         print_table("chapter-5 environments: radau vs rk4 at 2e-4 s",
                     env_rows(args.num_envs, args.t_end, args.rows))
+    if "andes" not in skip:
+        print_table("radau against ANDES's variable-step TDS at the same angle accuracy",
+                    andes_rows(args.andes_t_end))
+    if "explicit" not in skip:
+        print_table(f"explicit paths against {args.baseline} (classical, PST parity)",
+                    explicit_rows(args.baseline))
     return 0
 
 

@@ -114,7 +114,13 @@ NQ = len(INTEGRALS)
 #: column m of row k is the coefficient of s^(m+1)/(m+1) in the integral from 0 to s of
 #: the k-th Lagrange polynomial (docs/theory.md eq (13.11)), for the rows inside a step.
 _NODES = np.r_[0.0, C]
-QUAD_ROWS = np.linalg.inv(np.vander(_NODES, 4, increasing=True)).T / np.arange(1.0, 5.0)
+#: Row m, column k: the coefficient of s^m in the k-th Lagrange polynomial on those nodes.
+LAGRANGE = np.linalg.inv(np.vander(_NODES, 4, increasing=True))
+QUAD_ROWS = LAGRANGE.T / np.arange(1.0, 5.0)
+#: The integrals' columns kept as signed values at the nodes and integrated as |.|
+#: (INTEGRALS from "t_dPe" on), and the Simpson intervals of a step where one changes sign.
+ABS_FROM = 3
+KINK_INTERVALS = 64
 
 
 class Memory(NamedTuple):
@@ -343,34 +349,61 @@ def _integrand(t, x, sig, ref, g) -> None:
         g[i, 0] = dd * dd
         g[i, 1] = dw * dw
         g[i, 2] = dv * dv
-        g[i, 6] = abs(dp)
-        g[i, 7] = abs(dw)
-        g[i, 8] = abs(dv)
-        g[i, 3] = t * g[i, 6]
-        g[i, 4] = t * g[i, 7]
-        g[i, 5] = t * g[i, 8]
+        g[i, 6] = dp                # signed: integrated as |.| (see _integral)
+        g[i, 7] = dw
+        g[i, 8] = dv
+        g[i, 3] = t * dp
+        g[i, 4] = t * dw
+        g[i, 5] = t * dv
+
+
+@njit(cache=True, _nrt=False)
+def _integral(s, h, i, c, G0, G, full) -> float:
+    """The integral over [0, s] of a step (length h) of column c of machine i: the cubic
+    through the node values G0, G (docs/theory.md eq (13.11)); ``full`` (s = 1) with the
+    Radau weights.  A column from ABS_FROM on is a signed deviation integrated as its
+    absolute value: where the node values keep one sign, |integral|; where they change
+    sign (the deviation crosses zero inside the step), composite Simpson on
+    KINK_INTERVALS intervals of |cubic|, so the kink is resolved."""
+    g0, g1, g2, g3 = G0[i, c], G[0, i, c], G[1, i, c], G[2, i, c]
+    absolute = c >= ABS_FROM
+    if not absolute or (g0 >= 0.0 and g1 >= 0.0 and g2 >= 0.0 and g3 >= 0.0) or \
+            (g0 <= 0.0 and g1 <= 0.0 and g2 <= 0.0 and g3 <= 0.0):
+        if full:
+            v = h * (A_RADAU[2, 0] * g1 + A_RADAU[2, 1] * g2 + A_RADAU[2, 2] * g3)
+        else:
+            v = 0.0
+            for k in range(4):
+                wk = 0.0
+                sp = s
+                for m in range(4):
+                    wk += QUAD_ROWS[k, m] * sp
+                    sp *= s
+                v += wk * (g0 if k == 0 else G[k - 1, i, c])
+            v *= h
+        return abs(v) if absolute else v
+    a0 = LAGRANGE[0, 0] * g0 + LAGRANGE[0, 1] * g1 + LAGRANGE[0, 2] * g2 + LAGRANGE[0, 3] * g3
+    a1 = LAGRANGE[1, 0] * g0 + LAGRANGE[1, 1] * g1 + LAGRANGE[1, 2] * g2 + LAGRANGE[1, 3] * g3
+    a2 = LAGRANGE[2, 0] * g0 + LAGRANGE[2, 1] * g1 + LAGRANGE[2, 2] * g2 + LAGRANGE[2, 3] * g3
+    a3 = LAGRANGE[3, 0] * g0 + LAGRANGE[3, 1] * g1 + LAGRANGE[3, 2] * g2 + LAGRANGE[3, 3] * g3
+    n = KINK_INTERVALS
+    d = s / n
+    acc = 0.0
+    for j in range(n + 1):
+        x = j * d
+        w = 1.0 if j == 0 or j == n else (4.0 if j % 2 else 2.0)
+        acc += w * abs(a0 + x * (a1 + x * (a2 + x * a3)))
+    return h * acc * d / 3.0
 
 
 @njit(cache=True, _nrt=False)
 def _quad_row(out, qsum, s, h, G0, G) -> None:
     """out (nmac, NQ): the integrals at s = (t - t_n)/h inside the step just taken, from
-    those at its start ``qsum`` and the cubic through its integrands ``G0``, ``G``
-    (docs/theory.md eq (13.11))."""
+    those at its start ``qsum`` and the step's integrands ``G0``, ``G`` (:func:`_integral`,
+    docs/theory.md eq (13.11))."""
     for i in range(out.shape[0]):
         for c in range(out.shape[1]):
-            out[i, c] = qsum[i, c]
-    if s <= 0.0:
-        return
-    for k in range(4):
-        wk = 0.0
-        sp = s
-        for m in range(4):
-            wk += QUAD_ROWS[k, m] * sp
-            sp *= s
-        wk *= h
-        for i in range(out.shape[0]):
-            for c in range(out.shape[1]):
-                out[i, c] += wk * (G0[i, c] if k == 0 else G[k - 1, i, c])
+            out[i, c] = qsum[i, c] + (_integral(s, h, i, c, G0, G, False) if s > 0.0 else 0.0)
 
 
 @njit(cache=True, _nrt=False)
@@ -618,9 +651,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                     elif t_new > t:                 # the step just taken, eq (13.11)
                         for i in range(nmac):
                             for c in range(NQ):
-                                qsum[i, c] += hs * (A_RADAU[2, 0] * R.G[0, i, c] +
-                                                    A_RADAU[2, 1] * R.G[1, i, c] +
-                                                    A_RADAU[2, 2] * R.G[2, i, c])
+                                qsum[i, c] += _integral(1.0, hs, i, c, R.G0, R.G, True)
                     _integrand(t_new, R.xs, R.sig, qref, R.G0)
                 if lin is None and (row or (done and record_end)):
                     k_row = k0 + (r_next if row else nrec)
