@@ -6,10 +6,9 @@ Every row is measured in this run and printed beside its target:
    against the converged reference, rk4 at 5e-5 s: the chapter-3 SMIB triple (exciter
    only, PSS, synergetic) with and without the SVC (J of eq 3.76), two-area case I (the
    demo's four configurations on kundur, eq 3.76) and OC1 (ITAE of eq 5.34, the Table 5.2
-   synergetic controllers).  J is the trapezoid over the recorded rows, and for radau
-   the rows are a recording grid, not its steps: radau is run with rows at the
-   reference's 5e-5 s (the integration error alone) and at the tuning step 5e-4 s (what
-   a cheaper grid adds; rk4 at 5e-4 s beside it has the same grid).
+   synergetic controllers; also against rk4 at 1.25e-5 s, where rk4 has converged).
+   radau's J is its own integral (docs/theory.md eq (13.11)), on rows every 5e-4 s and
+   every 10 ms; rk4 at 5e-4 s beside them.
 2. **Tuning.** One swarm of ``--particles`` random gain sets of the two kundur synergetic
    controllers (bench_tuning's objective, 10 s): evaluations per second of radau
    (rows every ``--rows`` s) against rk4 at 5e-4 s (target >= 10x), and both swarms' J
@@ -17,9 +16,16 @@ Every row is measured in this run and printed beside its target:
 3. **Environments.** The chapter-5 OC1 vector env (``--num-envs`` sub-environments,
    ``--t-end`` s, random actions of one seed): env steps per second with radau against
    rk4 at the environments' 2e-4 s (target >= 10x at rewards within 0.1 %).
+4. **ANDES.** kundur GENROU + TGOV1 against ANDES's variable-step TDS at its defaults, at
+   the same angle accuracy (each against its own converged run): the ratio.
+5. **Reproduction.** An estimate on the two-area case-I workload (the defaults are not
+   switched, so ``reproduce --all`` itself is unchanged).
+6. **Explicit paths.** The classical and PST-parity runs of this tree against the tree at
+   ``--baseline`` (target: within 5 %).
 
 Work counts (steps, rejected steps, Jacobians, stage evaluations) are printed beside the
-times.  Run ``python benchmarks/bench_stiff.py`` (or ``make bench``).
+times.  Run ``python benchmarks/bench_stiff.py`` (or ``make bench``); ``--skip`` leaves
+sections out.
 """
 
 from __future__ import annotations
@@ -40,6 +46,9 @@ TARGET_TUNING = 10.0
 TARGET_ENVS = 10.0
 #: The converged reference and the explicit methods' steps it is compared with.
 REFERENCE_DT, TUNING_DT, ENV_DT = 5e-5, 5e-4, 2e-4
+#: radau's coarse rows (its J is its own integral, docs/theory.md eq (13.11)), and a step at
+#: which rk4 has converged on OC1's ITAE (it has not at 5e-5 s: docs/theory.md §13.6).
+ROWS_DT, CONVERGED_DT = 0.01, 1.25e-5
 
 
 def _work(results) -> str:
@@ -65,7 +74,8 @@ def accuracy_rows() -> list[tuple[str, str]]:
                ("OC1 (ITAE)", lambda: cases.load("kundur"), rl_supervisor.SCENARIOS["oc1"][0],
                 lambda: oc1, rl_supervisor.CONTROLLED, "itae")]
     rows = []
-    worst = {"radau, rows 5e-5": 0.0, "radau, rows 5e-4": 0.0, "rk4 5e-4": 0.0}
+    labels = ("radau, rows 5e-4", "radau, rows 1e-2", "rk4 5e-4")
+    worst = dict.fromkeys(labels, 0.0)
     for name, case_of, scenario, configurations, controlled, index in studies:
         path = scenario_path(scenario)
 
@@ -74,29 +84,30 @@ def accuracy_rows() -> list[tuple[str, str]]:
                            method=method)
             return runs, np.array([getattr(r, index) for r in runs])
 
-        coarse_runs, J_coarse = score("radau", TUNING_DT)     # first: they compile
-        _, J_rk4 = score("rk4", TUNING_DT)
+        coarse_runs, J_coarse = score("radau", ROWS_DT)      # first: they compile
+        rad_runs, J_rad = score("radau", TUNING_DT)
+        rk4_runs, J_rk4 = score("rk4", TUNING_DT)
         ref_runs, J_ref = score("rk4", REFERENCE_DT)
-        fine_runs, J_fine = score("radau", REFERENCE_DT)
-        for label, J in (("radau, rows 5e-5", J_fine), ("radau, rows 5e-4", J_coarse),
-                         ("rk4 5e-4", J_rk4)):
-            rel = np.abs(J / J_ref - 1.0)
-            worst[label] = max(worst[label], float(np.max(rel)))
         rows.append((f"{name}: J of rk4 at 5e-5 s", ", ".join(f"{v:.5g}" for v in J_ref)))
-        for label, J in (("radau, rows 5e-5", J_fine), ("radau, rows 5e-4", J_coarse),
-                         ("rk4 5e-4", J_rk4)):
+        for label, J in zip(labels, (J_rad, J_coarse, J_rk4)):
             rel = J / J_ref - 1.0
+            worst[label] = max(worst[label], float(np.max(np.abs(rel))))
             rows.append((f"  {label}: relative difference",
                          ", ".join(f"{v:+.1e}" for v in rel)
                          + f"  (target {TARGET_J:.0e}: "
                          f"{verdict(float(np.max(np.abs(rel))), TARGET_J, 'lower')})"))
-        t_ref = sum(r.seconds for r in ref_runs)
-        t_fine = sum(r.seconds for r in fine_runs)
-        rows.append(("  time, rk4 at 5e-5 s / radau with rows at 5e-5 s",
-                     f"{seconds(t_ref)} / {seconds(t_fine)} ({t_ref / t_fine:.1f}x)"))
-        rows.append(("  radau work (rows 5e-5 s / 5e-4 s)",
-                     f"{_work([r.result for r in fine_runs])} / "
-                     f"{_work([r.result for r in coarse_runs])}"))
+        if index == "itae":
+            _, J_conv = score("rk4", CONVERGED_DT)
+            rows.append((f"  rk4 at {CONVERGED_DT:g} s (the reference converged): J",
+                         ", ".join(f"{v:.5g}" for v in J_conv)
+                         + "; radau's relative difference "
+                         + ", ".join(f"{v:+.1e}" for v in J_rad / J_conv - 1.0)
+                         + f", rk4 at 5e-5 s's {float(np.max(J_ref / J_conv - 1.0)):+.1e}"))
+        t = [sum(r.seconds for r in runs) for runs in (ref_runs, rk4_runs, rad_runs,
+                                                      coarse_runs)]
+        rows.append(("  time, rk4 5e-5 / rk4 5e-4 / radau rows 5e-4 / radau rows 1e-2",
+                     " / ".join(seconds(v) for v in t)))
+        rows.append(("  radau work", _work([r.result for r in rad_runs])))
     for label, w in worst.items():
         rows.append((f"worst relative difference, {label}",
                      f"{w:.1e} (target {TARGET_J:.0e}: {verdict(w, TARGET_J, 'lower')})"))
@@ -265,6 +276,36 @@ def andes_rows(t_end: float) -> list[tuple[str, str]]:
             ("the two programs' converged runs differ by (models)", f"{model:.3f} deg")]
 
 
+def reproduce_rows() -> list[tuple[str, str]]:
+    """Section 6: what ``reproduce --all`` would gain, estimated on one of its workloads:
+    the two-area case-I comparison (the demo's four configurations, 10 s) at the study's
+    own settings (rk4 at 5e-4 s, the synergetic runs at 5e-5 s) against radau with rows
+    every 5e-4 s.  The defaults are not switched (docs/theory.md §13.6), so reproduce
+    itself runs as before: its speed-up is 1.0x."""
+    from synergrid import cases
+    from synergrid.studies.demo import (CHAPTER3_GAINS, compare, kundur_configurations,
+                                        scenario_path)
+
+    path = scenario_path("kundur")
+    controlled = tuple(CHAPTER3_GAINS)
+
+    def run(method: str, dt):
+        return compare(cases.load("kundur"), path, kundur_configurations(),
+                       controlled=controlled, dt=dt, method=method)
+
+    run("radau", TUNING_DT)                                   # compile
+    t_rk4, rk4 = timed(lambda: run("rk4", None))
+    t_rad, rad = timed(lambda: run("radau", TUNING_DT))
+    rel = max(abs(a.J / b.J - 1.0) for a, b in zip(rad, rk4))
+    return [("two-area case I at the study's settings (rk4)", seconds(t_rk4)),
+            ("the same with radau, rows every 5e-4 s", f"{seconds(t_rad)} "
+                                                      f"({t_rk4 / t_rad:.1f}x)"),
+            ("largest |J radau / J rk4 - 1| there", f"{rel:.1e}"),
+            ("reproduce --all (defaults not switched)",
+             "1.0x (target >= 4x: missed); the row above is the gain on the workloads "
+             "where radau meets 0.1 %")]
+
+
 def _tree(ref: str, into: Path) -> Path | None:
     """The repository at git ``ref`` unpacked into ``into`` (None: no git or no such ref)."""
     import subprocess
@@ -354,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="git ref of the explicit paths' baseline (before issue 18's "
                              "second round)")
     parser.add_argument("--skip", default="",
-                        help="comma list of accuracy,tuning,envs,andes,explicit")
+                        help="comma list of accuracy,tuning,envs,andes,explicit,reproduce")
     args = parser.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
     if "accuracy" not in skip:
@@ -369,6 +410,9 @@ def main(argv: list[str] | None = None) -> int:
     if "andes" not in skip:
         print_table("radau against ANDES's variable-step TDS at the same angle accuracy",
                     andes_rows(args.andes_t_end))
+    if "reproduce" not in skip:
+        print_table("reproduce --all: an estimate on the two-area case-I workload",
+                    reproduce_rows())
     if "explicit" not in skip:
         print_table(f"explicit paths against {args.baseline} (classical, PST parity)",
                     explicit_rows(args.baseline))

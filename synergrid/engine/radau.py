@@ -136,6 +136,7 @@ class Memory(NamedTuple):
       integrands of the objectives' integrals deviate; ``qsum``: (B, nmac, NQ) those
       integrals from t = 0 to the element's time; ``qset``: (B,) whether ``qref`` is set
       (docs/theory.md eq (13.11)).
+    - ``inert``: (B, nx) the states the element's last Jacobian left uncoupled.
     """
 
     h: np.ndarray
@@ -146,13 +147,14 @@ class Memory(NamedTuple):
     qref: np.ndarray
     qsum: np.ndarray
     qset: np.ndarray
+    inert: np.ndarray
 
     @classmethod
     def empty(cls, B: int, nx: int, nmac: int = 0) -> Memory:
         return cls(h=np.zeros(B), jac=np.zeros((B, nx, nx)), jac_ok=np.zeros(B, np.int64),
                    limits=np.zeros(B, np.int64), stats=np.zeros((B, len(STATS)), np.int64),
                    qref=np.zeros((B, nmac, 3)), qsum=np.zeros((B, nmac, NQ)),
-                   qset=np.zeros(B, np.int64))
+                   qset=np.zeros(B, np.int64), inert=np.zeros((B, nx), np.int64))
 
 
 class Tolerances(NamedTuple):
@@ -419,36 +421,67 @@ def _limit_signature(x, lo, hi) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi) -> int:
-    """Forward-difference Jacobian of the stage at ``x`` (docs/theory.md eq (13.6); a state
-    near its upper limit is stepped downwards, one held on a limit gets a zero column,
-    §13.2).  Returns the evaluations made, -1 if one failed."""
+def _column(S, P, seg, x, f0, J, W, R: Scratch, lin, hi, j) -> int:
+    """Column j of the forward-difference Jacobian (docs/theory.md eq (13.6)); 1, or -1 if
+    the evaluation failed."""
     n = x.size
     xj = R.xn
-    _copy(xj, x)
+    dj = FD_STEP * max(1.0, abs(x[j]))
+    if x[j] + dj > hi[j]:
+        dj = -dj
+    xj[j] = x[j] + dj
+    dj = xj[j] - x[j]
+    if _stage(S, P, seg, xj, R.fx, W, R, lin) < 0:
+        return -1
+    for i in range(n):
+        J[i, j] = (R.fx[i] - f0[i]) / dj
+    xj[j] = x[j]
+    return 1
+
+
+@njit(cache=True, _nrt=False)
+def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi, inert) -> int:
+    """Forward-difference Jacobian of the stage at ``x`` (docs/theory.md eq (13.6); a state
+    near its upper limit is stepped downwards, one held on a limit gets a zero column,
+    §13.2).  A state that the element's previous Jacobian left uncoupled (``inert``: its
+    row and column zero) and whose rate is zero gets its column only if its row is no
+    longer zero (it moves with the others); ``inert`` is then updated.  Returns the
+    evaluations made, -1 if one failed."""
+    n = x.size
+    _copy(R.xn, x)
     evals = 0
+    deferred = R.tr                     # scratch flags (the solves' scratch, free here)
     for j in range(n):
-        if not R.live[j]:               # a padding slot: no rate, read by nothing
+        deferred[j] = 0.0
+        if not R.live[j] or (f0[j] == 0.0 and (x[j] >= hi[j] or x[j] <= lo[j])) or \
+                (inert[j] != 0 and f0[j] == 0.0):
+            # a padding slot (no rate, read by nothing); a state held on a limit (a
+            # non-windup rate pushing outwards: the held mode's column, zero, since a
+            # difference into the interior would mix in the free mode's rate); or an
+            # uncoupled state at rest (decided below)
             for i in range(n):
                 J[i, j] = 0.0
+            if R.live[j] and inert[j] != 0 and f0[j] == 0.0:
+                deferred[j] = 1.0
             continue
-        if f0[j] == 0.0 and (x[j] >= hi[j] or x[j] <= lo[j]):
-            # held on a limit (a non-windup rate pushing outwards): the held mode's column,
-            # zero; a difference into the interior would mix in the free mode's rate
-            for i in range(n):
-                J[i, j] = 0.0
-            continue
-        dj = FD_STEP * max(1.0, abs(x[j]))
-        if x[j] + dj > hi[j]:
-            dj = -dj
-        xj[j] = x[j] + dj
-        dj = xj[j] - x[j]
         evals += 1
-        if _stage(S, P, seg, xj, R.fx, W, R, lin) < 0:
+        if _column(S, P, seg, x, f0, J, W, R, lin, hi, j) < 0:
             return -1
-        for i in range(n):
-            J[i, j] = (R.fx[i] - f0[i]) / dj
-        xj[j] = x[j]
+    for j in range(n):
+        if deferred[j] != 0.0:
+            for k in range(n):
+                if J[j, k] != 0.0:
+                    evals += 1
+                    if _column(S, P, seg, x, f0, J, W, R, lin, hi, j) < 0:
+                        return -1
+                    break
+    for j in range(n):
+        coupled = False
+        for k in range(n):
+            if J[j, k] != 0.0 or J[k, j] != 0.0:
+                coupled = True
+                break
+        inert[j] = 0 if coupled else 1
     return evals
 
 
@@ -706,7 +739,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 if t + 1.05 * hs > t1:
                     hs = t1 - t
                 if M.jac_ok[b] == 0:
-                    n_ev = _jacobian(S, P, seg, xb, R.f0, J, W, R, lin, lo, hi)
+                    n_ev = _jacobian(S, P, seg, xb, R.f0, J, W, R, lin, lo, hi, M.inert[b])
                     st[JACOBIANS] += 1
                     if n_ev < 0:
                         alive[b] = False
