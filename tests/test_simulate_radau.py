@@ -305,7 +305,8 @@ def test_field_limit_holds_and_releases_as_with_rk4():
     assert on.size > 100
     released = on[-1] + 1                               # the first row below the ceiling
     assert np.all(efd[on] >= 15.0 - 1e-4)               # held wherever rk4 holds it
-    assert efd[released + 1] < 15.0 - 1e-3              # and left within a row of rk4
+    assert efd[released + 1] < 15.0 - 1e-5              # and left within a row of rk4
+    # (it leaves tangentially: the free rate crosses zero; 2.5 ms late before the fix)
     assert np.abs(efd - efd_ref).max() < 1e-3
 
 
