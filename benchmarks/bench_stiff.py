@@ -6,10 +6,9 @@ Every row is measured in this run and printed beside its target:
    against the converged reference, rk4 at 5e-5 s: the chapter-3 SMIB triple (exciter
    only, PSS, synergetic) with and without the SVC (J of eq 3.76), two-area case I (the
    demo's four configurations on kundur, eq 3.76) and OC1 (ITAE of eq 5.34, the Table 5.2
-   synergetic controllers).  J is the trapezoid over the recorded rows, and for radau
-   the rows are a recording grid, not its steps: radau is run with rows at the
-   reference's 5e-5 s (the integration error alone) and at the tuning step 5e-4 s (what
-   a cheaper grid adds; rk4 at 5e-4 s beside it has the same grid).
+   synergetic controllers; also against rk4 at 1.25e-5 s, where rk4 has converged).
+   radau's J is its own integral (docs/theory.md eq (13.11)), on rows every 5e-4 s and
+   every 10 ms; rk4 at 5e-4 s beside them.
 2. **Tuning.** One swarm of ``--particles`` random gain sets of the two kundur synergetic
    controllers (bench_tuning's objective, 10 s): evaluations per second of radau
    (rows every ``--rows`` s) against rk4 at 5e-4 s (target >= 10x), and both swarms' J
@@ -17,9 +16,16 @@ Every row is measured in this run and printed beside its target:
 3. **Environments.** The chapter-5 OC1 vector env (``--num-envs`` sub-environments,
    ``--t-end`` s, random actions of one seed): env steps per second with radau against
    rk4 at the environments' 2e-4 s (target >= 10x at rewards within 0.1 %).
+4. **ANDES.** kundur GENROU + TGOV1 against ANDES's variable-step TDS at its defaults, at
+   the same angle accuracy (each against its own converged run): the ratio.
+5. **Reproduction.** An estimate on the two-area case-I workload (the defaults are not
+   switched, so ``reproduce --all`` itself is unchanged).
+6. **Explicit paths.** The classical and PST-parity runs of this tree against the tree at
+   ``--baseline`` (target: within 5 %).
 
 Work counts (steps, rejected steps, Jacobians, stage evaluations) are printed beside the
-times.  Run ``python benchmarks/bench_stiff.py`` (or ``make bench``).
+times.  Run ``python benchmarks/bench_stiff.py`` (or ``make bench``); ``--skip`` leaves
+sections out.
 """
 
 from __future__ import annotations
@@ -40,6 +46,9 @@ TARGET_TUNING = 10.0
 TARGET_ENVS = 10.0
 #: The converged reference and the explicit methods' steps it is compared with.
 REFERENCE_DT, TUNING_DT, ENV_DT = 5e-5, 5e-4, 2e-4
+#: radau's coarse rows (its J is its own integral, docs/theory.md eq (13.11)), and a step at
+#: which rk4 has converged on OC1's ITAE (it has not at 5e-5 s: docs/theory.md §13.6).
+ROWS_DT, CONVERGED_DT = 0.01, 1.25e-5
 
 
 def _work(results) -> str:
@@ -65,7 +74,8 @@ def accuracy_rows() -> list[tuple[str, str]]:
                ("OC1 (ITAE)", lambda: cases.load("kundur"), rl_supervisor.SCENARIOS["oc1"][0],
                 lambda: oc1, rl_supervisor.CONTROLLED, "itae")]
     rows = []
-    worst = {"radau, rows 5e-5": 0.0, "radau, rows 5e-4": 0.0, "rk4 5e-4": 0.0}
+    labels = ("radau, rows 5e-4", "radau, rows 1e-2", "rk4 5e-4")
+    worst = dict.fromkeys(labels, 0.0)
     for name, case_of, scenario, configurations, controlled, index in studies:
         path = scenario_path(scenario)
 
@@ -74,29 +84,30 @@ def accuracy_rows() -> list[tuple[str, str]]:
                            method=method)
             return runs, np.array([getattr(r, index) for r in runs])
 
-        coarse_runs, J_coarse = score("radau", TUNING_DT)     # first: they compile
-        _, J_rk4 = score("rk4", TUNING_DT)
+        coarse_runs, J_coarse = score("radau", ROWS_DT)      # first: they compile
+        rad_runs, J_rad = score("radau", TUNING_DT)
+        rk4_runs, J_rk4 = score("rk4", TUNING_DT)
         ref_runs, J_ref = score("rk4", REFERENCE_DT)
-        fine_runs, J_fine = score("radau", REFERENCE_DT)
-        for label, J in (("radau, rows 5e-5", J_fine), ("radau, rows 5e-4", J_coarse),
-                         ("rk4 5e-4", J_rk4)):
-            rel = np.abs(J / J_ref - 1.0)
-            worst[label] = max(worst[label], float(np.max(rel)))
         rows.append((f"{name}: J of rk4 at 5e-5 s", ", ".join(f"{v:.5g}" for v in J_ref)))
-        for label, J in (("radau, rows 5e-5", J_fine), ("radau, rows 5e-4", J_coarse),
-                         ("rk4 5e-4", J_rk4)):
+        for label, J in zip(labels, (J_rad, J_coarse, J_rk4)):
             rel = J / J_ref - 1.0
+            worst[label] = max(worst[label], float(np.max(np.abs(rel))))
             rows.append((f"  {label}: relative difference",
                          ", ".join(f"{v:+.1e}" for v in rel)
                          + f"  (target {TARGET_J:.0e}: "
                          f"{verdict(float(np.max(np.abs(rel))), TARGET_J, 'lower')})"))
-        t_ref = sum(r.seconds for r in ref_runs)
-        t_fine = sum(r.seconds for r in fine_runs)
-        rows.append(("  time, rk4 at 5e-5 s / radau with rows at 5e-5 s",
-                     f"{seconds(t_ref)} / {seconds(t_fine)} ({t_ref / t_fine:.1f}x)"))
-        rows.append(("  radau work (rows 5e-5 s / 5e-4 s)",
-                     f"{_work([r.result for r in fine_runs])} / "
-                     f"{_work([r.result for r in coarse_runs])}"))
+        if index == "itae":
+            _, J_conv = score("rk4", CONVERGED_DT)
+            rows.append((f"  rk4 at {CONVERGED_DT:g} s (the reference converged): J",
+                         ", ".join(f"{v:.5g}" for v in J_conv)
+                         + "; radau's relative difference "
+                         + ", ".join(f"{v:+.1e}" for v in J_rad / J_conv - 1.0)
+                         + f", rk4 at 5e-5 s's {float(np.max(J_ref / J_conv - 1.0)):+.1e}"))
+        t = [sum(r.seconds for r in runs) for runs in (ref_runs, rk4_runs, rad_runs,
+                                                      coarse_runs)]
+        rows.append(("  time, rk4 5e-5 / rk4 5e-4 / radau rows 5e-4 / radau rows 1e-2",
+                     " / ".join(seconds(v) for v in t)))
+        rows.append(("  radau work", _work([r.result for r in rad_runs])))
     for label, w in worst.items():
         rows.append((f"worst relative difference, {label}",
                      f"{w:.1e} (target {TARGET_J:.0e}: {verdict(w, TARGET_J, 'lower')})"))
@@ -175,6 +186,201 @@ def env_rows(num_envs: int, t_end: float, rows_dt: float) -> list[tuple[str, str
              f"{rel:.1e} (target {TARGET_J:.0e}: {verdict(rel, TARGET_J, 'lower')})")]
 
 
+def _andes_angles(ss, t: np.ndarray, buses) -> np.ndarray:
+    """ANDES's rotor angles (rad) of the machines at ``buses`` on the times ``t``."""
+    from andes_reference import machine_columns
+
+    ts = np.asarray(ss.dae.ts.t)
+    keep = np.r_[np.diff(ts) > 0, True]          # ANDES stores event times twice
+    x = np.asarray(ss.dae.ts.x)[keep]
+    cols = {name: a for name, a, _ in machine_columns((ss.GENROU,))}
+    return np.column_stack([np.interp(t, ts[keep], x[:, cols[str(b)]]) for b in buses])
+
+
+def andes_rows(t_end: float) -> list[tuple[str, str]]:
+    """Section 4: kundur GENROU + TGOV1 (tests/data/psse, the ANDES references' fault at
+    bus 8, cleared at 1.1 s by tripping 8-9), ANDES's variable-step TDS at its defaults
+    (fixt = 0) against radau at the loosest rtol of 1e-3 ... 1e-7 whose angle error is at
+    most ANDES's.  Each program's angle error is against its own converged run (ANDES at
+    a fixed 1 ms step, trapezoidal: second order; synergrid rk4 at 1e-4 s), on relative
+    angles over a 10 ms grid, so the model differences of the two (0.007 deg) do not
+    enter."""
+    import warnings
+
+    from andes_reference import PSSE, fault_system
+    from common import require
+
+    from synergrid.case import load_case
+    from synergrid.dynamics import build
+    from synergrid.network.powerflow import powerflow
+    from synergrid.simulate import simulate
+    from synergrid.simulate.scenario import Event, Scenario
+
+    andes = require("andes")
+    andes.config_logger(40)
+    raw, dyr, bus, line = PSSE / "kundur.raw", PSSE / "kundur_genrou_tgov1.dyr", 8, (8, 9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        case = load_case(raw, dyr=dyr)
+    case.tables["line"][:, 2:4] += 1e-8              # ANDES's branch regularisation
+    op = powerflow(case, enforce_q_limits=False, tol=1e-10)
+    system = build(case, op, ignore=("load_con",), torque="power")
+    grid = np.round(np.arange(0.0, t_end + 1e-9, 0.01), 9)
+    scenario = Scenario(t_end=t_end, dt=0.01, events=(
+        Event(t=1.0, kind="fault", bus=bus, impedance=1e-4j),
+        Event(t=1.1, kind="clear_fault", bus=bus), Event(t=1.1, kind="trip_line",
+                                                          line=(*line, 1))))
+    buses = case.mac_con.bus.astype(int)
+
+    def rel(delta):
+        return delta - delta[:, :1]
+
+    ours_ref = rel(simulate(system, scenario.with_dt(1e-4), method="rk4", progress=False)
+                   .delta[:, 0])[::100]
+
+    def andes_run(fixed: bool):
+        ss = fault_system(andes, raw, dyr, bus, line)
+        ss.TDS.config.tf = t_end
+        if fixed:
+            ss.TDS.config.tstep = 1e-3
+        else:                                    # its defaults, variable step
+            ss.TDS.config.fixt, ss.TDS.config.tstep, ss.TDS.config.shrinkt = 0, 1 / 30, 1
+        t_run, _ = timed(ss.TDS.run)
+        return t_run, rel(_andes_angles(ss, grid, buses))
+
+    _, andes_ref = andes_run(True)
+    t_andes, andes_var = andes_run(False)
+    err_andes = float(np.degrees(np.abs(andes_var - andes_ref)).max())
+    chosen = None
+    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        simulate(system, scenario, method="radau", rtol=rtol, progress=False)   # compile
+        t_ours, r = best_of(lambda: simulate(system, scenario, method="radau", rtol=rtol,
+                                             progress=False, voltages=False), 3)
+        err = float(np.degrees(np.abs(rel(r.delta[:, 0]) - ours_ref)).max())
+        chosen = (rtol, t_ours, err, r)
+        if err <= err_andes:
+            break
+    rtol, t_ours, err, r = chosen
+    ratio = t_andes / t_ours
+    model = float(np.degrees(np.abs(ours_ref - andes_ref)).max())
+    return [("case", f"kundur GENROU + TGOV1, fault at bus {bus} 1.0-1.1 s, line 8-9 tripped, "
+                     f"{t_end:g} s"),
+            (f"ANDES {andes.__version__} variable step (fixt = 0, its defaults)",
+             f"{seconds(t_andes)}, angle error {err_andes:.2e} deg against its 1 ms run"),
+            (f"synergrid radau, rtol {rtol:g} (the loosest at that accuracy)",
+             f"{seconds(t_ours)}, angle error {err:.2e} deg against rk4 at 1e-4 s; "
+             f"{_work([r])}"),
+            ("ratio ANDES / synergrid (same angle accuracy)",
+             f"{ratio:.0f}x" + ("" if err <= err_andes else " (radau did not reach ANDES's "
+                                                           "accuracy at rtol 1e-7)")),
+            ("the two programs' converged runs differ by (models)", f"{model:.3f} deg")]
+
+
+def reproduce_rows() -> list[tuple[str, str]]:
+    """Section 6: what ``reproduce --all`` would gain, estimated on one of its workloads:
+    the two-area case-I comparison (the demo's four configurations, 10 s) at the study's
+    own settings (rk4 at 5e-4 s, the synergetic runs at 5e-5 s) against radau with rows
+    every 5e-4 s.  The defaults are not switched (docs/theory.md §13.6), so reproduce
+    itself runs as before: its speed-up is 1.0x."""
+    from synergrid import cases
+    from synergrid.studies.demo import (CHAPTER3_GAINS, compare, kundur_configurations,
+                                        scenario_path)
+
+    path = scenario_path("kundur")
+    controlled = tuple(CHAPTER3_GAINS)
+
+    def run(method: str, dt):
+        return compare(cases.load("kundur"), path, kundur_configurations(),
+                       controlled=controlled, dt=dt, method=method)
+
+    run("radau", TUNING_DT)                                   # compile
+    t_rk4, rk4 = timed(lambda: run("rk4", None))
+    t_rad, rad = timed(lambda: run("radau", TUNING_DT))
+    rel = max(abs(a.J / b.J - 1.0) for a, b in zip(rad, rk4))
+    return [("two-area case I at the study's settings (rk4)", seconds(t_rk4)),
+            ("the same with radau, rows every 5e-4 s", f"{seconds(t_rad)} "
+                                                      f"({t_rk4 / t_rad:.1f}x)"),
+            ("largest |J radau / J rk4 - 1| there", f"{rel:.1e}"),
+            ("reproduce --all (defaults not switched)",
+             "1.0x (target >= 4x: missed); the row above is the gain on the workloads "
+             "where radau meets 0.1 %")]
+
+
+def _tree(ref: str, into: Path) -> Path | None:
+    """The repository at git ``ref`` unpacked into ``into`` (None: no git or no such ref)."""
+    import subprocess
+    import tarfile
+
+    root = Path(__file__).resolve().parents[1]
+    archive = into / "tree.tar"
+    done = subprocess.run(["git", "-C", str(root), "archive", "-o", str(archive), ref],
+                          capture_output=True)
+    if done.returncode != 0:
+        return None
+    with tarfile.open(archive) as tar:
+        tar.extractall(into / "tree", filter="data")
+    return into / "tree"
+
+
+#: The explicit paths timed against a baseline tree: kundur classical (20 s, pst at 10 ms,
+#: bench_engine's benchmark 1), kundur as built under pst_compat (PST's formulation, 10 s,
+#: pst at 10 ms: the PST-parity runs), kundur as built (10 s, rk4 at 5 ms).
+_EXPLICIT = """
+import sys, time, json
+sys.path.insert(0, "benchmarks")
+import bench_engine as be
+from synergrid import cases
+from synergrid.dynamics import build
+from synergrid.simulate import simulate
+k = cases.load("kundur")
+sc = be.two_area_scenario
+runs = {"classical kundur, 20 s pst": (build(be.classical(k)), sc(20.0, 0.01), "pst"),
+        "kundur pst_compat, 10 s pst": (build(k, pst_compat=True), sc(10.0, 0.01), "pst"),
+        "kundur as built, 10 s rk4 5 ms": (build(k), sc(10.0, 0.005), "rk4")}
+out = {}
+for name, (system, sc, method) in runs.items():
+    simulate(system, sc, method=method, progress=False)
+    best = 1e9
+    for _ in range(7):
+        t0 = time.perf_counter(); simulate(system, sc, method=method, progress=False)
+        best = min(best, time.perf_counter() - t0)
+    out[name] = best
+print(json.dumps(out))
+"""
+
+
+def explicit_rows(baseline: str) -> list[tuple[str, str]]:
+    """Section 5: the explicit paths (classical, PST parity) of this tree against the tree
+    at git ``baseline``, each timed (best of 7, warm) in its own interpreter, the two
+    interpreters alternated twice and the better of each kept (target: within 5 %)."""
+    import json
+    import os
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        base = _tree(baseline, Path(tmp))
+        if base is None:
+            return [("explicit paths", f"not measured: no git ref {baseline!r} here")]
+        best: dict[str, dict[str, float]] = {"this tree": {}, baseline: {}}
+        for _ in range(2):
+            for label, tree in (("this tree", root), (baseline, base)):
+                env = {**os.environ, "PYTHONPATH": str(tree)}
+                done = subprocess.run([sys.executable, "-c", _EXPLICIT], cwd=tree, env=env,
+                                      capture_output=True, text=True, check=True)
+                for name, t in json.loads(done.stdout.strip().splitlines()[-1]).items():
+                    best[label][name] = min(best[label].get(name, np.inf), t)
+    rows = []
+    for name, t_new in best["this tree"].items():
+        t_old = best[baseline][name]
+        change = t_new / t_old - 1.0
+        rows.append((name, f"{seconds(t_new)} here, {seconds(t_old)} at {baseline}: "
+                           f"{change:+.1%} (target within +5 %: "
+                           f"{verdict(change, 0.05, 'lower')})"))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=30)
@@ -184,7 +390,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="radau's row spacing in the tuning and env parts (s)")
     parser.add_argument("--num-envs", type=int, default=8)
     parser.add_argument("--t-end", type=float, default=3.0)
-    parser.add_argument("--skip", default="", help="comma list of accuracy,tuning,envs")
+    parser.add_argument("--andes-t-end", type=float, default=20.0)
+    parser.add_argument("--baseline", default="527122e",
+                        help="git ref of the explicit paths' baseline (before issue 18's "
+                             "second round)")
+    parser.add_argument("--skip", default="",
+                        help="comma list of accuracy,tuning,envs,andes,explicit,reproduce")
     args = parser.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
     if "accuracy" not in skip:
@@ -196,6 +407,15 @@ def main(argv: list[str] | None = None) -> int:
     if "envs" not in skip:
         print_table("chapter-5 environments: radau vs rk4 at 2e-4 s",
                     env_rows(args.num_envs, args.t_end, args.rows))
+    if "andes" not in skip:
+        print_table("radau against ANDES's variable-step TDS at the same angle accuracy",
+                    andes_rows(args.andes_t_end))
+    if "reproduce" not in skip:
+        print_table("reproduce --all: an estimate on the two-area case-I workload",
+                    reproduce_rows())
+    if "explicit" not in skip:
+        print_table(f"explicit paths against {args.baseline} (classical, PST parity)",
+                    explicit_rows(args.baseline))
     return 0
 
 
