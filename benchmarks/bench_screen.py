@@ -44,7 +44,7 @@ def same(a, b) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sample", type=int, default=64, help="branches in the sample")
+    parser.add_argument("--sample", type=int, default=192, help="branches in the sample")
     parser.add_argument("--chunk", type=int, default=8)
     parser.add_argument("--full", action="store_true",
                         help="also screen every branch on two workers (about 5-10 min)")

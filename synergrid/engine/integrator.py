@@ -34,7 +34,7 @@ from synergrid.engine.protocol import (EFD, IND_P, IND_Q, MAX_STAGES, NSIG, PE, 
                                        BatchState, Element, Method, Out, Outputs, SegmentData,
                                        Static, StatusCode, StepControl, StepScratch, Work)
 from synergrid.engine.stage import evaluate
-from synergrid.network.reduction import add_columns
+from synergrid.network.reduction import add_columns, lu_solve
 
 
 @njit(cache=True, _nrt=False)
@@ -82,14 +82,16 @@ def _record_devices(k: int, b: int, x: np.ndarray, ind_sig: np.ndarray, ctl_out:
 
 @njit(cache=True, _nrt=False)
 def _record_voltages(k: int, b: int, E: np.ndarray, Vr: np.ndarray, Vb: np.ndarray,
-                     sparse: bool, R1: np.ndarray, R2: np.ndarray, O: Outputs) -> None:
+                     sparse: bool, lu, R1: np.ndarray, R2: np.ndarray, O: Outputs) -> None:
     """Row ``k`` of element ``b`` of the bus voltages (from ``W.E``, ``W.Vr``, ``net.R``,
-    ``net.R2``, or those of a sparse solve, ``W.Vb``), unless ``O.V`` has no bus columns
-    (voltages not recorded)."""
+    ``net.R2``, or those of the sparse solve of the stage just evaluated, ``W.Vb``,
+    completed here with ``net.lu``), unless ``O.V`` has no bus columns (voltages not
+    recorded)."""
     out_v = O.V
     if out_v.shape[2]:
         v = out_v[k, b]
         if sparse:
+            lu_solve(lu, Vb, 2)
             _copy(v, Vb)
             return
         for r in range(v.size):
@@ -266,7 +268,7 @@ def _advance(S: Static, A, seg: SegmentData, ctl: StepControl, state: BatchState
                     _record(k, b, xb, sig, vs, O)
                     _record_devices(k, b, xb, W.ind_sig, W.ctl.out, P.svc, S.svc_ret,
                                     S.offsets.svc, S.offsets.ind, O)
-                    _record_voltages(k, b, W.E, W.Vr, W.Vb, net.sparse, net.R, net.R2, O)
+                    _record_voltages(k, b, W.E, W.Vr, W.Vb, net.sparse, net.lu, net.R, net.R2, O)
                     stage0_failed = failed
                     if end or failed:
                         break

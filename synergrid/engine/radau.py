@@ -420,7 +420,7 @@ def _row(k: int, b: int, S, P, net, W, R: Scratch, O) -> None:
     _record(k, b, R.xs, R.sig, R.vs, O)
     _record_devices(k, b, R.xs, W.ind_sig, W.ctl.out, P.svc, S.svc_ret, S.offsets.svc,
                     S.offsets.ind, O)
-    _record_voltages(k, b, W.E, W.Vr, W.Vb, net.sparse, net.R, net.R2, O)
+    _record_voltages(k, b, W.E, W.Vr, W.Vb, net.sparse, net.lu, net.R, net.R2, O)
 
 
 @njit(cache=True, nogil=True, _nrt=False)

@@ -72,6 +72,10 @@ class SparseFactors(NamedTuple):
     - ``Up``, ``Ui``, ``Ux``: U above its diagonal (row indices are buses).
     - ``Ud``: 1 / U's diagonal, by elimination step.
     - ``order``: the bus eliminated at each step.
+    - ``skip``: (nbus,) bool by elimination step, the columns of U the sources' currents
+      do not need (no source below them in the elimination tree; all False with salient
+      sources): :func:`solve_sparse` leaves them, and the bus voltages are completed
+      only where they are recorded (:func:`lu_solve`, ``mode`` 2).
     - ``src_bus``, ``src_y``: each source's bus row and Norton admittance (system base).
     - ``Ys``: (n, s), ``Rs``: (nbus, s), row-major: the salient sources' columns of Y11
       and R1; ``Yc``: their column numbers in ``Ys``.
@@ -85,6 +89,7 @@ class SparseFactors(NamedTuple):
     Ux: np.ndarray
     Ud: np.ndarray
     order: np.ndarray
+    skip: np.ndarray
     src_bus: np.ndarray
     src_y: np.ndarray
     Ys: np.ndarray
@@ -131,7 +136,7 @@ class Network(NamedTuple):
 _DENSE_FIELDS = ("Y", "Y12", "Y21", "Y22", "R", "R2", "fixed")
 _I0, _C0 = np.zeros(0, np.int64), np.zeros(0, complex)
 _NO_FACTORS = SparseFactors(Lp=_I0, Li=_I0, Lx=_C0, Up=_I0, Ui=_I0, Ux=_C0, Ud=_C0,
-                            order=_I0, src_bus=_I0, src_y=_C0,
+                            order=_I0, skip=np.zeros(0, dtype=bool), src_bus=_I0, src_y=_C0,
                             Ys=np.zeros((0, 0), complex), Rs=np.zeros((0, 0), complex),
                             Yc=_I0)
 #: The dense matrices a sparse network carries in place of Y and R (:class:`Network`).
@@ -412,6 +417,7 @@ def _sparse_network(lu, source_bus: np.ndarray, ys: np.ndarray,
         Lp=L.indptr.astype(i64), Li=order[L.indices].astype(i64), Lx=L.data.astype(complex),
         Up=U.indptr.astype(i64), Ui=order[U.indices].astype(i64), Ux=U.data.astype(complex),
         Ud=(1.0 / d).astype(complex), order=order.astype(i64),
+        skip=_unneeded(lu, source_bus, grounded) if sal.size == 0 else np.zeros(nbus, bool),
         src_bus=np.asarray(source_bus, i64), src_y=np.asarray(ys, complex),
         Ys=np.ascontiguousarray(Ys), Rs=np.ascontiguousarray(Rs),
         Yc=np.arange(sal.size, dtype=i64))
@@ -431,6 +437,26 @@ def _dead_buses(Ybus: sp.spmatrix, source_bus: np.ndarray) -> np.ndarray:
 
     _, labels = connected_components(abs(Ybus) > 0, directed=False)
     return np.flatnonzero(~np.isin(labels, labels[np.asarray(source_bus, dtype=np.int64)]))
+
+
+def _unneeded(lu, source_bus: np.ndarray, grounded: np.ndarray) -> np.ndarray:
+    """By elimination step: True where no source bus lies at or below the step in the
+    elimination tree of ``lu`` (the parent of step r is the first column j > r with
+    U[r, j] != 0).  The backward sweep reaches a source's voltage only through its
+    ancestors, so those columns alone give every source current."""
+    U = lu.U.tocsc()
+    n = U.shape[0]
+    cols = np.repeat(np.arange(n), np.diff(U.indptr))
+    above = U.indices < cols
+    parent = np.full(n, n)
+    np.minimum.at(parent, U.indices[above], cols[above])
+    need = np.zeros(n, dtype=bool)
+    for b in np.unique(source_bus[~grounded[source_bus]]):
+        k = lu.perm_c[b]
+        while k < n and not need[k]:
+            need[k] = True
+            k = parent[k]
+    return ~need
 
 
 def _incidence(rows: np.ndarray, values: np.ndarray, n_rows: int, n_cols: int) -> sp.csc_matrix:
@@ -562,20 +588,27 @@ def _saliency(Y: np.ndarray, cols: np.ndarray, E: np.ndarray, sal: np.ndarray, c
 
 
 @njit(cache=True, _nrt=False)
-def lu_solve(net: Network, V: np.ndarray) -> None:
-    """Solve ``A x = V`` in place with the sparse factors ``net.lu`` (``Pr A Pc = L U``,
+def lu_solve(f: SparseFactors, V: np.ndarray, mode: int) -> None:
+    """Solve ``A x = V`` in place with the sparse factors ``f`` (``Pr A Pc = L U``,
     ``Pr = Pc``): the forward sweep column by column of L, then the backward sweep of U,
-    both indexed by bus (``net.lu.order[j]`` is the bus of elimination step j), so that
-    neither permutation needs a second vector."""
-    f = net.lu
+    both indexed by bus (``f.order[j]`` is the bus of elimination step j), so that
+    neither permutation needs a second vector.  ``mode`` 0: the whole solve; 1: the
+    forward sweep and the columns of U the sources need (``f.skip`` False: exact there,
+    the other buses unfinished); 2, after 1: the rest of the backward sweep.  No column
+    left by mode 1 reaches a needed bus (a needed step's ancestors are needed), so the
+    two parts together are the whole solve, operation for operation."""
     Lp, Li, Lx, Up, Ui, Ux, Ud, order = f.Lp, f.Li, f.Lx, f.Up, f.Ui, f.Ux, f.Ud, f.order
+    skip = f.skip
     n = order.size
-    for j in range(n):
-        v = V[order[j]]
-        if v != 0j:
-            for q in range(Lp[j], Lp[j + 1]):
-                V[Li[q]] -= Lx[q] * v
+    if mode != 2:
+        for j in range(n):
+            v = V[order[j]]
+            if v != 0j:
+                for q in range(Lp[j], Lp[j + 1]):
+                    V[Li[q]] -= Lx[q] * v
     for j in range(n - 1, -1, -1):
+        if (mode == 1 and skip[j]) or (mode == 2 and not skip[j]):
+            continue
         o = order[j]
         v = V[o] * Ud[j]
         V[o] = v
@@ -590,7 +623,8 @@ def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                  V: np.ndarray) -> None:
     """Source currents and bus voltages ``V`` of the retained network (every bus kept;
     eq. N-1 before reduction): the Norton injections y_i E_i at the sources' buses, one
-    sparse solve (:func:`lu_solve`), ``I_i = y_i (E_i - V_bus(i))``, then the saliency
+    sparse solve (:func:`lu_solve`; the voltages of the buses the currents do not need are
+    finished only by ``lu_solve(net.lu, V, 2)``), ``I_i = y_i (E_i - V_bus(i))``, then the saliency
     correction on the salient columns ``net.lu.Ys`` and ``net.lu.Rs`` (eq. N-2).  The same
     solution as :func:`solve_currents` with ``V = R1 E_eff``, to rounding."""
     bus, ys, g = net.lu.src_bus, net.lu.src_y, net.grounded
@@ -599,7 +633,7 @@ def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     for i in range(E.size):
         if not g[bus[i]]:
             V[bus[i]] += ys[i] * E[i]
-    lu_solve(net, V)
+    lu_solve(net.lu, V, 1)
     for i in range(E.size):
         I[i] = ys[i] * (E[i] - V[bus[i]])
     _saliency(net.lu.Ys, net.lu.Yc, E, sal, c, dirs, I, M, rhs)
