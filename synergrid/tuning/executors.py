@@ -109,6 +109,12 @@ def _single_threaded_engine() -> None:
     os.environ[THREADS_ENV] = "1"
 
 
+#: The Dask settings a local cluster's workers start with (:class:`DaskExecutor`): no
+#: ``MALLOC_TRIM_THRESHOLD_`` in their environment, no sampling profiler.
+LEAN_WORKERS = ("distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_",
+                "distributed.worker.profile.enabled")
+
+
 class DaskExecutor(Executor):
     """A Dask cluster through ``distributed.Client``.
 
@@ -116,6 +122,12 @@ class DaskExecutor(Executor):
     workers (``processes=False`` keeps them as threads of this process); with an address
     (``"tcp://host:8786"``) the client connects to that scheduler.  The swarm is cut into
     ``chunks`` blocks (default: one per worker).  Needs the ``distributed`` extra.
+
+    The local workers start without the nanny's ``MALLOC_TRIM_THRESHOLD_`` (setting it
+    turns off glibc's adaptive mmap threshold, so every large array the engine allocates
+    and frees is mapped and page-faulted anew) and without the workers' sampling
+    profiler: on ACTIVSg2000's screening the two cost 20-30 % more CPU per task than the
+    same task in this process (docs/performance.md, "N-1 screening").
     """
 
     def __init__(self, address: str | None = None, *, workers: int = 2,
@@ -128,10 +140,13 @@ class DaskExecutor(Executor):
                               "pip install 'synergrid[distributed]'") from None
         self._cluster = None
         if address is None:
-            self._cluster = LocalCluster(n_workers=_positive(workers, "workers"),
-                                         threads_per_worker=threads_per_worker,
-                                         processes=processes, protocol="tcp://", host="127.0.0.1",
-                                         dashboard_address=None)
+            import dask
+
+            with dask.config.set({LEAN_WORKERS[0]: None, LEAN_WORKERS[1]: False}):
+                self._cluster = LocalCluster(n_workers=_positive(workers, "workers"),
+                                             threads_per_worker=threads_per_worker,
+                                             processes=processes, protocol="tcp://",
+                                             host="127.0.0.1", dashboard_address=None)
             self.client = Client(self._cluster)
         else:
             try:
