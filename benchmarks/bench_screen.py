@@ -42,6 +42,15 @@ def same(a, b) -> bool:
     return sa == sb and np.array_equal(ta, tb, equal_nan=True)
 
 
+def _autogroup() -> bool:
+    """Whether the kernel shares the CPU fairly between sessions (CONFIG_SCHED_AUTOGROUP)."""
+    try:
+        with open("/proc/sys/kernel/sched_autogroup_enabled") as fh:
+            return fh.read().strip() == "1"
+    except OSError:
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sample", type=int, default=192, help="branches in the sample")
@@ -101,6 +110,10 @@ def main(argv: list[str] | None = None) -> int:
         rows.append((f"every branch ({len(branches)}), 2 workers, EXTRAPOLATED from the sample",
                      f"{est / 60:7.1f} min (target <= 10 min: "
                      f"{'met' if est <= 600 else 'NOT met'}; --full measures it)"))
+    if _autogroup() and load > (os.cpu_count() or 1):
+        rows.append(("note", "sched_autogroup is on and other sessions load the cores: this "
+                     "session's processes share one session's CPU share, so two workers "
+                     "cannot run faster than one here; rerun on a quiet machine"))
     print_table(f"N-1 screening, ACTIVSg2000 ({len(case.mac_con)} GENCLS machines, "
                 f"{len(case.bus)} buses), every {step}th branch ({n} elements), load "
                 f"{load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
