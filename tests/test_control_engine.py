@@ -89,13 +89,19 @@ def test_a_controller_reads_only_its_own_machine():
         sp_[i] = sig[0, i]
         mpp = np.full_like(mp, np.nan)
         mpp[i] = mp[i]
-        bad_net = net._replace(**{name: np.full_like(a, np.nan)
-                                  for name, a in net._asdict().items()})
+        bad_net = _poisoned(net)
         poisoned = np.zeros(L.NM)
         host.gather(c, C, xp, sp_, mpp, sp, bad_net, np.full_like(W.E, np.nan),
                     np.full_like(W.Vr, np.nan), np.ones(2), poisoned)
         assert np.array_equal(clean, poisoned) and np.all(np.isfinite(clean))
     assert clean[L.M_SIGNAL] == pytest.approx(sig[0, 2, 0] * mp[2, machines.MPOT])
+
+
+def _poisoned(tup):
+    """A named tuple with every array NaN (True where boolean), nested tuples likewise."""
+    return tup._replace(**{name: _poisoned(a) if hasattr(a, "_fields") else
+                           np.full_like(a, np.nan) for name, a in tup._asdict().items()
+                           if hasattr(a, "_fields") or isinstance(a, np.ndarray)})
 
 
 def test_a_controller_is_configured_from_its_own_machine_only(monkeypatch):
