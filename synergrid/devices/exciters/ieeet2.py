@@ -16,8 +16,8 @@ saturation function serves here too.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, nonwindup
 from synergrid.devices.exciters import dc
 from synergrid.devices.exciters.base import (EFD, KA, LL, RF, TA, VR, VREF, VRMAX, VRMIN,
@@ -81,7 +81,7 @@ def state_limits(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
     regulator_limits(p, lo, hi)
 
 
-@njit(cache=True)
+@kernel
 def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vtr: float,
              vs: float) -> float:
     """E_fd (also the field voltage applied); the rates into ``dx`` (eq. E-14)."""
