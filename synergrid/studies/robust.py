@@ -3,8 +3,9 @@ faithful synergetic controller, on every system of the dissertation (issue 17, T
 
 The robust variant (:class:`~synergrid.control.RobustSynergeticExciterController`,
 docs/theory.md §2.7) takes the faithful controllers' gains of each study unchanged; only
-its own five constants (``bound``, ``out_low``, ``out_high``, ``track``, ``v_fault``) are
-new, and their defaults were tuned once by the PSO on the comparisons' objective (eq 3.76)
+its own seven constants (:data:`ROBUST_RANGES`: ``bound``, ``out_low``, ``out_high``,
+``track``, ``v_fault``, ``q_damp``, ``q_time``) are new, and their defaults were tuned once
+by the PSO on the comparisons' objective (eq 3.76)
 over :data:`TUNING` at once (:func:`tune`), never per study.  Every run uses the objectives'
 integrator and step (RK4 at :data:`synergrid.tuning.objective.DT` = 0.5 ms).
 
