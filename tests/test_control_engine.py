@@ -68,6 +68,20 @@ def test_engine_reproduces_the_design_model():
     assert np.abs(design.phi[-1]).max() < 0.2 * np.abs(design.phi[0]).max()
 
 
+def poisoned_network(net):
+    """``net`` with every float or complex array, nested factors included, set to NaN (the
+    integer index arrays kept, so that the structure stays valid)."""
+    def poison(t):
+        out = {}
+        for name, a in t._asdict().items():
+            if hasattr(a, "_asdict"):
+                out[name] = poison(a)
+            elif isinstance(a, np.ndarray) and a.dtype.kind in "fc":
+                out[name] = np.full_like(a, np.nan)
+        return t._replace(**out)
+    return poison(net)
+
+
 def test_a_controller_reads_only_its_own_machine():
     """Decentralisation by construction: the gather for the controller of machine 2 reads
     row 2 of the stage signals and machine 2's states; poisoning everything else (other
@@ -91,8 +105,7 @@ def test_a_controller_reads_only_its_own_machine():
         sp_[i] = sig[0, i]
         mpp = np.full_like(mp, np.nan)
         mpp[i] = mp[i]
-        bad_net = net._replace(**{name: np.full_like(a, np.nan)
-                                  for name, a in net._asdict().items()})
+        bad_net = poisoned_network(net)
         poisoned = np.zeros(L.NM)
         host.gather(c, C, xp, sp_, mpp, sp, bad_net, np.full_like(W.E, np.nan),
                     np.full_like(W.Vr, np.nan), np.ones(2), poisoned)
