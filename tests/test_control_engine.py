@@ -68,6 +68,20 @@ def test_engine_reproduces_the_design_model():
     assert np.abs(design.phi[-1]).max() < 0.2 * np.abs(design.phi[0]).max()
 
 
+def poisoned_network(net):
+    """``net`` with every float or complex array, nested factors included, set to NaN (the
+    integer index arrays kept, so that the structure stays valid)."""
+    def poison(t):
+        out = {}
+        for name, a in t._asdict().items():
+            if hasattr(a, "_asdict"):
+                out[name] = poison(a)
+            elif isinstance(a, np.ndarray) and a.dtype.kind in "fc":
+                out[name] = np.full_like(a, np.nan)
+        return t._replace(**out)
+    return poison(net)
+
+
 def test_a_controller_reads_only_its_own_machine():
     """Decentralisation by construction: the gather for the controller of machine 2 reads
     row 2 of the stage signals and machine 2's states; poisoning everything else (other
@@ -91,19 +105,12 @@ def test_a_controller_reads_only_its_own_machine():
         sp_[i] = sig[0, i]
         mpp = np.full_like(mp, np.nan)
         mpp[i] = mp[i]
-        bad_net = _poisoned(net)
+        bad_net = poisoned_network(net)
         poisoned = np.zeros(L.NM)
         host.gather(c, C, xp, sp_, mpp, sp, bad_net, np.full_like(W.E, np.nan),
                     np.full_like(W.Vr, np.nan), np.ones(2), poisoned)
         assert np.array_equal(clean, poisoned) and np.all(np.isfinite(clean))
     assert clean[L.M_SIGNAL] == pytest.approx(sig[0, 2, 0] * mp[2, machines.MPOT])
-
-
-def _poisoned(tup):
-    """A named tuple with every array NaN (True where boolean), nested tuples likewise."""
-    return tup._replace(**{name: _poisoned(a) if hasattr(a, "_fields") else
-                           np.full_like(a, np.nan) for name, a in tup._asdict().items()
-                           if hasattr(a, "_fields") or isinstance(a, np.ndarray)})
 
 
 def test_a_controller_is_configured_from_its_own_machine_only(monkeypatch):
