@@ -379,11 +379,8 @@ def initial_stage(system) -> Stage:
 
 #: The PSS/E model codes of machines, exciters, PSS and governors that have kernels of
 #: their own, which a case without any of them (a PST case) does not compile.
-PSSE_MODELS = ((machines.GENROU, machines.GENSAL),
-               (exciters.EXST1, exciters.ESST3A, exciters.SCRX, exciters.IEEET2),
-               (pss.IEEEST, pss.ST2CUT, pss.STAB2A),
-               (governors.tgov1.CODE, governors.ieeeg1.CODE, governors.hygov.CODE,
-                governors.ieesgo.CODE))
+PSSE_MODELS = ((machines.GENROU, machines.GENSAL), exciters.PSSE_CODES, pss.PSSE_CODES,
+               governors.PSSE_CODES)
 
 #: The fields of :class:`BatchParams` with a batch axis (element ``b`` is taken of them).
 _PER_ELEMENT = tuple(f for f in Element._fields if f not in ("SP", "SI", "ylv", "brk"))

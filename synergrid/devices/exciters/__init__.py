@@ -74,6 +74,9 @@ IEEEX1, EXDC2, ESDC2A = _CODE["IEEEX1"], _CODE["EXDC2"], _CODE["ESDC2A"]
 IEEET1 = _CODE["IEEET1"]
 EXST1, ESST3A = _CODE["EXST1"], _CODE["ESST3A"]
 SCRX, IEEET2 = _CODE["SCRX"], _CODE["IEEET2"]
+#: The types whose kernels are compiled only where a case has one (the ``psse`` branch of
+#: :func:`evaluate`; ``Static.psse_models``).
+PSSE_CODES = (EXST1, ESST3A, SCRX, IEEET2)
 #: The name of each type (EXCITER_TYPES), by type code.
 NAMES = {code: EXCITER_TYPES[code].name for code in MODULES}
 #: State names of each type's five slots, by type code.
@@ -115,7 +118,10 @@ class _Kernel(WrapperAddressProtocol):
 
     def __init__(self, func):
         py = getattr(func, "py_func", func)
-        self.cfunc = cfunc(USER_SIGNATURE, cache=False)(py)
+        try:     # numba's own cache, by the function's file (a stale entry is recompiled)
+            self.cfunc = cfunc(USER_SIGNATURE, cache=True)(py)
+        except RuntimeError:    # defined where numba cannot cache (no source file)
+            self.cfunc = cfunc(USER_SIGNATURE)(py)
 
     def __wrapper_address__(self) -> int:
         return self.cfunc.address

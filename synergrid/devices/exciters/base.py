@@ -33,10 +33,9 @@ EXC_CON = TableSpec(
     "exc_con",
     "exciters (machine base); columns 10-23 are read per exciter type (EXCITER_TYPES)",
     (
-        _c("type", "-", "exciter type code (EXCITER_TYPES): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, "
-           "3 ST3, 4 smppi (not run), 5 IEEEX1, 6 EXDC2, 7 ESDC2A, 8 EXST1, 9 ESST3A, "
-           "10 IEEET1, 11 SCRX, 12 IEEET2",
-           integer=True, nonnegative=True),
+        _c("type", "-", "exciter type code (EXCITER_TYPES; docs/models.md, \"Model "
+           "parameters\"): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, 3 ST3, 4 smppi (not run), 5-12 "
+           "PSS/E's, 100 on user models", integer=True, nonnegative=True),
         _c("machine", "-", "machine number", integer=True, positive=True),
         _c("TR", "s", "voltage transducer time constant", nonnegative=True),
         _c("KA", "pu", "voltage regulator gain"),

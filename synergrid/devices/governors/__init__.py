@@ -30,6 +30,9 @@ __all__ = ["BATCH_COLUMNS", "NP", "NS", "PREF", "SPECS", "TYPE", "TYPES", "evalu
 
 #: Each type code and the module that runs it.
 TYPES = {m.CODE: m for m in (thermal, tgov1, ieeeg1, hygov, ieesgo)}
+#: The types whose kernels are compiled only where a case has one (the ``psse`` branch of
+#: :func:`evaluate`; ``Static.psse_models``).
+PSSE_CODES = (tgov1.CODE, ieeeg1.CODE, hygov.CODE, ieesgo.CODE)
 NS = max(m.NS for m in TYPES.values())
 #: The declarations of the types, in code order.
 SPECS = tuple(m.SPEC for m in TYPES.values())

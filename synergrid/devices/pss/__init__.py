@@ -30,6 +30,9 @@ __all__ = ["BATCH_COLUMNS", "NP", "NS", "SPECS", "STAB2A", "TYPE", "TYPES", "eva
            "pss_parameters", "state_names"]
 
 IEEEST, ST2CUT, STAB2A = ieeest.CODE, st2cut.CODE, stab2a.CODE
+#: The types whose kernels are compiled only where a case has one (the ``psse`` branch of
+#: :func:`evaluate`; ``Static.psse_models``).
+PSSE_CODES = (IEEEST, ST2CUT, STAB2A)
 #: Each type code and the module that runs it.
 TYPES = {conventional.SPEED: conventional, conventional.POWER: conventional,
          IEEEST: ieeest, ST2CUT: st2cut, STAB2A: stab2a}
