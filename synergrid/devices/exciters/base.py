@@ -34,7 +34,7 @@ EXC_CON = TableSpec(
     "exciters (machine base); columns 10-23 are read per exciter type (EXCITER_TYPES)",
     (
         _c("type", "-", "exciter type code (EXCITER_TYPES; docs/models.md, \"Model "
-           "parameters\"): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, 3 ST3, 4 smppi (not run), 5-12 "
+           "parameters\"): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, 3 ST3, 4 smppi (not run), 5 on "
            "PSS/E's, 100 on user models", integer=True, nonnegative=True),
         _c("machine", "-", "machine number", integer=True, positive=True),
         _c("TR", "s", "voltage transducer time constant", nonnegative=True),
