@@ -48,6 +48,7 @@ RECORDS = {
     "EXST1": "0.02 0.5 -0.5 1.0 10.0 200.0 0.02 5.0 -5.0 0.05 0.02 1.0",
     "ESST3A": "0.02 0.2 -0.2 8.0 1.0 5.0 200.0 0.1 5.0 -5.0 1.0 6.15 0.0 6.9 0.2 0.081 5.8 "
               "20.0 0.4 1.0 0.0",
+    "ESDC1A": "0.02 46.0 0.06 1.0 0.5 1.0 -0.9 0.0 0.46 0.1 1.0 0 3.1 0.33 2.3 0.1",
 }
 MODELS = tuple(RECORDS)
 #: The DYR line of the first added record (after kundur_genrou.dyr's own lines).
@@ -119,9 +120,10 @@ def fex(i_n):
     return max(1.732 * (1 - i_n), 0.0)
 
 
-DC = ("IEEEX1", "EXDC2", "ESDC2A")
+DC = ("IEEEX1", "EXDC2", "ESDC2A", "ESDC1A")
 #: Whether each model's limited regulator state winds up (PSS/E's diagrams).
-WINDUP = {"IEEEX1": False, "EXDC2": False, "ESDC2A": False, "EXST1": True, "ESST3A": False}
+WINDUP = {"IEEEX1": False, "EXDC2": False, "ESDC2A": False, "EXST1": True, "ESST3A": False,
+          "ESDC1A": False}
 
 
 class Diagram:
@@ -285,6 +287,7 @@ ZERO_RECORDS = {
     "IEEEX1": "0.02 50.0 0.06 2.0 1.0 0.0 0.0 0.0 0.5 0.08 1.0 0 2.5 0.1 3.5 0.4",
     "EXDC2": "0.02 20.0 0.02 1.0 1.0 0.0 -4.16 0.0 0.83 0.0754 1.246 0 2.5 0.08 3.5 0.3",
     "ESDC2A": "0.02 50.0 0.05 0.02 0.0 0.0 -3.0 0.0 0.512 0.07 1.3 0 3.9825 0.5 5.31 1.049",
+    "ESDC1A": "0.02 50.0 0.05 0.02 0.0 0.0 -3.0 0.0 0.512 0.07 1.3 0 3.9825 0.5 5.31 1.049",
 }
 
 

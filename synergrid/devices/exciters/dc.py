@@ -1,6 +1,7 @@
 """The DC exciter core: IEEE DC1 and DC2 as PST runs them (exc_con types 1, 2) and PSS/E's
-IEEEX1, EXDC2, ESDC2A (types 5, 6, 7) and IEEET1 (type 10, the same diagram without the
-lead-lag: T_B = T_C = 0), docs/models.md eqs. E-3...E-7, E-10.
+IEEEX1, EXDC2, ESDC2A (types 5, 6, 7), IEEET1 (type 10, the same diagram without the
+lead-lag: T_B = T_C = 0) and ESDC1A (type 13, IEEEX1's diagram), docs/models.md eqs.
+E-3...E-7, E-10.
 
 One block diagram: the lead-lag (T_C, T_B), the regulator K_A/(1 + s T_A) with non-windup
 limits [V_Rmin, V_Rmax] on V_R (a clip with T_A = 0), the exciter field
@@ -9,7 +10,7 @@ The variants differ in two things only, declared in :data:`VARIANTS`:
 
 - bus-fed regulator (DC2, EXDC2, ESDC2A): the limits are V_Rmax V_t and V_Rmin V_t (E-7);
 - the saturation V_X = S_E(E_fd) E_fd: PST's A exp(B |E|) sign(E) (E-6) for DC1/DC2,
-  PSS/E's quadratic B (E - A)^2 for E > A (E-10) for IEEEX1, EXDC2, ESDC2A, both fitted
+  PSS/E's quadratic B (E - A)^2 for E > A (E-10) for the PSS/E types, both fitted
   through (E_1, S_E(E_1)) and (E_2, S_E(E_2)).
 
 ``pst_compat`` (PST's types only) gives PST's ordering: rates from the unlimited state,
@@ -35,7 +36,8 @@ STATE_NAMES = ("V_TR", "V_LL", "V_R", "Efd", "R_f")
 SLOTS = {"KE": KE, "TE": TE, "KF": KF, "TF": TF}
 #: The DC types: name -> (bus-fed regulator, quadratic saturation).
 VARIANTS = {"DC1": (False, False), "DC2": (True, False), "IEEEX1": (False, True),
-            "EXDC2": (True, True), "ESDC2A": (True, True), "IEEET1": (False, True)}
+            "EXDC2": (True, True), "ESDC2A": (True, True), "IEEET1": (False, True),
+            "ESDC1A": (False, True)}
 USES_FIELD_CURRENT = False
 
 
@@ -242,6 +244,8 @@ SPECS = (
           params=dc_params(True, lead_lag=False, tf_dyr="TF"),
           dyr_record=("TR", "KA", "TA", "VRMAX", "VRMIN", "KE", "TE", "KF", "TF", "SWITCH",
                       "E1", "SE(E1)", "E2", "SE(E2)")),
+    _spec("ESDC1A", 13, "PSS/E ESDC1A: IEEE 421.5 DC1A (IEEEX1's diagram, limits not "
+          "scaled by V_t), quadratic saturation", dyr="ESDC1A", dyr_record=_X1_RECORD),
 )
 LAYOUTS = {spec.code: layout(spec) for spec in SPECS}
 CODES = tuple(LAYOUTS)
