@@ -13,7 +13,8 @@ from synergrid.devices import exciters, governors, pss
 from synergrid.devices.exciters.base import EXC_COMMON, own_params
 from synergrid.devices.governors.columns import TG_CON
 from synergrid.devices.pss.columns import PSS_CON
-from synergrid.devices.spec import ModelSpec, Param, TableSpec, markdown_table
+from synergrid.devices.spec import (ModelSpec, Param, TableSpec, markdown_models,
+                                    markdown_table)
 
 #: The device tables whose rows a model's parameters fill, by name.
 TABLES: dict[str, TableSpec] = {t.name: t for t in (exciters.EXC_CON, PSS_CON, TG_CON)}
@@ -109,7 +110,9 @@ DOC_KINDS = {"exciter": "Exciters (`exc_con`)", "pss": "Stabilisers (`pss_con`)"
 
 
 def markdown(kind: str) -> str:
-    """docs/models.md's parameter table of the built-in models of ``kind``: one row per
-    parameter (its unit, range, default, 1-based table column and DYR name), generated
+    """docs/models.md's tables of the built-in models of ``kind``: one row per model (code,
+    PST function, DYR name, states, equations), then one per parameter (its unit, range,
+    default, 1-based table column and DYR name), generated
     from the declarations (``tests/test_model_specs.py`` checks the file holds it)."""
-    return markdown_table([s for s in _BUILT_IN if s.kind == kind], _column_cell)
+    specs = [s for s in _BUILT_IN if s.kind == kind]
+    return markdown_models(specs) + "\n" + markdown_table(specs, _column_cell)

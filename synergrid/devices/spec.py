@@ -12,8 +12,8 @@ that declaration (docs/architecture.md, "How to add a device model"):
 - the DYR record declarations and their conversion to table rows
   (``synergrid.case.psse``, which keeps the records themselves generic);
 - the build's range messages (``Param.check``);
-- the parameter tables of docs/models.md (:func:`markdown_table`, checked by
-  ``tests/test_model_specs.py``).
+- the model and parameter tables of docs/models.md (:func:`markdown_models`,
+  :func:`markdown_table`, checked by ``tests/test_model_specs.py``).
 
 This module is plain data: it imports nothing of the package, so that every layer may
 read a declaration.
@@ -151,7 +151,6 @@ class ModelSpec:
       but not run by the engine); ``limits``: the fixed bounds of its non-windup states
       (``limits(p, lo, hi)``; None: all free); for the signatures a registered model's
       functions have, see :func:`synergrid.devices.register`.
-    - ``outputs``: the signals it records, besides its states.
     """
 
     name: str
@@ -171,7 +170,6 @@ class ModelSpec:
     initialise: Callable | None = None
     kernel: Callable | None = None
     limits: Callable | None = None
-    outputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.params]
@@ -209,6 +207,19 @@ class ModelSpec:
         if self.dyr_row is not None:
             out.update(self.dyr_row(values))
         return out
+
+
+def markdown_models(specs) -> str:
+    """One row per model of ``specs``: its table type code, name, PST function, DYR name,
+    named states, the equations it cites and its meaning."""
+    lines = ["| code | model | PST | DYR | states | equations | meaning |",
+             "|---|---|---|---|---|---|---|"]
+    for spec in specs:
+        run = "" if spec.kernel is not None else " (not run)"
+        lines.append(f"| {spec.code} | {spec.name} | {spec.pst or '-'} | {spec.dyr or '-'} | "
+                     f"{', '.join(spec.states) or '-'} | {spec.equations or '-'} | "
+                     f"{spec.meaning}{run} |")
+    return "\n".join(lines) + "\n"
 
 
 def markdown_table(specs, columns: Callable[[ModelSpec, Param], str]) -> str:
