@@ -1,17 +1,19 @@
 """Exciters: one module per type behind one interface, and the registry that dispatches.
 
-Types (``exc_con`` column 1; the columns each reads are declared once with units in
-:data:`synergrid.case.tables.EXCITER_TYPES`, equations in docs/models.md, "Exciters"):
+Types (``exc_con`` column 1; each module's ``SPEC`` declares its parameters once, with
+units, ranges, columns and DYR names, and :data:`SPECS` collects them; equations in
+docs/models.md, "Exciters"):
 
 - 0 smpexc, :mod:`.smpexc`: PST's simple static exciter (E-2);
 - 1, 2 DC1, DC2, :mod:`.dc`: IEEE DC1/DC2 as PST runs them (E-3...E-7);
 - 3 ST3, :mod:`.st3`: PST's ST3 with a compound source (E-8, E-9);
-- 5, 6, 7, 10 IEEEX1, EXDC2, ESDC2A, IEEET1, :mod:`.dc`: PSS/E's DC types, quadratic
-  saturation (E-10);
+- 5, 6, 7, 10, 13 IEEEX1, EXDC2, ESDC2A, IEEET1, ESDC1A, :mod:`.dc`: PSS/E's DC types,
+  quadratic saturation (E-10);
 - 8 EXST1, :mod:`.exst1`: PSS/E's ST1 (E-11);
 - 9 ESST3A, :mod:`.esst3a`: PSS/E's ST3A with its inner loop (E-12);
 - 11 SCRX, :mod:`.scrx`: PSS/E's bus- or solid-fed static exciter (E-13);
-- 12 IEEET2, :mod:`.ieeet2`: PSS/E's IEEE type 2, rate feedback of V_R (E-14).
+- 12 IEEET2, :mod:`.ieeet2`: PSS/E's IEEE type 2, rate feedback of V_R (E-14);
+- 100 on: user exciters, registered with :func:`synergrid.devices.register` (below).
 
 Every type shares the transducer lag V_TR = V_t/(1 + s T_R) (E-1, computed here) and
 five state slots (:data:`NS`); each module declares its code, its ``STATE_NAMES``, its

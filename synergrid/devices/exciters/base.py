@@ -8,8 +8,11 @@ slot 1 the lead-lag state; the others mean what the type's module says (its
 row holds the common slots below, then from :data:`HEAD` on the slots the type's module
 declares by name.  Each type reads
 ``exc_con`` columns 1-9 (type, machine, T_R, K_A, T_A, T_B, T_C, V_Rmax, V_Rmin) and its
-own columns 10 on, declared once with units in
-:data:`synergrid.case.tables.EXCITER_TYPES`.
+own columns 10 on, declared once with units as the parameters of its module's ``SPEC``
+(a :class:`~synergrid.devices.spec.ModelSpec`; :func:`layout` derives its
+:class:`ExciterLayout`, which the case layer reads as ``EXCITER_TYPES``).  The
+``exc_con`` matrix itself, :data:`EXC_CON`, is declared here, below the case layer that
+reads it.
 """
 
 from __future__ import annotations
