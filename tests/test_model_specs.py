@@ -1,7 +1,8 @@
-"""Every exciter, stabiliser and governor is declared once, as a ModelSpec in its module
-(synergrid.devices.spec), and what the case layer reads is derived from it: the exc_con
-layouts, the DYR record declarations and their conversion, and docs/models.md's parameter
-tables (which this test checks, or rewrites with SYNERGRID_WRITE_DOCS=1)."""
+"""Every exciter, stabiliser and governor, and PSS/E's machines, is declared once, as a
+ModelSpec in its module (synergrid.devices.spec), and what the case layer reads is derived
+from it: the exc_con layouts, the DYR record declarations and their conversion, and
+docs/models.md's model and parameter tables (which this test checks, or rewrites with
+SYNERGRID_WRITE_DOCS=1)."""
 
 from __future__ import annotations
 
@@ -68,7 +69,7 @@ def test_exciter_layouts_are_derived_from_the_declarations():
 
 def test_dyr_declarations_are_derived_from_the_specs():
     with_dyr = [s for s in catalog.specs() if s.dyr is not None]
-    assert {s.dyr for s in with_dyr} == set(MODELS) - {"GENCLS", "GENROU", "GENSAL"}
+    assert {s.dyr for s in with_dyr} == set(MODELS)
     for spec in with_dyr:
         model = MODELS[spec.dyr]
         assert [p.name for p in model.params] == list(spec.dyr_record)

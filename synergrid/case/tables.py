@@ -18,6 +18,7 @@ from __future__ import annotations
 from synergrid.devices.exciters import EXC_CON, EXCITER_TYPES
 from synergrid.devices.exciters.base import EXC_COMMON, ExciterLayout
 from synergrid.devices.governors.columns import TG_CON
+from synergrid.devices.machine_columns import MAC_CON
 from synergrid.devices.pss.columns import PSS_CON
 from synergrid.devices.pss.psse import PSS_INPUT_CODES, PSS_INPUTS_RUN, input_refusal
 from synergrid.devices.spec import Column, TableSpec
@@ -71,37 +72,6 @@ LINE = TableSpec(
         _c("tapstep", "-", "tap step size"),
     ),
     min_columns=5,
-)
-
-MAC_CON = TableSpec(
-    "mac_con",
-    "synchronous machines (machine base)",
-    (
-        _c("number", "-", "machine number", integer=True, positive=True),
-        _c("bus", "-", "bus number", integer=True, positive=True),
-        _c("mva", "MVA", "machine base", 100.0, positive=True),
-        _c("xl", "pu", "leakage reactance", nonnegative=True),
-        _c("ra", "pu", "armature resistance", nonnegative=True),
-        _c("xd", "pu", "d-axis synchronous reactance (0: classical model)", nonnegative=True),
-        _c("xdp", "pu", "d-axis transient reactance", positive=True),
-        _c("xdpp", "pu", "d-axis subtransient reactance (0: no subtransient)", nonnegative=True),
-        _c("Tdop", "s", "d-axis open-circuit transient time constant", nonnegative=True),
-        _c("Tdopp", "s", "d-axis open-circuit subtransient time constant", nonnegative=True),
-        _c("xq", "pu", "q-axis synchronous reactance", nonnegative=True),
-        _c("xqp", "pu", "q-axis transient reactance", nonnegative=True),
-        _c("xqpp", "pu", "q-axis subtransient reactance", nonnegative=True),
-        _c("Tqop", "s", "q-axis open-circuit transient time constant", nonnegative=True),
-        _c("Tqopp", "s", "q-axis open-circuit subtransient time constant", nonnegative=True),
-        _c("H", "s", "inertia constant", positive=True),
-        _c("D", "pu", "damping coefficient d_o", nonnegative=True),
-        _c("D1", "pu", "damping coefficient d_1", nonnegative=True),
-        _c("bus2", "-", "bus number (repeated)", integer=True, nonnegative=True),
-        _c("S10", "pu", "saturation factor S(1.0)", nonnegative=True),
-        _c("S12", "pu", "saturation factor S(1.2)", nonnegative=True),
-        _c("p_frac", "-", "fraction of the bus active generation", 1.0, nonnegative=True),
-        _c("q_frac", "-", "fraction of the bus reactive generation", 1.0, nonnegative=True),
-    ),
-    min_columns=16,
 )
 
 def exciter_layout(name: str) -> ExciterLayout:

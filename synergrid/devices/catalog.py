@@ -9,19 +9,20 @@ conversion to table rows (``synergrid.case.psse``), and docs/models.md's paramet
 
 from __future__ import annotations
 
-from synergrid.devices import exciters, governors, pss
+from synergrid.devices import exciters, governors, machines, pss
 from synergrid.devices.exciters.base import EXC_COMMON, own_params
 from synergrid.devices.governors.columns import TG_CON
+from synergrid.devices.machine_columns import MAC_CON
 from synergrid.devices.pss.columns import PSS_CON
 from synergrid.devices.spec import (ModelSpec, Param, TableSpec, markdown_models,
                                     markdown_table)
 
 #: The device tables whose rows a model's parameters fill, by name.
-TABLES: dict[str, TableSpec] = {t.name: t for t in (exciters.EXC_CON, PSS_CON, TG_CON)}
-#: The device types (``DeviceType.name`` of :mod:`.registry`) a model kind runs on.
+TABLES: dict[str, TableSpec] = {t.name: t for t in (MAC_CON, exciters.EXC_CON, PSS_CON, TG_CON)}
+#: The tables of the model kinds a user may register (machines are built in only).
 KINDS = {"exciter": "exc_con", "pss": "pss_con", "governor": "tg_con"}
 
-_BUILT_IN: tuple[ModelSpec, ...] = (*exciters.SPECS.values(), *pss.SPECS,
+_BUILT_IN: tuple[ModelSpec, ...] = (*machines.SPECS, *exciters.SPECS.values(), *pss.SPECS,
                                     *governors.SPECS)
 _USER: list[ModelSpec] = []
 
@@ -105,7 +106,8 @@ def _column_cell(spec: ModelSpec, p: Param) -> str:
 
 
 #: The headings of docs/models.md's generated parameter tables, by kind.
-DOC_KINDS = {"exciter": "Exciters (`exc_con`)", "pss": "Stabilisers (`pss_con`)",
+DOC_KINDS = {"machine": "Machines (`mac_con`, the PSS/E models)",
+             "exciter": "Exciters (`exc_con`)", "pss": "Stabilisers (`pss_con`)",
              "governor": "Turbine-governors (`tg_con`)"}
 
 

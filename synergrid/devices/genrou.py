@@ -36,6 +36,8 @@ from numba import njit
 from synergrid.devices.machine_columns import (EDP, EQP, NS, OMEGA, PSAT_A, PSAT_B, PSIKD,
                                                 PSIKQ, RA, TDOP, TDOPP, TORQUE, TORQUE_SPEED,
                                                 TQOP, TQOPP, XD, XDP, XDPP, XL, XQ, XQP)
+from synergrid.devices.machine_columns import GENROU, PSSE_PARAMS, STATE_NAMES, subtransient_q
+from synergrid.devices.spec import ModelSpec
 
 
 def saturation_ab(S10: np.ndarray, S12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -135,3 +137,15 @@ def initial_states(p: np.ndarray, V: np.ndarray, Ig: np.ndarray) -> tuple[np.nda
     psikq = edp + (xqp - xl) * Iq
     efd = psid * (1.0 + sat) + (xd - xpp) * Id
     return delta, eqp, edp, psikd, psikq, efd
+
+
+#: The declaration: PSS/E's GENROU (its DYR record; every parameter's mac_con column).
+SPEC = ModelSpec(
+    "GENROU", "machine", "mac_con", GENROU, "round-rotor machine, quadratic saturation",
+    tuple(PSSE_PARAMS[n] for n in ("T'do", "T''do", "T'qo", "T''qo", "H", "D", "Xd", "Xq",
+                                   "X'd", "X'q", "X''d", "Xl", "S(1.0)", "S(1.2)")),
+    states=STATE_NAMES, equations='docs/models.md, "GENROU and GENSAL"', dyr="GENROU",
+    dyr_record=("T'do", "T''do", "T'qo", "T''qo", "H", "D", "Xd", "Xq", "X'd", "X'q", "X''d",
+                "Xl", "S(1.0)", "S(1.2)"),
+    dyr_ordered=(("Xd", "X'd", "X''d", "Xl"), ("Xq", "X'q", "X''d")),
+    dyr_row=subtransient_q, initialise=initial_states, kernel=flux_rates)

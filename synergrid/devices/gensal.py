@@ -23,6 +23,8 @@ from synergrid.devices.genrou import se
 from synergrid.devices.machine_columns import (EQP, NS, OMEGA, PSAT_A, PSAT_B, PSIKD, PSIKQ,
                                                 RA, TDOP, TDOPP, TORQUE, TORQUE_SPEED, TQOPP,
                                                 XD, XDP, XDPP, XL, XQ)
+from synergrid.devices.machine_columns import GENSAL, PSSE_PARAMS, STATE_NAMES, subtransient_q
+from synergrid.devices.spec import ModelSpec
 
 
 @njit(cache=True)
@@ -69,3 +71,16 @@ def initial_states(p: np.ndarray, V: np.ndarray, Ig: np.ndarray) -> tuple[np.nda
     sat = np.where((b != 0) & (eqp > a), b * (eqp - a) ** 2 / np.maximum(eqp, 1e-300), 0.0)
     efd = eqp * (1.0 + sat) + (xd - xdp) * Id
     return delta, eqp, psikd, psiq, efd
+
+
+#: The declaration: PSS/E's GENSAL (its DYR record; every parameter's mac_con column).
+SPEC = ModelSpec(
+    "GENSAL", "machine", "mac_con", GENSAL, "salient-pole machine, quadratic saturation on "
+    "the d axis",
+    tuple(PSSE_PARAMS[n] for n in ("T'do", "T''do", "T''qo", "H", "D", "Xd", "Xq", "X'd",
+                                   "X''d", "Xl", "S(1.0)", "S(1.2)")),
+    states=STATE_NAMES, equations='docs/models.md, "GENROU and GENSAL"', dyr="GENSAL",
+    dyr_record=("T'do", "T''do", "T''qo", "H", "D", "Xd", "Xq", "X'd", "X''d", "Xl", "S(1.0)",
+                "S(1.2)"),
+    dyr_ordered=(("Xd", "X'd", "X''d", "Xl"), ("Xq", "X''d")),
+    dyr_row=subtransient_q, initialise=initial_states, kernel=flux_rates)

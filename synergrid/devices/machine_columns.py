@@ -7,6 +7,47 @@ for PSS/E's) reads the same names without importing the others.
 
 from __future__ import annotations
 
+from synergrid.devices.spec import Column, Param, TableSpec
+
+
+def _c(name, unit, meaning, default=0.0, **flags) -> Column:
+    return Column(name, unit, meaning, default, **flags)
+
+
+#: The ``mac_con`` matrix (the case layer's ``SPECS`` reads it here), PST's layout for
+#: every machine model; a PSS/E model's declaration names the columns its parameters
+#: take (its module's ``SPEC``).
+MAC_CON = TableSpec(
+    "mac_con",
+    "synchronous machines (machine base)",
+    (
+        _c("number", "-", "machine number", integer=True, positive=True),
+        _c("bus", "-", "bus number", integer=True, positive=True),
+        _c("mva", "MVA", "machine base", 100.0, positive=True),
+        _c("xl", "pu", "leakage reactance", nonnegative=True),
+        _c("ra", "pu", "armature resistance", nonnegative=True),
+        _c("xd", "pu", "d-axis synchronous reactance (0: classical model)", nonnegative=True),
+        _c("xdp", "pu", "d-axis transient reactance", positive=True),
+        _c("xdpp", "pu", "d-axis subtransient reactance (0: no subtransient)", nonnegative=True),
+        _c("Tdop", "s", "d-axis open-circuit transient time constant", nonnegative=True),
+        _c("Tdopp", "s", "d-axis open-circuit subtransient time constant", nonnegative=True),
+        _c("xq", "pu", "q-axis synchronous reactance", nonnegative=True),
+        _c("xqp", "pu", "q-axis transient reactance", nonnegative=True),
+        _c("xqpp", "pu", "q-axis subtransient reactance", nonnegative=True),
+        _c("Tqop", "s", "q-axis open-circuit transient time constant", nonnegative=True),
+        _c("Tqopp", "s", "q-axis open-circuit subtransient time constant", nonnegative=True),
+        _c("H", "s", "inertia constant", positive=True),
+        _c("D", "pu", "damping coefficient d_o", nonnegative=True),
+        _c("D1", "pu", "damping coefficient d_1", nonnegative=True),
+        _c("bus2", "-", "bus number (repeated)", integer=True, nonnegative=True),
+        _c("S10", "pu", "saturation factor S(1.0)", nonnegative=True),
+        _c("S12", "pu", "saturation factor S(1.2)", nonnegative=True),
+        _c("p_frac", "-", "fraction of the bus active generation", 1.0, nonnegative=True),
+        _c("q_frac", "-", "fraction of the bus reactive generation", 1.0, nonnegative=True),
+    ),
+    min_columns=16,
+)
+
 #: Model codes: PST's four (docs/models.md, "Machines") and PSS/E's GENROU and GENSAL.
 CLASSICAL, ONE_AXIS, TWO_AXIS, SUBTRANSIENT, GENROU, GENSAL = 0, 1, 2, 3, 4, 5
 #: Model names accepted by ``build(models=...)``.
@@ -34,3 +75,35 @@ NP = 28
 #: torque (PowerFactory's RMS machine, as its k2a trace shows; TOPS).
 TORQUE_POWER, TORQUE_SPEED, TORQUE_SHAFT = 0.0, 1.0, 2.0
 TORQUE_CODES = {"power": TORQUE_POWER, "speed": TORQUE_SPEED, "shaft": TORQUE_SHAFT}
+
+
+def _t(name: str, column: str, meaning: str) -> Param:
+    return Param(name, "s", meaning, positive=True, column=column)
+
+
+def _x(name: str, column: str, meaning: str) -> Param:
+    return Param(name, "pu", meaning, nonnegative=True, column=column)
+
+
+#: PSS/E's machine parameters, by DYR name, each with the ``mac_con`` column it takes
+#: (GENROU's and GENSAL's declarations pick theirs in record order).
+PSSE_PARAMS = {p.name: p for p in (
+    _t("T'do", "Tdop", "d-axis open-circuit transient time constant"),
+    _t("T''do", "Tdopp", "d-axis open-circuit subtransient time constant"),
+    _t("T'qo", "Tqop", "q-axis open-circuit transient time constant"),
+    _t("T''qo", "Tqopp", "q-axis open-circuit subtransient time constant"),
+    Param("H", "MW s/MVA", "inertia constant", positive=True),
+    Param("D", "pu", "speed damping (torque per speed deviation)", nonnegative=True),
+    _x("Xd", "xd", "d-axis synchronous reactance"),
+    _x("Xq", "xq", "q-axis synchronous reactance"),
+    _x("X'd", "xdp", "d-axis transient reactance"),
+    _x("X'q", "xqp", "q-axis transient reactance"),
+    _x("X''d", "xdpp", "subtransient reactance (X''q = X''d: column xqpp too)"),
+    _x("Xl", "xl", "leakage reactance"),
+    Param("S(1.0)", "pu", "saturation at 1.0 pu flux", nonnegative=True, column="S10"),
+    Param("S(1.2)", "pu", "saturation at 1.2 pu flux", nonnegative=True, column="S12"))}
+
+
+def subtransient_q(r) -> dict[str, float]:
+    """PSS/E's X''q = X''d (GENROU, GENSAL)."""
+    return {"xqpp": r["X''d"]}

@@ -39,6 +39,8 @@ from synergrid.devices.machine_columns import (  # noqa: F401 (the layout, re-ex
     SAT_MODE, STATE_NAMES, SUBTRANSIENT, TDOP, TDOPP, TORQUE, TORQUE_CODES, TORQUE_POWER,
     TORQUE_SHAFT, TORQUE_SPEED, TQOP, TQOPP, TWO_AXIS, WB, XD, XDP, XDPP, XL, XNET, XQ, XQP,
     XQPP, XQS)
+from synergrid.devices.machine_columns import PSSE_PARAMS
+from synergrid.devices.spec import ModelSpec
 from synergrid.errors import SimulationError
 
 #: ``params`` keys ``mac_con.<name>`` that may vary over the batch (they leave the network alone).
@@ -374,3 +376,15 @@ def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
         dx[o + EDP] = (-edp - (p[XQ] - p[XQP]) / k13 * k15 * (edp - psikq)
                        - (p[XQ] - p[XQP]) * k14 * Iq) / p[TQOP]
         dx[o + PSIKQ] = (edp - psikq - k13 * Iq) / p[TQOPP]
+
+
+#: The declaration of PSS/E's GENCLS, read onto PST's classical machine (constant E'
+#: behind X'_d, which the RAW record's ZSORCE gives; docs/models.md, "PSS/E models").
+GENCLS_SPEC = ModelSpec(
+    "classical", "machine", "mac_con", CLASSICAL, "classical machine: constant voltage "
+    "behind ZSORCE", (PSSE_PARAMS["H"], PSSE_PARAMS["D"]), states=STATE_NAMES,
+    equations='docs/models.md, "Machines"', pst="mac_em", dyr="GENCLS", dyr_record=("H", "D"),
+    initialise=init_machines, kernel=rates)
+#: The machine declarations (PST's one-axis, two-axis and subtransient models read
+#: ``mac_con`` as the table declares it and have none of their own yet).
+SPECS = (GENCLS_SPEC, genrou.SPEC, gensal.SPEC)

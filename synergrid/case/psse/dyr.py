@@ -45,11 +45,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synergrid.case.model import Case, pad_table
+from synergrid.case.tables import MAC_CON
 from synergrid.case.psse.controls import TABLE as CONTROL_TABLE
 from synergrid.case.psse.controls import controller_tables
 from synergrid.case.psse.models import MODELS, DyrModel
 from synergrid.case.psse.network import PsseNetwork
 from synergrid.case.psse.tokens import Field, integer, number, split_fields
+from synergrid.devices import catalog
+from synergrid.devices.machine_columns import MODEL_NAMES
 from synergrid.errors import CaseDataError, CaseFormatError
 
 UNSUPPORTED = ("error", "drop", "classical")
@@ -292,21 +295,18 @@ def _mac_con(info: PsseNetwork,
         row[0], row[1], row[2] = len(rows) + 1, gen.bus, gen.mbase
         row[4], row[6] = gen.zr, rec.values.get("X'd", gen.zx)
         row[15], row[16], row[18] = rec["H"], rec["D"], gen.bus
-        for col, name in _MAC_COLUMNS[rec.model]:
-            row[col] = rec[name]
+        spec = catalog.by_dyr(rec.model)
+        for name, value in spec.dyr_columns(rec.values).items():
+            row[MAC_CON.names[name]] = value
         row[21:23] = _shares(info, per_bus[gen.bus], key)
         rows.append(row)
         lines.append(rec.line)
     return np.array(rows).reshape(-1, 23), lines
 
 
-#: DYR machine models the engine runs, and its name for each.
-ENGINE_MODELS = {"GENCLS": "classical", "GENROU": "genrou", "GENSAL": "gensal"}
-#: (mac_con column, DYR parameter) of the GENROU and GENSAL records (docs/models.md).
-_GEN_COMMON = ((3, "Xl"), (5, "Xd"), (6, "X'd"), (7, "X''d"), (8, "T'do"), (9, "T''do"),
-               (10, "Xq"), (12, "X''d"), (14, "T''qo"), (19, "S(1.0)"), (20, "S(1.2)"))
-_MAC_COLUMNS = {"GENCLS": (), "GENSAL": _GEN_COMMON,
-                "GENROU": _GEN_COMMON + ((11, "X'q"), (13, "T'qo"))}
+#: DYR machine models the engine runs, and its name for each (their declarations'; each
+#: parameter's mac_con column is its declaration's, docs/models.md "Model parameters").
+ENGINE_MODELS = {s.dyr: MODEL_NAMES[s.code] for s in catalog.specs("machine")}
 
 
 def _shares(info: PsseNetwork, keys: list[tuple[int, str]], key: tuple[int, str]) -> tuple:

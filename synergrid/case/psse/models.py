@@ -1,8 +1,9 @@
 """Declarations of the PSS/E dynamic models a DYR file may name: one per model.
 
-The exciter, stabiliser and governor records are derived from the models' declarations
-(:func:`from_spec` of each :class:`~synergrid.devices.spec.ModelSpec` with a DYR name);
-the machine records are declared here. Each :class:`DyrModel` lists its parameters in DYR
+Every record is derived from its model's declaration (:func:`from_spec` of each
+:class:`~synergrid.devices.spec.ModelSpec` with a DYR name: the machines' in
+``synergrid.devices.genrou``, ``gensal`` and ``machines``, the controllers' in their
+modules). Each :class:`DyrModel` lists its parameters in DYR
 record order (the integer ICONs first, then the CONs) with the names PSS/E's Model
 Library gives them, their unit and meaning, and the checks the reader applies
 (``positive``, ``nonnegative``, ``integer``), plus pairs of limits that must be ordered
@@ -50,51 +51,6 @@ class DyrModel:
         return len(self.params)
 
 
-def _p(name: str, unit: str, meaning: str, check: str = "") -> Param:
-    return Param(name, unit, meaning, check)
-
-
-def _t(name: str, meaning: str, check: str = "nonnegative") -> Param:
-    return Param(name, "s", meaning, check)
-
-
-def _x(name: str, meaning: str) -> Param:
-    return Param(name, "pu", meaning, "nonnegative")
-
-
-_H = _p("H", "MW s/MVA", "inertia constant", "positive")
-_D = _p("D", "pu", "speed damping (torque per speed deviation)", "nonnegative")
-
-GENCLS = DyrModel("GENCLS", "machine", "classical machine: constant voltage behind ZSORCE",
-                  (_H, _D))
-
-GENROU = DyrModel(
-    "GENROU", "machine", "round-rotor machine, quadratic saturation",
-    (_t("T'do", "d-axis open-circuit transient time constant", "positive"),
-     _t("T''do", "d-axis open-circuit subtransient time constant", "positive"),
-     _t("T'qo", "q-axis open-circuit transient time constant", "positive"),
-     _t("T''qo", "q-axis open-circuit subtransient time constant", "positive"),
-     _H, _D,
-     _x("Xd", "d-axis synchronous reactance"), _x("Xq", "q-axis synchronous reactance"),
-     _x("X'd", "d-axis transient reactance"), _x("X'q", "q-axis transient reactance"),
-     _x("X''d", "subtransient reactance (X''q = X''d)"), _x("Xl", "leakage reactance"),
-     _p("S(1.0)", "pu", "saturation at 1.0 pu flux", "nonnegative"),
-     _p("S(1.2)", "pu", "saturation at 1.2 pu flux", "nonnegative")),
-    ordered=(("Xd", "X'd", "X''d", "Xl"), ("Xq", "X'q", "X''d")))
-
-GENSAL = DyrModel(
-    "GENSAL", "machine", "salient-pole machine, quadratic saturation on the d axis",
-    (_t("T'do", "d-axis open-circuit transient time constant", "positive"),
-     _t("T''do", "d-axis open-circuit subtransient time constant", "positive"),
-     _t("T''qo", "q-axis open-circuit subtransient time constant", "positive"),
-     _H, _D,
-     _x("Xd", "d-axis synchronous reactance"), _x("Xq", "q-axis synchronous reactance"),
-     _x("X'd", "d-axis transient reactance"),
-     _x("X''d", "subtransient reactance (X''q = X''d)"), _x("Xl", "leakage reactance"),
-     _p("S(1.0)", "pu", "saturation at 1.0 pu flux", "nonnegative"),
-     _p("S(1.2)", "pu", "saturation at 1.2 pu flux", "nonnegative")),
-    ordered=(("Xd", "X'd", "X''d", "Xl"), ("Xq", "X''d")))
-
 def from_spec(spec: ModelSpec) -> DyrModel:
     """The DYR record declaration of a model's :class:`~synergrid.devices.spec.ModelSpec`:
     its DYR parameters in record order, with their units, meanings and checks."""
@@ -103,22 +59,17 @@ def from_spec(spec: ModelSpec) -> DyrModel:
     return DyrModel(spec.dyr, spec.kind, spec.meaning, params, ordered=spec.dyr_ordered)
 
 
-#: The machine models (declared here until the machines have specs of their own).
-MACHINE_MODELS = (GENCLS, GENROU, GENSAL)
-
-
 class _Models(Mapping):
-    """Every model the DYR reader knows, by PSS/E name: the machines above, then every
-    model declaration of :mod:`synergrid.devices.catalog` with a DYR name (registered
-    ones included, at the time of the lookup)."""
+    """Every model the DYR reader knows, by PSS/E name: every model declaration of
+    :mod:`synergrid.devices.catalog` with a DYR name (registered ones included, at the
+    time of the lookup)."""
 
     def _all(self) -> dict[str, DyrModel]:
         specs = tuple(s for s in catalog.specs() if s.dyr is not None)
         key = tuple(map(id, specs))
         if key != self._key:
             self._key = key
-            self._models = {**{m.name: m for m in MACHINE_MODELS},
-                            **{s.dyr: from_spec(s) for s in specs}}
+            self._models = {s.dyr: from_spec(s) for s in specs}
         return self._models
 
     _key: tuple = ()
