@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.devices import control_laws as laws
 from synergrid.devices import exciters, machines, svc
 from synergrid.devices.pss import columns as pss_columns
@@ -48,8 +49,10 @@ class ControllerArrays:
     """What the compiled stage needs about the controllers of a System.
 
     ``kind`` (nctl,) law kind; ``site`` (nctl,) machine row (generator controllers) or
-    SVC index; ``signal`` (nctl, 4): signal code, two bus/machine rows, and the index of
-    the SVC whose susceptance a SMIB+SVC law measures (-1: none); ``route`` (nctl, 2):
+    SVC index; ``signal`` (nctl, 4): signal code, two bus/machine rows (a generator
+    controller: its machine row, and the state index of its exciter's transducer output
+    V_TR, -1: none), and the index of the SVC whose susceptance a SMIB+SVC law measures
+    (-1: none); ``route`` (nctl, 2):
     destination and exciter/machine/SVC index; ``y`` (nctl, 2): the branch admittances
     of a tie-line signal (self, mutual) at the measuring end; ``p`` (B, nctl, NP) the
     parameter rows; ``z0`` (B, nctl * NZ) the initial states.
@@ -147,6 +150,7 @@ def attach(system, controllers, overrides: dict[str, dict], stage) -> Controller
         signal[k, 0] = SIG_POWER if getattr(c, "input", "speed") == "power" else SIG_SPEED
         signal[k, 1] = i
         signal[k, 3] = _station_svc(system, c)
+        signal[k, 2] = _transducer_state(system, i)
         if c.target == TO_FIELD:
             if i in field_owner:
                 raise SimulationError(f"machine {c.machine}'s field voltage is already driven by "
@@ -235,6 +239,17 @@ def driving_point_susceptance(system, net, i: int) -> np.ndarray:
     return out * base
 
 
+def _transducer_state(system, i: int) -> int:
+    """The state index of machine ``i``'s exciter transducer output V_TR (E-1), or -1
+    where the machine has no exciter or its T_R is below the lag's threshold (V_TR = V_t)."""
+    from synergrid.devices.blocks import T_MIN
+
+    e = system.mac_exc[i]
+    if e < 0 or np.any(system.exc_p[:, e, exciters.TR] < T_MIN):
+        return -1
+    return int(system.offsets.exc + exciters.NS * e + exciters.VTR)
+
+
 def _station_svc(system, c) -> int:
     """The SVC whose susceptance a SMIB+SVC synergetic law measures (-1: none)."""
     form = getattr(c, "svc", None)
@@ -285,7 +300,7 @@ def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     return int(hits[0]), sig, y, row
 
 
-@njit(cache=True)
+@kernel
 def _bus_voltage(r: int, net: Network, E: np.ndarray, Vr: np.ndarray) -> complex:
     R1, R2 = net.R, net.R2
     acc = 0j
@@ -322,6 +337,7 @@ def gather(c: int, C: ControllerStatic, x: np.ndarray, sig: np.ndarray, mac_p: n
         m[laws.M_IQ] = sig[i, IQ]
         m[laws.M_VT] = sig[i, VT]
         m[laws.M_EQP] = x[o + machines.EQP]
+        m[laws.M_VTR] = x[signal[c, 2]] if signal[c, 2] >= 0 else m[laws.M_VT]
         q = signal[c, 3]
         if q >= 0:
             m[laws.M_BSVC] = svc.susceptance(svc_p[q], x, C.off_svc + svc.NS * q) * mpot
@@ -336,7 +352,7 @@ def gather(c: int, C: ControllerStatic, x: np.ndarray, sig: np.ndarray, mac_p: n
         m[laws.M_SIGNAL] = x[machines.NS * signal[c, 1] + machines.OMEGA]
 
 
-@njit(cache=True)
+@kernel
 def run(C: ControllerStatic, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
         mac_p: np.ndarray, svc_p: np.ndarray, net: Network, W: Work, u_exc: np.ndarray,
         u_svc: np.ndarray) -> None:
