@@ -77,8 +77,9 @@ IEEEX1, EXDC2, ESDC2A = _CODE["IEEEX1"], _CODE["EXDC2"], _CODE["ESDC2A"]
 IEEET1 = _CODE["IEEET1"]
 EXST1, ESST3A = _CODE["EXST1"], _CODE["ESST3A"]
 SCRX, IEEET2 = _CODE["SCRX"], _CODE["IEEET2"]
-#: The types whose kernels are compiled only where a case has one (the ``psse`` branch of
-#: :func:`evaluate`; ``Static.psse_models``).
+#: PSS/E's types with kernels of their own: a case holding one has ``Static.psse_models``
+#: (whether the PSS/E machine, PSS and governor kernels compile; the exciter kernels
+#: themselves compile by :func:`kinds_present`).
 PSSE_CODES = (EXST1, ESST3A, SCRX, IEEET2)
 #: The name of each type (EXCITER_TYPES), by type code.
 NAMES = {code: EXCITER_TYPES[code].name for code in MODULES}
