@@ -8,8 +8,11 @@ slot 1 the lead-lag state; the others mean what the type's module says (its
 row holds the common slots below, then from :data:`HEAD` on the slots the type's module
 declares by name.  Each type reads
 ``exc_con`` columns 1-9 (type, machine, T_R, K_A, T_A, T_B, T_C, V_Rmax, V_Rmin) and its
-own columns 10 on, declared once with units in
-:data:`synergrid.case.tables.EXCITER_TYPES`.
+own columns 10 on, declared once with units as the parameters of its module's ``SPEC``
+(a :class:`~synergrid.devices.spec.ModelSpec`; :func:`layout` derives its
+:class:`ExciterLayout`, which the case layer reads as ``EXCITER_TYPES``).  The
+``exc_con`` matrix itself, :data:`EXC_CON`, is declared here, below the case layer that
+reads it.
 """
 
 from __future__ import annotations
@@ -33,10 +36,9 @@ EXC_CON = TableSpec(
     "exc_con",
     "exciters (machine base); columns 10-23 are read per exciter type (EXCITER_TYPES)",
     (
-        _c("type", "-", "exciter type code (EXCITER_TYPES): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, "
-           "3 ST3, 4 smppi (not run), 5 IEEEX1, 6 EXDC2, 7 ESDC2A, 8 EXST1, 9 ESST3A, "
-           "10 IEEET1, 11 SCRX, 12 IEEET2",
-           integer=True, nonnegative=True),
+        _c("type", "-", "exciter type code (EXCITER_TYPES; docs/models.md, \"Model "
+           "parameters\"): 0 smpexc, 1 IEEE DC1, 2 IEEE DC2, 3 ST3, 4 smppi (not run), 5 on "
+           "PSS/E's, 100 on user models", integer=True, nonnegative=True),
         _c("machine", "-", "machine number", integer=True, positive=True),
         _c("TR", "s", "voltage transducer time constant", nonnegative=True),
         _c("KA", "pu", "voltage regulator gain"),
