@@ -510,7 +510,7 @@ def _smib_reason(runs: Sequence[Run], w, plant: Plant) -> str:
         if SMIB_CONTROLLERS[0] in lost:
             mode = exciter_only_mode(plant)
             text += (f"; the exciter-only SMIB {'with' if plant.svc else 'without'} the SVC "
-                     f"has the electromechanical mode {mode.real:+.3g} ± {mode.imag:.3g}j "
+                     f"has the electromechanical mode {mode.real:+.3g} ± {mode.imag:.2f}j "
                      "1/s (linearised at the operating point): "
                      + ("small-signal unstable, so its swing grows after any fault and its J "
                         "is not finite" if mode.real > 0 else "small-signal stable, so the "
