@@ -1,5 +1,6 @@
 """The chapter-5 study: one call gives claims with verdicts, the dissertation's figures and
-the tables; the comparison it reports is measured (quick mode here; the full runs are slow)."""
+the tables; the comparison it reports is measured.  ``quick`` changes nothing in these
+studies (a shorter horizon or a coarser step changed verdicts), so the runs are slow tests."""
 
 from __future__ import annotations
 
@@ -50,22 +51,6 @@ def check_study(study, scenario: str) -> None:
     assert len(rows) == len(rl_supervisor.PLANTS) * len(rl_supervisor.CONFIGURATIONS)
 
 
-def test_quick_oc1_study(tmp_path):
-    study = rl_supervisor.run("oc1", out_dir=tmp_path, quick=True, progress=False)
-    check_study(study, "oc1")
-    ids = {c["id"] for c in study.claims}
-    assert {"oc1.rl_vs_fixed.one_axis", "oc1.rl_vs_pss.two_axis"} <= ids
-    by = {(r.plant, r.label): r for r in study.runs}
-    # On OC1 every controller keeps synchronism and the RL-synergetic run beats the PSS and
-    # the exciter alone on ITAE (the dissertation's ordering; docs/learning.md, Results).
-    for plant in rl_supervisor.PLANTS:
-        assert all(by[(plant, c)].ok for c in rl_supervisor.CONFIGURATIONS)
-        rl, pss, exc = (by[(plant, rl_supervisor.CONFIGURATIONS[k])].itae for k in (3, 1, 0))
-        assert rl < pss < exc
-    assert len(study.table()) == 10
-    assert study.to_pandas().shape[0] == len(study.claims)
-
-
 def test_unknown_scenario_is_named(tmp_path):
     with pytest.raises(SynergridError, match="unknown chapter-5 scenario"):
         rl_supervisor.run("oc3", out_dir=tmp_path)
@@ -76,6 +61,19 @@ def test_unknown_scenario_is_named(tmp_path):
 def test_full_study(tmp_path, scenario):
     study = rl_supervisor.run(scenario, out_dir=tmp_path, progress=False)
     check_study(study, scenario)
+    if scenario == "oc1":
+        ids = {c["id"] for c in study.claims}
+        assert {"oc1.rl_vs_fixed.one_axis", "oc1.rl_vs_pss.two_axis"} <= ids
+        by = {(r.plant, r.label): r for r in study.runs}
+        # On OC1 every controller keeps synchronism and the RL-synergetic run beats the PSS
+        # and the exciter alone on ITAE (the dissertation's ordering; docs/learning.md).
+        for plant in rl_supervisor.PLANTS:
+            assert all(by[(plant, c)].ok for c in rl_supervisor.CONFIGURATIONS)
+            rl, pss, exc = (by[(plant, rl_supervisor.CONFIGURATIONS[k])].itae
+                            for k in (3, 1, 0))
+            assert rl < pss < exc
+        assert len(study.table()) == 10
+        assert study.to_pandas().shape[0] == len(study.claims)
     if scenario == "oc2-II":
         pss = [c for c in study.claims if c["id"].startswith("oc2-II.pss_unstable")]
         assert all(c["verdict"] == "reproduced" for c in pss)

@@ -68,18 +68,23 @@ TIE_LINE = (101, 13, 1)
 CONTROLLED = (2, 3)
 #: Open points the RL results depend on (docs/learning.md, docs/control.md).
 RL_READINGS = ["R1", "R2", "R3", "R4", "R6", "R7", "R8", "R9", "M3", "M5", "M6"]
-#: Quick mode: the step of the synergetic runs (s), four times the study's, over the same
-#: 20 s.  (A 4 s quick horizon changed verdicts: the PSS is lost at 3.9-8.6 s under the
-#: OC2 near-end readings and some synergetic runs at 6.2-9.8 s, and Fig 5.13's K range is
-#: one over 20 s.)
-QUICK_SYNERGETIC_DT = 2e-4
+#: ``quick`` changes nothing in these studies (measured against the full run of all three):
+#: a 4 s horizon hid the PSS losses at 3.9-8.6 s under the OC2 near-end readings, synergetic
+#: losses at 6.2-9.8 s and Fig 5.13's K range over 20 s (52 verdicts under other readings
+#: changed); over 20 s at 2e-4 s, four times the study's step, the R4 supervisor's runs
+#: still moved two (R4 + R7 on OC1: RL ITAE 48.08 against fixed 49.08 at 2e-4 s, 50.14
+#: against 49.91 at the study's step; OC2-II one-axis, near end 0.15 s, the PSS limits: RL
+#: 1.1 % below the fixed gains against 0.9 %, across the 1 % of NEGLIGIBLE).
+#: The step the ceiling's PSO searches at (s), four times the study's; the best point is
+#: scored at the study's step.
+SEARCH_DT = 2e-4
 #: R7: the episodes the Q-tables are carried over in that reading (the last one is scored).
 R7_EPISODES = 12
 #: The box of the supervisor's gains (R3's clamp, the rl1a bounds): [0.7, 1.3] x nominal.
 BOX = (0.7, 1.3)
 #: The PSO of the ceiling: (particles, iterations), its seed, and the step it searches
-#: at (the quick synergetic step; the best gains are then scored at the study's step).
-CEILING_BUDGET, CEILING_SEED, CEILING_DT = (6, 5), 1, QUICK_SYNERGETIC_DT
+#: at (:data:`SEARCH_DT`; the best gains are then scored at the study's step).
+CEILING_BUDGET, CEILING_SEED, CEILING_DT = (6, 5), 1, SEARCH_DT
 #: The range of K2, K3 read from the dissertation's Fig 5.13 data (docs/theory.md §9.3).
 FIG513_K_RANGE = (0.4, 1.0)
 
@@ -139,7 +144,7 @@ def describe(scenario: str, quick: bool = False) -> D.Description:
 
     oc, sc = _scenario(scenario)
     case = operating_condition(oc, with_pss=True)
-    step = QUICK_SYNERGETIC_DT if quick else SYNERGETIC_DT
+    step = SYNERGETIC_DT
     return D.Description(
         D.system([case], PLANTS),
         f"{D.scenario(sc.with_dt(DT), METHOD)}; the synergetic runs at {step:g} s",
@@ -187,16 +192,15 @@ def _scenario(name: str, clearing: int = 0):
 def run(scenario: str, *, out_dir: Path, quick: bool = False,
         progress: bool = True) -> Chapter5Study:
     """Run chapter 5's ``scenario`` ("oc1", "oc2-I", "oc2-II"); write figures and tables
-    to ``out_dir``.  ``quick`` runs the synergetic configurations at
-    :data:`QUICK_SYNERGETIC_DT` instead of :data:`~.demo.SYNERGETIC_DT`, over the same
-    20 s."""
+    to ``out_dir``.  ``quick`` changes nothing (:data:`SEARCH_DT` says why): verdicts
+    depend on the 20 s horizon and on the step of the supervised runs."""
     from synergrid.learning.plant import operating_condition
 
     oc = _scenario(scenario)[0]
     case = operating_condition(oc, with_pss=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    step = QUICK_SYNERGETIC_DT if quick else SYNERGETIC_DT
+    step = SYNERGETIC_DT
     jobs = _reading_jobs(scenario)
     bar = _bar(progress, len({k for _, job, _ in jobs for k in job}), scenario)
     done: dict[tuple, Chapter5Run] = {}
