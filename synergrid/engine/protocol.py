@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from synergrid.devices import machines, registry
+from synergrid.devices import exciters, machines, registry
 from synergrid.network.reduction import Network
 
 __all__ = ["PE", "QE", "VT", "EFD", "VEX", "PM", "ID", "IQ", "VD", "VQ", "NSIG", "IND_TE",
@@ -69,6 +69,9 @@ class Static(NamedTuple):
     - ``user_exc``: (kernels, codes) of the user exciter types of the case
       (``exciters.user_kernels``: first-class functions of ``exciters.USER_SIGNATURE`` and
       their float type codes), None without (docs/architecture.md, "A user model library").
+    - ``exc_kinds``: for each built-in exciter module (``exciters.KINDS``) True if an
+      exciter of the case runs on it, else None (``exciters.kinds_present``): the modules
+      no exciter uses are not compiled.
 
     A device type the case lacks is None instead: ``svc_ret`` without SVCs, ``n_ind``
     without induction machines, ``nc_tolerance`` without retained buses (no Newton
@@ -94,6 +97,7 @@ class Static(NamedTuple):
     ctl: ControllerStatic | None
     psse_models: bool | None
     user_exc: tuple | None = None
+    exc_kinds: tuple = exciters.ALL_KINDS
 
 
 class Element(NamedTuple):
@@ -169,6 +173,8 @@ class Work(NamedTuple):
     - ``low``: (m,) bool, retained buses below PST's low-voltage switch (eq. L-1).
     - ``ind_sig``: (nind, 3) induction-machine signals (columns IND_TE, IND_P, IND_Q).
     - ``ctl``: :class:`~ControllerWork`.
+    - ``Vb``: (nbus,) complex, the bus voltages of a sparse network solve
+      (:func:`~synergrid.network.reduction.solve_sparse`).
     """
 
     E: np.ndarray
@@ -185,6 +191,7 @@ class Work(NamedTuple):
     low: np.ndarray
     ind_sig: np.ndarray
     ctl: ControllerWork
+    Vb: np.ndarray
 
 
 class Stage(NamedTuple):
@@ -299,6 +306,9 @@ class Outputs(NamedTuple):
     - ``svc``: (rows, B, nsvc) SVC susceptances (pu, system base).
     - ``ind``: (rows, B, nind, 3) induction machines' slip, P, Q (``IND_OUT``).
     - ``ctl``: (rows, B, nctl, 2) each controller's output (pu) and phi.
+    - ``quad``: (rows, B, nmac, NQ) the integrals of the objectives' integrands from t = 0
+      (``Result.integrals``, columns ``result.INTEGRALS``), filled by method radau only
+      (NQ = 0 unless asked: docs/theory.md eq (13.11)).
     """
 
     machine: np.ndarray
@@ -308,17 +318,19 @@ class Outputs(NamedTuple):
     svc: np.ndarray
     ind: np.ndarray
     ctl: np.ndarray
+    quad: np.ndarray
 
     @classmethod
     def empty(cls, system, rows: int, fill: float = np.nan,
-              voltages: bool = True) -> "Outputs":
+              voltages: bool = True, integrals: int = 0) -> "Outputs":
         """Output arrays of ``rows`` rows for every element of ``system``, set to ``fill``;
-        without ``voltages`` ``V`` has no bus columns and the step skips computing them."""
+        without ``voltages`` ``V`` has no bus columns and the step skips computing them;
+        ``integrals`` the columns of ``quad``."""
         B, nmac = system.batch_size, system.models.size
         nbus = len(system.case.bus) if voltages else 0
         shapes = ((nmac, N_OUT), (nbus,), (system.pss_mac.size,), (nmac,),
                   (system.svc_bus.size,), (system.ind_bus.size, len(IND_OUT)),
-                  (len(system.controllers), 2))
+                  (len(system.controllers), 2), (nmac, integrals))
         return cls(*(np.full((rows, B) + shape, fill, dtype=complex if name == "V" else float)
                      for name, shape in zip(cls._fields, shapes)))
 
