@@ -87,14 +87,15 @@ def _record_voltages(k: int, b: int, E: np.ndarray, Vr: np.ndarray, Vb: np.ndarr
     """Row ``k`` of element ``b`` of the bus voltages (from ``W.E``, ``W.Vr``, ``net.R``,
     ``net.R2``, or those of the sparse solve of the stage just evaluated, ``W.Vb``,
     completed here with ``net.lu``), unless ``O.V`` has no bus columns (voltages not
-    recorded)."""
+    recorded).  ``lu`` None (a dense network) prunes the sparse branch at compile time."""
     out_v = O.V
     if out_v.shape[2]:
         v = out_v[k, b]
-        if sparse:
-            lu_solve(lu, Vb, 2)
-            _copy(v, Vb)
-            return
+        if lu is not None:
+            if sparse:
+                lu_solve(lu, Vb, 2)
+                _copy(v, Vb)
+                return
         for r in range(v.size):
             v[r] = 0j
         add_columns(R1, E, v)

@@ -71,7 +71,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     _induction_sources(nind, off_ind, x, E, nmac)
     iterations = 0
     if Vr.size == 0:
-        solve_sources(net, E, sal, sal_c, dirs, I, W.M, W.rhs, W.Vb)
+        solve_sources(net, net.lu, E, sal, sal_c, dirs, I, W.M, W.rhs, W.Vb)
     else:
         iterations = _retained_solve(S.nc_tolerance, svc_ret, net, E, sal, sal_c, dirs, x,
                                      svc_p, off_svc, P, W)

@@ -128,8 +128,12 @@ class Simulation:
         self.t = np.concatenate([p.t0 + np.arange(p.n) * p.h for p in self.pieces]
                                 + [np.array([scenario.t_end])])
         self._dpm = _pm_offsets(scenario, case, self.segments, system.models.size)
-        self._nets = [system.network(s.topology, g).arrays()
-                      for s, g in zip(self.segments, _pst_ghosts(self.segments))]
+        reduced = [system.network(s.topology, g)
+                   for s, g in zip(self.segments, _pst_ghosts(self.segments))]
+        # one numba type for every segment: empty factors on the dense networks only
+        # when some network of the run is sparse (Network)
+        factors = any(n.solve == "sparse" for n in reduced)
+        self._nets = [n.arrays(factors=factors) for n in reduced]
         self._lines = [line_status(system, s.topology) for s in self.segments]
         B, nmac, npss = system.batch_size, system.models.size, system.pss_mac.size
         self.outputs = Outputs.empty(system, rows, voltages=voltages,

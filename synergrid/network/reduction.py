@@ -113,12 +113,16 @@ class Network(NamedTuple):
     - ``sparse``: bool, the network is solved by its sparse factors ``lu`` (module
       docstring, "Two solves") instead of the matrices above.
     - ``grounded``: (nbus,) bool, buses held at zero voltage.
-    - ``lu``: :class:`SparseFactors`, the factors of the retained network.
+    - ``lu``: :class:`SparseFactors`, the factors of the retained network, or None.
 
-    A network carries the other solve's fields empty, except that a sparse network's
-    ``Y`` and ``R`` are column-major (2, 2) zeros (an empty matrix is typed row-major by
-    numba), so that both kinds have one numba type and the engine is compiled once for
-    both.
+    The choice of solve is a type, made before anything is compiled: a dense network's
+    ``lu`` is None (:meth:`ReducedNetwork.arrays`), and the compiled callers that take
+    ``lu`` as an argument prune their ``lu is None`` branches, so that a run on dense
+    networks neither compiles nor tests anything of the sparse solve.  A run that mixes
+    both solves (its networks share one numba type) gives its dense networks empty
+    factors instead (``arrays(factors=True)``), and the flag ``sparse`` decides at run
+    time; for that, a sparse network carries the dense fields empty, its ``Y`` and ``R``
+    as column-major (2, 2) zeros (an empty matrix is typed row-major by numba).
     """
 
     Y: np.ndarray
@@ -130,7 +134,7 @@ class Network(NamedTuple):
     fixed: np.ndarray
     sparse: bool
     grounded: np.ndarray
-    lu: SparseFactors
+    lu: SparseFactors | None
 
 
 _DENSE_FIELDS = ("Y", "Y12", "Y21", "Y22", "R", "R2", "fixed")
@@ -173,11 +177,16 @@ class ReducedNetwork:
         """``"sparse"`` or ``"dense"``: how the compiled stage solves this network."""
         return "dense" if self.sparse is None else "sparse"
 
-    def arrays(self) -> Network:
-        """The matrices the compiled stage reads (:class:`Network`)."""
+    def arrays(self, factors: bool = False) -> Network:
+        """The matrices the compiled stage reads (:class:`Network`).  A dense network's
+        ``lu`` is None, or with ``factors`` empty :class:`SparseFactors`: the type of a
+        sparse network, for a run whose networks mix both solves."""
+        if self.sparse is not None:
+            lu = self.sparse
+        else:
+            lu = _NO_FACTORS if factors else None
         return Network(**{name: getattr(self, name) for name in _DENSE_FIELDS},
-                       sparse=self.sparse is not None, grounded=self.grounded,
-                       lu=self.sparse if self.sparse is not None else _NO_FACTORS)
+                       sparse=self.sparse is not None, grounded=self.grounded, lu=lu)
 
 
 def reduce_network(case: Case, topology: Topology, load_admittance: np.ndarray,
@@ -533,16 +542,18 @@ def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 
 
 @kernel(_nrt=False)
-def solve_sources(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+def solve_sources(net: Network, lu, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                   dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
                   V: np.ndarray) -> None:
     """Source currents of a network without retained buses by the network's own solve:
     :func:`solve_currents` (dense) or :func:`solve_sparse` (which also leaves the bus
-    voltages in ``V``)."""
-    if net.sparse:
-        solve_sparse(net, E, sal, c, dirs, I, M, rhs, V)
-    else:
-        solve_currents(net.Y, E, sal, c, dirs, I, M, rhs)
+    voltages in ``V``).  ``lu`` is ``net.lu``: None (a dense network) prunes the sparse
+    solve at compile time (:class:`Network`)."""
+    if lu is not None:
+        if net.sparse:
+            solve_sparse(net, E, sal, c, dirs, I, M, rhs, V)
+            return
+    solve_currents(net.Y, E, sal, c, dirs, I, M, rhs)
 
 
 @kernel(_nrt=False)
