@@ -117,3 +117,25 @@ def test_a_radial_branch_trip_de_energises_the_part_it_cuts_off(data_dir, unload
     _agree(dense, sparse)
     k = int(np.flatnonzero(case.bus.number == 117)[0])
     assert np.all(sparse.V[sparse.t > 0.11, 0, k] == 0)
+
+
+def test_a_run_mixing_both_solves_agrees_with_the_dense_one():
+    """A run whose pre-fault network is sparse and whose fault-on and post-fault networks
+    are dense (the dense ones carry empty factors so that all share one compiled type):
+    the trajectories are those of the all-dense run to rounding."""
+    case = load_case("kundur")
+    line = case.line
+    f, t = int(line.from_bus[3]), int(line.to_bus[3])
+    scenario = Scenario(t_end=1.0, dt=0.01, events=(
+        Event(0.1, "fault", line=(f, t, 1), at=f, impedance=0j),
+        Event(0.2, "trip_line", line=(f, t, 1))))
+    dense = build(case)
+    dense.network_solve = "dense"
+    ref = simulate(dense, scenario, method="rk4", progress=False)
+    mixed = build(case)
+    mixed.network_solve = "sparse"
+    assert mixed.network(Topology()).solve == "sparse"
+    mixed.network_solve = "dense"
+    out = simulate(mixed, scenario, method="rk4", progress=False)
+    assert {n.solve for n in mixed._networks.values()} == {"dense", "sparse"}
+    _agree(ref, out)
