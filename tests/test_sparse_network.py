@@ -35,6 +35,15 @@ def _agree(a, b, angle=1e-9, volt=1e-9):
     assert np.nanmax(np.abs(a.V)) > 0.5          # the voltages were recorded
 
 
+def _fault_then_trip(case, row, near, t_end, t_fault, t_trip):
+    """A bolted fault at one end of line ``row`` (its FROM end if ``near``) at ``t_fault``,
+    cleared by tripping the line at ``t_trip``."""
+    f, t = int(case.line.from_bus[row]), int(case.line.to_bus[row])
+    return Scenario(t_end=t_end, dt=0.01, events=(
+        Event(t_fault, "fault", line=(f, t, 1), at=f if near else t, impedance=0j),
+        Event(t_trip, "trip_line", line=(f, t, 1))))
+
+
 def test_salient_machines_stub_and_impedance_faults_agree():
     """kundur (four salient two-axis machines): a fault with impedance at a bus, a
     bolted fault on a line whose near end then opens (a stub fault on a dummy bus), the
@@ -56,23 +65,13 @@ def test_many_machines_bolted_fault_agree(data_dir):
     """ieee50 (50 machines, 6 salient) with a bolted bus fault cleared by tripping a
     line, under PST's method."""
     case = load_case("ieee50")
-    line = case.line
-    f, t = int(line.from_bus[20]), int(line.to_bus[20])
-    scenario = Scenario(t_end=1.0, dt=0.01, events=(
-        Event(0.0, "fault", line=(f, t, 1), at=f, impedance=0j),
-        Event(0.08, "trip_line", line=(f, t, 1))))
-    dense, sparse = _both(case, scenario, method="pst")
+    dense, sparse = _both(case, _fault_then_trip(case, 20, True, 1.0, 0.0, 0.08), method="pst")
     _agree(dense, sparse)
 
 
 def test_a_matpower_case_with_typical_dynamics_agrees(data_dir):
     case = with_typical_dynamics(validate(read_matpower(data_dir / "matpower" / "case39.m")))
-    line = case.line
-    f, t = int(line.from_bus[5]), int(line.to_bus[5])
-    scenario = Scenario(t_end=2.0, dt=0.01, events=(
-        Event(0.0, "fault", line=(f, t, 1), at=t, impedance=0j),
-        Event(0.1, "trip_line", line=(f, t, 1))))
-    dense, sparse = _both(case, scenario)
+    dense, sparse = _both(case, _fault_then_trip(case, 5, False, 2.0, 0.0, 0.1))
     _agree(dense, sparse)
 
 
@@ -124,11 +123,7 @@ def test_a_run_mixing_both_solves_agrees_with_the_dense_one():
     are dense (the dense ones carry empty factors so that all share one compiled type):
     the trajectories are those of the all-dense run to rounding."""
     case = load_case("kundur")
-    line = case.line
-    f, t = int(line.from_bus[3]), int(line.to_bus[3])
-    scenario = Scenario(t_end=1.0, dt=0.01, events=(
-        Event(0.1, "fault", line=(f, t, 1), at=f, impedance=0j),
-        Event(0.2, "trip_line", line=(f, t, 1))))
+    scenario = _fault_then_trip(case, 3, True, 1.0, 0.1, 0.2)
     dense = build(case)
     dense.network_solve = "dense"
     ref = simulate(dense, scenario, method="rk4", progress=False)
