@@ -21,10 +21,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from numba import njit
 
 from synergrid import cases
 from synergrid.devices import machines
 from synergrid.dynamics import build
+from synergrid.engine.integrator import element as compiled_element
 from synergrid.network.topology import Topology
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -165,6 +167,12 @@ def test_every_field_is_documented(cls):
     assert not missing, f"{cls.__module__}.{cls.__name__}: undocumented fields {missing}"
 
 
+@njit(_nrt=False)       # as the step loop calls it: no reference counting
+def _element_scalars(A, b):
+    P = compiled_element(A, b)
+    return P.exc[1, 3], P.lo[-1], P.mac[0, 2], P.brk[0]
+
+
 def test_the_structures_carry_what_they_name():
     """Built structures agree with the System they come from, field by field."""
     from synergrid.engine.integrator import element
@@ -180,10 +188,13 @@ def test_the_structures_carry_what_they_name():
         assert np.array_equal(P.exc, system.exc_p[b]) and np.array_equal(P.lo, system.lo[b])
         assert P.SP is system.retained_loads.SP
         # element runs without reference counting inside the step loop, so its views
-        # cannot be handed back to Python: its source is checked here as Python.
-        compiled = element.py_func(A, b)
+        # cannot be handed back to Python: its Python form is checked here, and its
+        # compiled form (the overload that writes the registry's fields out) by the
+        # scalars it reads.
+        compiled = element(A, b)
         assert type(compiled) is type(P) and compiled._fields == P._fields
         assert all(np.array_equal(u, v) for u, v in zip(compiled, P))
+        assert _element_scalars(A, b) == (P.exc[1, 3], P.lo[-1], P.mac[0, 2], P.brk[0])
     assert W.Vr.shape == (system.retained.size,) and W.E.size == system.source_bus.size
     assert W.ctl.lines.shape == (0,)
     net = system.network(Topology()).arrays()

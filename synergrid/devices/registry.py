@@ -91,7 +91,7 @@ class DeviceOutput(NamedTuple):
     - ``name``: its key in ``Result.extra``, ``units`` and ``extra_numbers``.
     - ``field``: the ``Outputs`` field it is recorded in.
     - ``column``: its column of that field's last axis (None: the field has one value
-      per device).
+      per device); for the field ``states``, the state slot recorded (every device's).
     - ``unit``: its unit, for ``Result.units``.
     """
 
@@ -126,6 +126,15 @@ class DeviceType:
     - ``outputs``: the :class:`DeviceOutput` signals recorded per device (besides the
       machine signals that are ``Result`` fields), in ``Result.extra`` when the case has
       a device of the type.
+    - ``bus(ctx)``: (n,) the bus row of each device, for a device at a bus (a shunt
+      device); None for a device of a machine or a source.  Its buses are retained in the
+      reduced network, the load flow's reactive generation there is its own (not a
+      negative load), its devices have a supplementary input each (``Element.u_svc``, in
+      registry order of the bus device types) and ``Static.<name>_ret`` holds their
+      retained-bus indices.
+    - ``injects``: for a bus device, the state slot that is the reactive current it
+      injects at its bus (pu, system base, capacitive > 0), which the network solve takes
+      (eq. N-4); None: it injects nothing that way.
     """
 
     name: str
@@ -140,6 +149,8 @@ class DeviceType:
     type_slot: int | None = None
     batch_columns: tuple[str, ...] | Mapping[str, int] = ()
     outputs: tuple[DeviceOutput, ...] = ()
+    bus: Callable[[BuildContext], np.ndarray] | None = None
+    injects: int | None = None
 
     def slot_names(self, p: np.ndarray, k: int) -> tuple[str, ...]:
         """The state names of device ``k`` of parameter array ``p`` (B, n, NP)."""
@@ -174,6 +185,8 @@ class Layout(NamedTuple):
       none) of every device.
     - ``offsets``: ``Offsets`` (:func:`offsets_type` of the registry), each type's
       ``start`` and ``ctl`` = nx.
+    - ``buses``: {type name: (n,) bus rows} of the bus device types
+      (``DeviceType.bus``), in registry order.
     """
 
     blocks: tuple[Block, ...]
@@ -182,6 +195,7 @@ class Layout(NamedTuple):
     lo: np.ndarray
     hi: np.ndarray
     offsets: tuple
+    buses: dict
 
 
 def _labels_of_machines(table: str, ctx: BuildContext) -> np.ndarray:
@@ -278,6 +292,10 @@ def _init_svcs(ctx: BuildContext, p: np.ndarray) -> np.ndarray:
     return x
 
 
+def _svc_bus(ctx: BuildContext) -> np.ndarray:
+    return ctx.svc_bus
+
+
 def _svc_labels(ctx: BuildContext) -> np.ndarray:
     return np.rint(ctx.case.bus.number[ctx.svc_bus]).astype(int)
 
@@ -332,7 +350,8 @@ DEVICES: tuple[DeviceType, ...] = (
                svc.STATE_NAMES, parameters=_svc_parameters, initialise=_init_svcs,
                labels=_svc_labels, state_limits=svc.state_limits, type_slot=svc.TYPE,
                outputs=(DeviceOutput("B_svc", "svc", None,
-                                     "pu (system base, capacitive > 0)"),)),
+                                     "pu (system base, capacitive > 0)"),),
+               bus=_svc_bus),
     DeviceType("ind", "induction machine", ("ind_con",), induction.NS, induction.STATE_NAMES,
                parameters=_motor_parameters, initialise=_init_motors, labels=_motor_labels,
                outputs=(DeviceOutput("slip_ind", "ind", 0, "pu"),
@@ -350,7 +369,28 @@ def batch_columns(devices: tuple[DeviceType, ...]) -> dict:
     return {d.tables[0]: d.batch_columns for d in devices if d.batch_columns}
 
 
+def bus_devices(devices: tuple[DeviceType, ...] = DEVICES) -> tuple[DeviceType, ...]:
+    """The types of ``devices`` whose devices sit at a bus (``DeviceType.bus``)."""
+    return tuple(d for d in devices if d.bus is not None)
+
+
 _OFFSETS_TYPES: dict[tuple[str, ...], type] = {}
+_GENERATED: dict[tuple, type] = {}
+
+
+def generated_type(name: str, fields: tuple[str, ...], doc: str) -> type:
+    """The named tuple ``name`` of ``fields`` (one class per name and field list, so that
+    the compiled kernels see one type per registry), documented by ``doc``, which lists
+    every field (``tests/test_kernel_protocol.py``).  The kernel structures whose
+    per-device fields follow the registry (``Element``, ``BatchParams``, ``Static``) are
+    made by it, as :func:`offsets_type` makes ``Offsets``."""
+    key = (name, fields)
+    cls = _GENERATED.get(key)
+    if cls is None:
+        cls = namedtuple(name, fields, module="synergrid.engine.protocol")
+        cls.__doc__ = doc
+        _GENERATED[key] = cls
+    return cls
 
 
 def offsets_type(devices: tuple[DeviceType, ...] = DEVICES) -> type:
@@ -376,7 +416,7 @@ def offsets_type(devices: tuple[DeviceType, ...] = DEVICES) -> type:
 
 def lay_out(ctx: BuildContext, devices: tuple[DeviceType, ...] = DEVICES) -> Layout:
     """Build every device type of ``devices`` in order, each block after the one before."""
-    blocks, params, x0, lo, hi = [], {}, [], [], []
+    blocks, params, x0, lo, hi, buses = [], {}, [], [], [], {}
     start = 0
     B = ctx.batch
     for d in devices:
@@ -391,6 +431,8 @@ def lay_out(ctx: BuildContext, devices: tuple[DeviceType, ...] = DEVICES) -> Lay
         else:
             low, high = d.state_limits(p)
         labels = d.labels(ctx)
+        if d.bus is not None:
+            buses[d.name] = np.asarray(d.bus(ctx), dtype=np.int64)
         names = tuple(f"{d.name}{labels[k]}.{s}" for k in range(n) for s in d.slot_names(p, k))
         blocks.append(Block(device=d, start=start, count=n, labels=labels, names=names))
         params[d.name] = p
@@ -400,4 +442,5 @@ def lay_out(ctx: BuildContext, devices: tuple[DeviceType, ...] = DEVICES) -> Lay
         start += n * d.ns
     off = offsets_type(devices)(**{b.device.name: b.start for b in blocks}, ctl=start)
     return Layout(blocks=tuple(blocks), p=params, x0=np.concatenate(x0, axis=1),
-                  lo=np.concatenate(lo, axis=1), hi=np.concatenate(hi, axis=1), offsets=off)
+                  lo=np.concatenate(lo, axis=1), hi=np.concatenate(hi, axis=1), offsets=off,
+                  buses=buses)

@@ -21,8 +21,8 @@ import numpy as np
 from synergrid.case.validate import check_runnable
 from synergrid.devices import exciters, governors, loads, machines, pss, registry, svc
 from synergrid.engine import controllers as ctlhost
-from synergrid.engine.protocol import (NSIG, BatchParams, Element, Offsets, Stage, Static,
-                                       Work)
+from synergrid.engine.protocol import (NSIG, SHARED, Offsets, Stage, Work, batch_params_type,
+                                       bus_inputs_type, static_type)
 from synergrid.engine.stage import evaluate
 from synergrid.errors import SimulationError
 from synergrid.keys import COLUMN, ROW
@@ -51,9 +51,15 @@ class System:
     :class:`~synergrid.devices.registry.Block` per type) name the states.
     Sources are the machines, then the induction machines.  ``u_exc`` (B, nexc) and
     ``u_svc`` (B, nsvc) are the supplementary inputs of the exciters (added to the PSS
-    output) and of the SVCs (added to V_ref), constant over a run (docs/models.md,
-    "Extension points"); the ``controllers`` add their outputs to them.  ``ctl`` holds
-    the controllers' compiled-stage arrays and parameter rows.
+    output) and of the bus devices (the SVCs' V_ref, then each further bus device type's
+    input, ``input_bus_numbers``), constant over a run (docs/models.md, "Extension
+    points"); the ``controllers`` add their outputs to them.  ``ctl`` holds the
+    controllers' compiled-stage arrays and parameter rows.  The per-device fields of the
+    kernel structures are generic, from the registry (``device_types``): ``device_p``
+    {type name: (B, n, NP) parameters}, ``device_ret`` {bus device type: retained-bus
+    index of each device}, ``inj_state``/``inj_ret`` (the reactive-current injections,
+    ``DeviceType.injects``), ``recorded`` (the states recorded as outputs) and
+    ``recorded_columns`` {output name: its columns of ``Outputs.states``}.
     """
 
     case: object
@@ -90,6 +96,13 @@ class System:
     v_retained0: np.ndarray
     u_exc: np.ndarray
     u_svc: np.ndarray
+    device_p: dict = field(default_factory=dict)
+    device_ret: dict = field(default_factory=dict)
+    inj_state: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    inj_ret: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    recorded_columns: dict = field(default_factory=dict)
+    device_types: tuple = registry.DEVICES
     blocks: tuple = ()
     controllers: tuple = ()
     ctl: ctlhost.ControllerArrays | None = None
@@ -113,6 +126,14 @@ class System:
     def svc_bus_numbers(self) -> np.ndarray:
         """Bus number of each SVC (``pst`` SVCs first, then ``tcr``)."""
         return np.rint(self.case.bus.number[self.svc_bus]).astype(int)
+
+    @property
+    def input_bus_numbers(self) -> np.ndarray:
+        """Bus number of each bus device, in the order of their supplementary inputs
+        (``u_svc``): the SVCs, then each further bus device type of the registry."""
+        rows = [self.device_ret[d.name] for d in registry.bus_devices(self.device_types)]
+        ret = np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
+        return np.rint(self.case.bus.number[self.retained[ret]]).astype(int)
 
     @property
     def induction_numbers(self) -> np.ndarray:
@@ -162,22 +183,31 @@ class System:
             new._networks = self._networks
         return new
 
-    def static(self, nc_tolerance: float | None = None) -> Static:
-        """The batch-independent arrays :func:`evaluate` needs (:class:`Static`).
+    def static(self, nc_tolerance: float | None = None):
+        """The batch-independent arrays :func:`evaluate` needs (``Static``).
 
         ``nc_tolerance``: the non-conforming-load solve's tolerance (None: PST's loose one
         under ``pst_compat``, else 0, a tight solve)."""
         if nc_tolerance is None:
             nc_tolerance = PST_NC_TOLERANCE if self.pst_compat else 0.0
         C = self.ctl.static(self.offsets.svc, self.offsets.ctl)
-        return Static(models=self.models, exc_mac=self.exc_mac, exc_pss=self.exc_pss,
-                      pss_mac=self.pss_mac, tg_mac=self.tg_mac, offsets=self.offsets,
-                      salient=self.salient,
-                      svc_ret=self.svc_ret if self.svc_ret.size else None,
-                      n_ind=int(self.ind_bus.size) if self.ind_bus.size else None,
-                      nc_tolerance=float(nc_tolerance) if self.retained.size else None,
-                      pst_compat=bool(self.pst_compat), ctl=C if C.kind.size else None,
-                      psse_models=True if self._has_psse_models() else None)
+        bus = registry.bus_devices(self.device_types)
+        rets = {f"{d.name}_ret": self.device_ret[d.name] if self.device_ret[d.name].size
+                else None for d in bus}
+        starts = np.cumsum([0] + [self.device_ret[d.name].size for d in bus])
+        inputs = bus_inputs_type(self.device_types)(
+            **{d.name: int(starts[j]) for j, d in enumerate(bus)})
+        injecting = self.inj_state.size > 0
+        return static_type(self.device_types)(
+            models=self.models, exc_mac=self.exc_mac, exc_pss=self.exc_pss,
+            pss_mac=self.pss_mac, tg_mac=self.tg_mac, offsets=self.offsets,
+            salient=self.salient, **rets, bus_inputs=inputs,
+            inj_state=self.inj_state if injecting else None,
+            inj_ret=self.inj_ret if injecting else None, rec=self.recorded,
+            n_ind=int(self.ind_bus.size) if self.ind_bus.size else None,
+            nc_tolerance=float(nc_tolerance) if self.retained.size else None,
+            pst_compat=bool(self.pst_compat), ctl=C if C.kind.size else None,
+            psse_models=True if self._has_psse_models() else None)
 
     def _has_psse_models(self) -> bool:
         """Whether a device of the case is a PSS/E model (:data:`PSSE_MODELS`)."""
@@ -185,20 +215,20 @@ class System:
                  self.tg_p[0, :, governors.TYPE])
         return any(np.isin(c, table).any() for c, table in zip(codes, PSSE_MODELS))
 
-    def element(self, b: int) -> Element:
-        """The parameters :func:`evaluate` reads for batch element ``b`` (:class:`Element`)."""
+    def element(self, b: int):
+        """The parameters :func:`evaluate` reads for batch element ``b`` (``Element``)."""
         A = self.batch_arrays()
-        return Element(**{name: getattr(A, name)[b] for name in _PER_ELEMENT}, SP=A.SP,
-                       SI=A.SI, ylv=A.ylv, brk=A.brk)
+        return type(A).element(**{name: getattr(A, name) if name in SHARED else
+                                  getattr(A, name)[b] for name in A._fields})
 
-    def batch_arrays(self) -> BatchParams:
-        """The parameters of the whole batch (:class:`BatchParams`)."""
+    def batch_arrays(self):
+        """The parameters of the whole batch (``BatchParams``, one parameter field per
+        device type of the registry)."""
         rl = self.retained_loads
-        return BatchParams(mac=self.mac_p, exc=self.exc_p, pss=self.pss_p, tg=self.tg_p,
-                           svc=self.svc_p, ind=self.ind_p, lo=self.lo, hi=self.hi,
-                           salient_c=self.salient_c, u_exc=self.u_exc, u_svc=self.u_svc,
-                           SP=rl.SP, SI=rl.SI, ylv=rl.ylv, brk=rl.brk,
-                           ctl=self.ctl.p)
+        return batch_params_type(self.device_types)(
+            **{d.name: self.device_p[d.name] for d in self.device_types},
+            lo=self.lo, hi=self.hi, salient_c=self.salient_c, u_exc=self.u_exc,
+            u_svc=self.u_svc, SP=rl.SP, SI=rl.SI, ylv=rl.ylv, brk=rl.brk, ctl=self.ctl.p)
 
     def work_arrays(self) -> Work:
         """Scratch arrays of one stage evaluation (:class:`Work`)."""
@@ -210,6 +240,7 @@ class System:
         return Work(E=np.empty(nsrc, dtype=np.complex128), I=np.empty(nsrc, dtype=np.complex128),
                     dirs=np.zeros(nmac, dtype=np.complex128), M=np.empty((s, s)),
                     rhs=np.empty(s), Vr=np.zeros(m, dtype=np.complex128), Bsh=np.zeros(m),
+                    Iq=np.zeros(m),
                     J=np.empty((N, N)), z=np.empty(N), F=np.empty(N),
                     Ee=np.empty(nsrc, dtype=np.complex128), low=np.zeros(m, dtype=np.bool_),
                     ind_sig=np.zeros((self.ind_bus.size, 3)), ctl=ctlhost.work(self))
@@ -314,20 +345,25 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         case=case, op=op, batch=B, pst_compat=pst_compat, overrides=over, model=model, ib=ib,
         torque=torque, numbers=numbers, bus_pos=bus_pos, machine_rows=machine_rows,
         q_rest=_generation_not_taken(op, bus_pos, pst_compat)[1])
-    layout = registry.lay_out(ctx, registry.DEVICES)
+    types = registry.DEVICES
+    layout = registry.lay_out(ctx, types)
     mp, vex0, svc_bus, ind_bus = layout.p["mac"], ctx.efd0, ctx.svc_bus, ctx.ind_bus
     Pl, Ql = op.Pl.copy(), op.Ql.copy()
     np.add.at(Pl, ind_bus, -ctx.ind_taken.real)
     np.add.at(Ql, ind_bus, -ctx.ind_taken.imag)
-    retained = loads.retained_buses(case, op, svc_bus)
+    at_bus = _bus_device_rows(case, layout)
+    retained = loads.retained_buses(case, op, at_bus)
     rloads, Pz, Qz = loads.split_loads(case, op, Pl, Ql, retained,
                                        loads.load_rule(case, load_rule))
-    svc_ret = np.array([int(np.flatnonzero(retained == b)[0]) for b in svc_bus], dtype=np.int64)
+    device_ret = {name: np.array([int(np.flatnonzero(retained == b)[0]) for b in rows],
+                                 dtype=np.int64) for name, rows in layout.buses.items()}
+    svc_ret = device_ret["svc"]
+    inj_state, inj_ret, recorded, columns = _generic_indices(layout, device_ret)
 
     ra = case.mac_con.ra
     xnet = mp[0, :, machines.XNET]
     mac_y = 1.0 / ((ra + 1j * xnet) * mp[0, :, machines.MPOT])
-    load = _load_admittance(op, bus_pos, pst_compat, Pz, Qz, svc_bus)
+    load = _load_admittance(op, bus_pos, pst_compat, Pz, Qz, at_bus)
     c = (mp[..., machines.XQS] - mp[..., machines.XNET]) * mp[..., machines.MPOT]
     salient = np.flatnonzero(np.any(np.abs(c) > 1e-12, axis=0))
     mp_vex = np.concatenate([mp, vex0[..., None]], axis=2)
@@ -342,8 +378,10 @@ def build(case, op=None, *, pst_compat: bool = False, params: dict | None = None
         svc_p=layout.p["svc"], svc_bus=svc_bus, svc_ret=svc_ret, ind_p=layout.p["ind"],
         ind_bus=ind_bus, blocks=layout.blocks, retained=retained, retained_loads=rloads,
         v_retained0=(op.V * np.exp(1j * op.theta))[retained],
-        u_exc=np.zeros((B, exc_mac.size)), u_svc=np.zeros((B, svc_bus.size)), params=params,
-        ctl=ctlhost.empty(B), torque=torque)
+        u_exc=np.zeros((B, exc_mac.size)), u_svc=np.zeros((B, at_bus.size)), params=params,
+        device_p={**layout.p, "mac": np.ascontiguousarray(mp_vex)}, device_ret=device_ret,
+        inj_state=inj_state, inj_ret=inj_ret, recorded=recorded, recorded_columns=columns,
+        device_types=types, ctl=ctlhost.empty(B), torque=torque)
     if controllers:
         ctl = ctlhost.attach(system, controllers, ctl_params, initial_stage(system))
         nz = ctl.z0.shape[1]
@@ -383,8 +421,36 @@ PSSE_MODELS = ((machines.GENROU, machines.GENSAL),
                (governors.tgov1.CODE, governors.ieeeg1.CODE, governors.hygov.CODE,
                 governors.ieesgo.CODE))
 
-#: The fields of :class:`BatchParams` with a batch axis (element ``b`` is taken of them).
-_PER_ELEMENT = tuple(f for f in Element._fields if f not in ("SP", "SI", "ylv", "brk"))
+def _bus_device_rows(case, layout) -> np.ndarray:
+    """The bus rows of every bus device (``DeviceType.bus``), in input order; one bus
+    holds at most one of them (its load-flow reactive generation is that device's)."""
+    rows = list(layout.buses.values())
+    at_bus = np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, dtype=np.int64)
+    seen, dup = np.unique(at_bus, return_counts=True)
+    if (dup > 1).any():
+        bus = int(case.bus.number[seen[dup > 1][0]])
+        raise SimulationError(f"bus {bus} holds more than one shunt device (SVC, STATCOM); "
+                              "one bus takes one", device=f"case {case.name}")
+    return at_bus
+
+
+def _generic_indices(layout, device_ret: dict):
+    """The state and retained-bus indices of the reactive-current injections
+    (``DeviceType.injects``), the states recorded as outputs (``DeviceOutput`` of field
+    ``states``) and each such output's columns of ``Outputs.states``."""
+    inj_state, inj_ret, recorded, columns = [], [], [], {}
+    for block in layout.blocks:
+        d, n = block.device, block.count
+        states = block.start + d.ns * np.arange(n)
+        if d.injects is not None and n:
+            inj_state += (states + d.injects).tolist()
+            inj_ret += device_ret[d.name].tolist()
+        for out in d.outputs:
+            if out.field == "states":
+                columns[out.name] = np.arange(len(recorded), len(recorded) + n)
+                recorded += (states + out.column).tolist()
+    as_int = lambda v: np.asarray(v, dtype=np.int64)    # noqa: E731
+    return as_int(inj_state), as_int(inj_ret), as_int(recorded), columns
 
 
 
@@ -429,12 +495,13 @@ def _generation_not_taken(op, bus_pos: np.ndarray, pst_compat: bool):
 
 
 def _load_admittance(op, bus_pos: np.ndarray, pst_compat: bool, Pl: np.ndarray,
-                     Ql: np.ndarray, svc_bus: np.ndarray) -> np.ndarray:
+                     Ql: np.ndarray, at_bus: np.ndarray) -> np.ndarray:
     """Constant admittance per bus: the loads ``Pl``, ``Ql`` (what machines and
-    non-conforming loads leave), and generation not taken by a machine or an SVC (eq. N-3)."""
+    non-conforming loads leave), and generation not taken by a machine or a bus device
+    (SVC, STATCOM; eq. N-3)."""
     gp, gq = _generation_not_taken(op, bus_pos, pst_compat)
     gq = gq.copy()
-    gq[svc_bus] = 0.0
+    gq[at_bus] = 0.0
     return ((Pl - gp) - 1j * (Ql - gq)) / op.V ** 2
 
 

@@ -248,13 +248,15 @@ def _station_svc(system, c) -> int:
 
 
 def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
-    """(SVC index, signal row, tie-line admittances, line row) of an SVC damping controller."""
+    """(input index, signal row, tie-line admittances, line row) of a damping controller of
+    the bus device (SVC, STATCOM: any registry bus device type) at its bus."""
     from synergrid.network.ybus import BusIndex, branch_admittances
 
     case = system.case
-    hits = np.flatnonzero(system.svc_bus_numbers == int(c.svc_bus))
+    hits = np.flatnonzero(system.input_bus_numbers == int(c.svc_bus))
     if hits.size == 0:
-        raise SimulationError(f"there is no SVC at bus {c.svc_bus}", device=c.describe())
+        raise SimulationError(f"there is no SVC or STATCOM at bus {c.svc_bus}",
+                              device=c.describe())
     sig = np.array([-1, -1, -1, -1], dtype=np.int64)
     y = np.zeros(2, dtype=np.complex128)
     row = -1
@@ -372,7 +374,7 @@ def work(system) -> ControllerWork:
     """The controller work arrays of one stage evaluation (:class:`ControllerWork`)."""
     n = system.ctl.kind.size
     return ControllerWork(m=np.zeros(laws.NM), u_exc=np.zeros(system.exc_mac.size),
-                          u_svc=np.zeros(system.svc_bus.size),
+                          u_svc=np.zeros(system.u_svc.shape[1]),
                           field=np.full(system.models.size, np.nan), out=np.zeros((n, 2)),
                           lines=np.ones(n))
 

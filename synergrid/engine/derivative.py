@@ -46,7 +46,7 @@ class Derivative:
         self._early = not system.pst_compat
         self.n_machines = system.models.size
         self.n_exc = system.exc_mac.size
-        self.n_svc = system.svc_bus.size
+        self.n_svc = system.u_svc.shape[1]
         self.signals = np.zeros((self.n_machines, NSIG))
 
     @property

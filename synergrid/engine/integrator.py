@@ -28,10 +28,11 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from synergrid.devices import exciters, induction, machines, svc
 from synergrid.engine.protocol import (EFD, IND_P, IND_Q, MAX_STAGES, NSIG, PE, PM, QE, VEX, VT,
-                                       BatchState, Element, Method, Out, Outputs, SegmentData,
+                                       SHARED, BatchState, Method, Out, Outputs, SegmentData,
                                        Static, StatusCode, StepControl, StepScratch, Work)
 from synergrid.engine.stage import evaluate
 from synergrid.network.reduction import add_columns
@@ -62,12 +63,15 @@ def _record(k: int, b: int, x: np.ndarray, sig: np.ndarray, vs: np.ndarray,
 
 @njit(cache=True, _nrt=False)
 def _record_devices(k: int, b: int, x: np.ndarray, ind_sig: np.ndarray, ctl_out: np.ndarray,
-                    svc_p: np.ndarray, svc_ret, off_svc: int, off_ind: int,
+                    svc_p: np.ndarray, svc_ret, off_svc: int, off_ind: int, rec: np.ndarray,
                     O: Outputs) -> None:
     """Row ``k`` of element ``b`` of the SVC, induction-machine and controller outputs
-    (``W.ind_sig``, ``W.ctl.out``, ``P.svc``, ``S.svc_ret`` and the two offsets);
-    ``svc_ret`` is None in a case without SVCs."""
-    out_svc, out_ind, out_ctl = O.svc, O.ind, O.ctl
+    (``W.ind_sig``, ``W.ctl.out``, ``P.svc``, ``S.svc_ret`` and the two offsets) and of
+    the states recorded as device outputs (``S.rec``, any device type's); ``svc_ret`` is
+    None in a case without SVCs."""
+    out_svc, out_ind, out_ctl, out_states = O.svc, O.ind, O.ctl, O.states
+    for j in range(rec.size):
+        out_states[k, b, j] = x[rec[j]]
     if svc_ret is not None:             # None: no SVCs, and no SVC code compiled
         for q in range(out_svc.shape[2]):
             out_svc[k, b, q] = svc.susceptance(svc_p[q], x, off_svc + svc.NS * q)
@@ -140,14 +144,22 @@ def _copy(dst: np.ndarray, src: np.ndarray) -> None:
         dst[j] = src[j]
 
 
-@njit(cache=True, _nrt=False)
-def element(A, b: int) -> Element:
-    """Batch element ``b`` of the :class:`~synergrid.engine.protocol.BatchParams` ``A``
-    (what ``System.element(b)`` gives, without leaving compiled code)."""
-    return Element(mac=A.mac[b], exc=A.exc[b], pss=A.pss[b], tg=A.tg[b], svc=A.svc[b],
-                   ind=A.ind[b], lo=A.lo[b], hi=A.hi[b], salient_c=A.salient_c[b],
-                   u_exc=A.u_exc[b], u_svc=A.u_svc[b], SP=A.SP, SI=A.SI, ylv=A.ylv, brk=A.brk,
-                   ctl=A.ctl[b])
+def element(A, b: int):
+    """Batch element ``b`` of the ``BatchParams`` ``A`` (what ``System.element(b)``
+    gives), for compiled code, which calls it without leaving it: the overload below
+    writes the ``Element`` of ``A``'s fields out, one field per registry device type
+    (``protocol.batch_params_type``)."""
+    cls = type(A).element
+    return cls(**{f: getattr(A, f) if f in SHARED else getattr(A, f)[b] for f in cls._fields})
+
+
+@overload(element, jit_options={"_nrt": False})
+def _element_compiled(A, b):
+    cls = A.instance_class.element
+    args = ", ".join(f"A.{f}" if f in SHARED else f"A.{f}[b]" for f in cls._fields)
+    scope = {"Element": cls}
+    exec(f"def impl(A, b):\n    return Element({args})\n", scope)     # noqa: S102
+    return scope["impl"]
 
 
 def run_segment(S: Static, A, seg: SegmentData, ctl: StepControl, state: BatchState, W: Work,
@@ -261,7 +273,7 @@ def _advance(S: Static, A, seg: SegmentData, ctl: StepControl, state: BatchState
                         _copy(first, Vr)
                     _record(k, b, xb, sig, vs, O)
                     _record_devices(k, b, xb, W.ind_sig, W.ctl.out, P.svc, S.svc_ret,
-                                    S.offsets.svc, S.offsets.ind, O)
+                                    S.offsets.svc, S.offsets.ind, S.rec, O)
                     _record_voltages(k, b, W.E, W.Vr, net.R, net.R2, O)
                     stage0_failed = failed
                     if end or failed:

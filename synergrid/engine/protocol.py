@@ -17,7 +17,6 @@ check), :class:`SegmentData` (the networks and mechanical-power offsets it runs 
 
 from __future__ import annotations
 
-from collections import namedtuple
 from enum import IntEnum
 from typing import NamedTuple
 
@@ -27,7 +26,8 @@ from synergrid.devices import machines, registry
 from synergrid.network.reduction import Network
 
 __all__ = ["PE", "QE", "VT", "EFD", "VEX", "PM", "ID", "IQ", "VD", "VQ", "NSIG", "IND_TE",
-           "IND_P", "IND_Q", "VEX0", "Offsets", "Static", "Element", "BatchParams", "Work",
+           "IND_P", "IND_Q", "VEX0", "Offsets", "Static", "Element", "BatchParams", "BusInputs",
+           "SHARED", "static_type", "element_type", "batch_params_type", "bus_inputs_type", "Work",
            "Stage", "ControllerStatic", "ControllerWork", "Network", "Method", "METHODS",
            "StatusCode", "Out", "OUT_SIGNALS", "N_OUT", "IND_OUT", "Outputs", "AngleReference",
            "StepScratch", "MAX_STAGES", "StepControl", "SegmentData", "BatchState"]
@@ -47,105 +47,132 @@ VEX0 = machines.NP
 Offsets = registry.offsets_type()
 
 
-class Static(NamedTuple):
-    """What :func:`evaluate` reads that is the same for every batch element
-    (:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).
+_STATIC_HEAD = ("models", "exc_mac", "exc_pss", "pss_mac", "tg_mac", "offsets", "salient")
+_STATIC_TAIL = ("bus_inputs", "inj_state", "inj_ret", "rec", "n_ind", "nc_tolerance",
+                "pst_compat", "ctl", "psse_models")
+_STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch element
+(:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).  Its fields
+``<name>_ret`` follow the registry's bus device types (:func:`static_type`).
 
-    - ``models``: (nmac,) int64, machine model codes (``machines.MODEL_CODES``).
-    - ``exc_mac``: (nexc,) int64, machine row of each exciter.
-    - ``exc_pss``: (nexc,) int64, PSS feeding each exciter (-1: none).
-    - ``pss_mac``: (npss,) int64, machine row of each PSS.
-    - ``tg_mac``: (ntg,) int64, machine row of each governor.
-    - ``offsets``: :class:`Offsets`, where each device type's states start.
-    - ``salient``: (s,) int64, source rows with a saliency correction (eq. N-2).
-    - ``svc_ret``: (nsvc,) int64, retained-bus index of each SVC.
-    - ``n_ind``: int, number of induction machines (sources after the machines).
-    - ``nc_tolerance``: float (pu), the non-conforming-load solve's tolerance (0: tight).
-    - ``pst_compat``: bool, PST 3.0's formulation and quirks.
-    - ``ctl``: :class:`~ControllerStatic`, None without
-      controllers.
-    - ``psse_models``: True if a device is a PSS/E model of its own kernel
-      (:data:`PSSE_MODELS`).
+- ``models``: (nmac,) int64, machine model codes (``machines.MODEL_CODES``).
+- ``exc_mac``: (nexc,) int64, machine row of each exciter.
+- ``exc_pss``: (nexc,) int64, PSS feeding each exciter (-1: none).
+- ``pss_mac``: (npss,) int64, machine row of each PSS.
+- ``tg_mac``: (ntg,) int64, machine row of each governor.
+- ``offsets``: :class:`Offsets`, where each device type's states start.
+- ``salient``: (s,) int64, source rows with a saliency correction (eq. N-2).
+{per_device}- ``bus_inputs``: ``BusInputs``, where each bus device type's supplementary inputs
+  start in ``Element.u_svc`` (one field per bus device type, registry order).
+- ``inj_state``: (k,) int64, the state that is the reactive current a device injects at
+  its bus (``DeviceType.injects``; pu, system base, capacitive > 0).
+- ``inj_ret``: (k,) int64, the retained-bus index of each of those injections.
+- ``rec``: (nrec,) int64, the states recorded as device outputs (``Outputs.states``).
+- ``n_ind``: int, number of induction machines (sources after the machines).
+- ``nc_tolerance``: float (pu), the non-conforming-load solve's tolerance (0: tight).
+- ``pst_compat``: bool, PST 3.0's formulation and quirks.
+- ``ctl``: :class:`~ControllerStatic`, None without controllers.
+- ``psse_models``: True if a device is a PSS/E model of its own kernel (:data:`PSSE_MODELS`).
 
-    A device type the case lacks is None instead: ``svc_ret`` without SVCs, ``n_ind``
-    without induction machines, ``nc_tolerance`` without retained buses (no Newton
-    solve), ``psse_models`` without PSS/E machine, exciter, PSS and governor models (a
-    PST case), ``ctl`` without controllers (the host is then not compiled).
-    numba types None apart and drops the code that tests it (``if arg is None``), so each
-    set of device types present compiles its own specialisation of :func:`evaluate`
-    without the kernels it never runs (the cold start, docs/performance.md; pruning the
-    controllers costs 5-15 % of a stage without controllers, a trade stated there).
-    """
-
-    models: np.ndarray
-    exc_mac: np.ndarray
-    exc_pss: np.ndarray
-    pss_mac: np.ndarray
-    tg_mac: np.ndarray
-    offsets: Offsets
-    salient: np.ndarray
-    svc_ret: np.ndarray | None
-    n_ind: int | None
-    nc_tolerance: float | None
-    pst_compat: bool
-    ctl: ControllerStatic | None
-    psse_models: bool | None
+A device type the case lacks is None instead: ``<name>_ret`` without devices of that bus
+type, ``inj_state`` and ``inj_ret`` without current injections, ``n_ind`` without
+induction machines, ``nc_tolerance`` without retained buses (no Newton solve),
+``psse_models`` without PSS/E machine, exciter, PSS and governor models (a PST case),
+``ctl`` without controllers (the host is then not compiled).  numba types None apart and
+drops the code that tests it (``if arg is None``), so each set of device types present
+compiles its own specialisation of :func:`evaluate` without the kernels it never runs
+(the cold start, docs/performance.md; pruning the controllers costs 5-15 % of a stage
+without controllers, a trade stated there).
+"""
 
 
-class Element(NamedTuple):
-    """The parameters of one batch element that :func:`evaluate` reads
-    (:meth:`System.element`); device parameter rows are in table order, on each
-    device's own columns (``machines.NP`` + 1, ``exciters.NP``, ...).
-
-    - ``mac``: (nmac, NP + 1) machine parameters, the constant field voltage last (VEX0).
-    - ``exc``: (nexc, NP) exciter parameters.
-    - ``pss``: (npss, NP) PSS parameters.
-    - ``tg``: (ntg, NP) governor parameters.
-    - ``svc``: (nsvc, NP) SVC parameters.
-    - ``ind``: (nind, NP) induction-machine parameters.
-    - ``lo``, ``hi``: (nx,) lower and upper limits of every state (+-inf: none).
-    - ``salient_c``: (s,) the saliency coefficient x_qs - x_net of each salient source
-      (system base, eq. N-2).
-    - ``u_exc``: (nexc,) constant supplementary input of each exciter (pu).
-    - ``u_svc``: (nsvc,) constant supplementary input of each SVC's reference (pu).
-    - ``SP``, ``SI``, ``ylv``: (m,) complex, the retained buses' constant-power load,
-      constant-current load and low-voltage admittance (eq. L-1; the same for every
-      element).
-    - ``brk``: (2,) the low-voltage rule of those loads: (0, 0) PST's switch to ``ylv``,
-      (PQBRAK, I-break) PSS/E's characteristic (eq. L-2; the same for every element).
-    - ``ctl``: (nctl, NP) controller parameter rows (``control_laws``).
-    """
-
-    mac: np.ndarray
-    exc: np.ndarray
-    pss: np.ndarray
-    tg: np.ndarray
-    svc: np.ndarray
-    ind: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    salient_c: np.ndarray
-    u_exc: np.ndarray
-    u_svc: np.ndarray
-    SP: np.ndarray
-    SI: np.ndarray
-    ylv: np.ndarray
-    brk: np.ndarray
-    ctl: np.ndarray
+def static_type(devices: tuple = registry.DEVICES) -> type:
+    """The ``Static`` structure of a registry: fixed fields and one ``<name>_ret``
+    (retained-bus index of each device) per bus device type (``DeviceType.bus``)."""
+    bus = registry.bus_devices(devices)
+    lines = "".join(f"- ``{d.name}_ret``: (n,) int64, retained-bus index of each {d.title}.\n"
+                    for d in bus)
+    return registry.generated_type(
+        "Static", (*_STATIC_HEAD, *(f"{d.name}_ret" for d in bus), *_STATIC_TAIL),
+        _STATIC_DOC.format(per_device=lines))
 
 
-BatchParams = namedtuple("BatchParams", Element._fields)
-BatchParams.__doc__ = """The parameters of the whole batch (:meth:`System.batch_arrays`): the
+def bus_inputs_type(devices: tuple = registry.DEVICES) -> type:
+    """``BusInputs``: the first supplementary input (index of ``Element.u_svc``) of each
+    bus device type of ``devices``."""
+    bus = registry.bus_devices(devices)
+    return registry.generated_type(
+        "BusInputs", tuple(d.name for d in bus),
+        "Where each bus device type's supplementary inputs start in ``Element.u_svc``.\n\n"
+        + "".join(f"- ``{d.name}``: first input of the {d.title}s.\n" for d in bus))
+
+
+#: The fields of ``Element`` after the device types' parameter rows.
+_ELEMENT_TAIL = ("lo", "hi", "salient_c", "u_exc", "u_svc", "SP", "SI", "ylv", "brk", "ctl")
+#: The fields every batch element shares (no batch axis in ``BatchParams``).
+SHARED = ("SP", "SI", "ylv", "brk")
+_ELEMENT_DOC = """The parameters of one batch element that :func:`evaluate` reads
+(:meth:`System.element`); one field of device parameter rows per registry device type
+(:func:`element_type`), in table order, on each device's own columns (``machines.NP`` + 1,
+``exciters.NP``, ...).
+
+{per_device}- ``lo``, ``hi``: (nx,) lower and upper limits of every state (+-inf: none).
+- ``salient_c``: (s,) the saliency coefficient x_qs - x_net of each salient source
+  (system base, eq. N-2).
+- ``u_exc``: (nexc,) constant supplementary input of each exciter (pu).
+- ``u_svc``: (nbd,) constant supplementary input of each bus device (pu): the SVCs' voltage
+  references first, then each further bus device type's (``Static.bus_inputs``).
+- ``SP``, ``SI``, ``ylv``: (m,) complex, the retained buses' constant-power load,
+  constant-current load and low-voltage admittance (eq. L-1; the same for every
+  element).
+- ``brk``: (2,) the low-voltage rule of those loads: (0, 0) PST's switch to ``ylv``,
+  (PQBRAK, I-break) PSS/E's characteristic (eq. L-2; the same for every element).
+- ``ctl``: (nctl, NP) controller parameter rows (``control_laws``).
+"""
+_BATCH_DOC = """The parameters of the whole batch (:meth:`System.batch_arrays`): the
 fields of :class:`Element` with a leading batch axis (B, ...), except ``SP``, ``SI``,
 ``ylv`` and ``brk``, which every element shares; ``integrator.element`` takes element ``b`` of it.
 
-- ``mac``, ``exc``, ``pss``, ``tg``, ``svc``, ``ind``: (B, n, NP) device parameters.
-- ``lo``, ``hi``: (B, nx) state limits.
+{per_device}- ``lo``, ``hi``: (B, nx) state limits.
 - ``salient_c``: (B, s) saliency coefficients.
-- ``u_exc``, ``u_svc``: (B, nexc), (B, nsvc) supplementary inputs.
+- ``u_exc``, ``u_svc``: (B, nexc), (B, nbd) supplementary inputs.
 - ``SP``, ``SI``, ``ylv``, ``brk``: the retained-bus loads and their low-voltage rule.
 - ``ctl``: (B, nctl, NP) controller parameter rows.
 """
+
+
+def _device_lines(devices: tuple, batch: bool) -> str:
+    lead = "(B, n, NP)" if batch else "(n, NP)"
+    out = []
+    for d in devices:
+        if d.name == "mac":
+            out.append(f"- ``mac``: {'(B, nmac, NP + 1)' if batch else '(nmac, NP + 1)'} "
+                       "machine parameters, the constant field voltage last (VEX0).\n")
+        else:
+            out.append(f"- ``{d.name}``: {lead} {d.title} parameters.\n")
+    return "".join(out)
+
+
+def element_type(devices: tuple = registry.DEVICES) -> type:
+    """The ``Element`` structure of a registry: one parameter field per device type, in
+    registry order, then the fixed fields."""
+    return registry.generated_type("Element", (*(d.name for d in devices), *_ELEMENT_TAIL),
+                                   _ELEMENT_DOC.format(per_device=_device_lines(devices, False)))
+
+
+def batch_params_type(devices: tuple = registry.DEVICES) -> type:
+    """``BatchParams``: the fields of :func:`element_type` with the batch axis; its
+    class attribute ``element`` is that ``Element`` type (``integrator.element``)."""
+    cls = registry.generated_type("BatchParams", (*(d.name for d in devices), *_ELEMENT_TAIL),
+                                  _BATCH_DOC.format(per_device=_device_lines(devices, True)))
+    cls.element = element_type(devices)
+    return cls
+
+
+#: The kernel structures of the package's registry (:data:`registry.DEVICES`).
+Static = static_type()
+BusInputs = bus_inputs_type()
+Element = element_type()
+BatchParams = batch_params_type()
 
 
 class Work(NamedTuple):
@@ -159,6 +186,8 @@ class Work(NamedTuple):
     - ``M``: (s, s), ``rhs``: (s,), the saliency correction's dense system (eq. N-2).
     - ``Vr``: (m,) complex, retained-bus voltages: warm start in, solution out.
     - ``Bsh``: (m,) SVC susceptance at each retained bus (pu, system base).
+    - ``Iq``: (m,) reactive current injected at each retained bus by the devices that
+      inject one (``Static.inj_state``; pu, system base, capacitive > 0; eq. N-4).
     - ``J``: (N, N), ``z``: (N,), ``F``: (N,), the Newton iteration's Jacobian, unknowns
       and residual.
     - ``Ee``: (nsrc,) complex, the effective emfs during the iteration.
@@ -174,6 +203,7 @@ class Work(NamedTuple):
     rhs: np.ndarray
     Vr: np.ndarray
     Bsh: np.ndarray
+    Iq: np.ndarray
     J: np.ndarray
     z: np.ndarray
     F: np.ndarray
@@ -295,6 +325,8 @@ class Outputs(NamedTuple):
     - ``svc``: (rows, B, nsvc) SVC susceptances (pu, system base).
     - ``ind``: (rows, B, nind, 3) induction machines' slip, P, Q (``IND_OUT``).
     - ``ctl``: (rows, B, nctl, 2) each controller's output (pu) and phi.
+    - ``states``: (rows, B, nrec) the states recorded as device outputs (``Static.rec``;
+      a ``DeviceOutput`` of field ``states``).
     """
 
     machine: np.ndarray
@@ -304,6 +336,7 @@ class Outputs(NamedTuple):
     svc: np.ndarray
     ind: np.ndarray
     ctl: np.ndarray
+    states: np.ndarray
 
     @classmethod
     def empty(cls, system, rows: int, fill: float = np.nan,
@@ -314,7 +347,7 @@ class Outputs(NamedTuple):
         nbus = len(system.case.bus) if voltages else 0
         shapes = ((nmac, N_OUT), (nbus,), (system.pss_mac.size,), (nmac,),
                   (system.svc_bus.size,), (system.ind_bus.size, len(IND_OUT)),
-                  (len(system.controllers), 2))
+                  (len(system.controllers), 2), (system.recorded.size,))
         return cls(*(np.full((rows, B) + shape, fill, dtype=complex if name == "V" else float)
                      for name, shape in zip(cls._fields, shapes)))
 

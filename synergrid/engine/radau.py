@@ -419,7 +419,7 @@ def _row(k: int, b: int, S, P, net, W, R: Scratch, O) -> None:
     """Row ``k`` of element ``b`` from the stage just evaluated (at ``R.xs``)."""
     _record(k, b, R.xs, R.sig, R.vs, O)
     _record_devices(k, b, R.xs, W.ind_sig, W.ctl.out, P.svc, S.svc_ret, S.offsets.svc,
-                    S.offsets.ind, O)
+                    S.offsets.ind, S.rec, O)
     _record_voltages(k, b, W.E, W.Vr, net.R, net.R2, O)
 
 

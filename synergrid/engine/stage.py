@@ -73,8 +73,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     if Vr.size == 0:
         solve_currents(net.Y, E, sal, sal_c, dirs, I, W.M, W.rhs)
     else:
-        iterations = _retained_solve(S.nc_tolerance, svc_ret, net, E, sal, sal_c, dirs, x,
-                                     svc_p, off_svc, P, W)
+        iterations = _retained_solve(S.nc_tolerance, S, net, E, sal, sal_c, dirs, x, P, W)
         if iterations < 0:
             return -1
     for i in range(nmac):
@@ -157,23 +156,42 @@ def _induction_sources(nind, off_ind: int, x: np.ndarray, E: np.ndarray, nmac: i
 
 
 @njit(cache=True, _nrt=False)
-def _retained_solve(tolerance, svc_ret, net: Network, E: np.ndarray, sal: np.ndarray,
-                    sal_c: np.ndarray, dirs: np.ndarray, x: np.ndarray, svc_p: np.ndarray,
-                    off_svc: int, P: Element, W: Work) -> int:
+def _retained_solve(tolerance, S: Static, net: Network, E: np.ndarray, sal: np.ndarray,
+                    sal_c: np.ndarray, dirs: np.ndarray, x: np.ndarray, P: Element,
+                    W: Work) -> int:
     """The Newton solve of a network with retained buses (eq. L-1): the SVC susceptances
-    at their buses, then the source currents ``W.I`` and the retained-bus voltages
-    ``W.Vr``.  Returns the iterations, or -1 if it failed; without retained buses
+    and the devices' reactive-current injections (``S.inj_state``, any device type's;
+    eq. N-4) at their buses, then the source currents ``W.I`` and the retained-bus
+    voltages ``W.Vr``.  Returns the iterations, or -1 if it failed; without retained buses
     (``tolerance`` None) nothing is compiled."""
     if tolerance is None:
         return 0
-    Bsh = W.Bsh
+    _svc_shunts(S.svc_ret, P.svc, x, S.offsets.svc, W.Bsh)
+    _injections(S.inj_state, S.inj_ret, x, W.Iq)
+    return solve_network(net, E, sal, sal_c, dirs, W.Bsh, W.Iq, P.SP, P.SI, P.ylv, W.Vr, W.I,
+                         W.J, W.z, W.F, W.Ee, W.low, tolerance, P.brk)
+
+
+@njit(cache=True, _nrt=False)
+def _svc_shunts(svc_ret, svc_p: np.ndarray, x: np.ndarray, off_svc: int,
+                Bsh: np.ndarray) -> None:
+    """Each retained bus's SVC susceptance (``svc_ret`` None: no SVCs, none compiled)."""
     for r in range(Bsh.size):
         Bsh[r] = 0.0
     if svc_ret is not None:
         for k in range(svc_ret.size):
             Bsh[svc_ret[k]] += svc.susceptance(svc_p[k], x, off_svc + svc.NS * k)
-    return solve_network(net, E, sal, sal_c, dirs, Bsh, P.SP, P.SI, P.ylv, W.Vr, W.I, W.J,
-                         W.z, W.F, W.Ee, W.low, tolerance, P.brk)
+
+
+@njit(cache=True, _nrt=False)
+def _injections(inj_state, inj_ret, x: np.ndarray, Iq: np.ndarray) -> None:
+    """Each retained bus's injected reactive current, read from the states that are one
+    (``Static.inj_state``; None: no device injects one, nothing compiled)."""
+    for r in range(Iq.size):
+        Iq[r] = 0.0
+    if inj_state is not None:
+        for k in range(inj_state.size):
+            Iq[inj_ret[k]] += x[inj_state[k]]
 
 
 @njit(cache=True, _nrt=False)

@@ -477,7 +477,10 @@ def _result(system, t, outs: Outputs, status, t_stop) -> Result:
             continue
         for out in block.device.outputs:
             values = getattr(outs, out.field)
-            extra[out.name] = values if out.column is None else values[..., out.column]
+            if out.field == "states":
+                extra[out.name] = values[..., system.recorded_columns[out.name]]
+            else:
+                extra[out.name] = values if out.column is None else values[..., out.column]
             extra_numbers[out.name] = block.labels
             units[out.name] = out.unit
     if system.controllers:

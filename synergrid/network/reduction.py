@@ -402,8 +402,8 @@ def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
 
 @njit(cache=True, _nrt=False)
 def solve_network(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
-                  dirs: np.ndarray, Bsh: np.ndarray, SP: np.ndarray, SI: np.ndarray,
-                  ylv: np.ndarray, V: np.ndarray, I: np.ndarray, J: np.ndarray,
+                  dirs: np.ndarray, Bsh: np.ndarray, Iq: np.ndarray, SP: np.ndarray,
+                  SI: np.ndarray, ylv: np.ndarray, V: np.ndarray, I: np.ndarray, J: np.ndarray,
                   z: np.ndarray, F: np.ndarray, Ee: np.ndarray, low: np.ndarray,
                   pst_tol: float, brk: np.ndarray) -> int:
     """Source currents and retained-bus voltages for source emfs ``E`` (eqs. N-1, N-2, L-1).
@@ -411,11 +411,13 @@ def solve_network(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     Solves, by Newton's method on the real unknowns (Re V, Im V, I_q of the salient
     machines),
 
-        Y21 E_eff + (Y22 + j diag(Bsh)) V - h(V) = 0,      I = Y11 E_eff + Y12 V,
+        Y21 E_eff + (Y22 + j diag(Bsh)) V - h(V) + j Iq V/|V| = 0,      I = Y11 E_eff + Y12 V,
 
     with ``h`` the non-conforming load injections (:func:`load_injection`, under the
-    low-voltage rule ``brk``: PST's switch, or PSS/E's characteristic) and ``Bsh``
-    the SVC susceptances at the retained buses.  ``V`` is the starting point and receives
+    low-voltage rule ``brk``: PST's switch, or PSS/E's characteristic), ``Bsh``
+    the SVC susceptances at the retained buses and ``Iq`` the reactive currents that
+    devices inject there (capacitive > 0, in quadrature with the bus voltage whatever its
+    magnitude: a STATCOM's, eq. N-4).  ``V`` is the starting point and receives
     the solution; ``I`` the source currents; ``E`` becomes ``E_eff``.  PST's low-voltage
     switch (``brk[0]`` = 0) is re-decided at every iterate; if that has not converged after
     :data:`NEWTON_ITERATIONS`, the switch is frozen for as many more.  Returns the number
@@ -483,6 +485,13 @@ def solve_network(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                     h, hv, hvb = load_injection(V[k], SP[k], SI[k], ylv[k], low[k], brk)
                     if low[k] and pst_tol > 0.0:
                         hv = -hv
+                    mag = abs(V[k])
+                    if Iq[k] != 0.0 and mag > 1e-12:
+                        # -j Iq V/|V| injected (eq. N-4): constant current in quadrature
+                        jq = 1j * Iq[k]
+                        h += -jq * V[k] / mag
+                        hv += -jq / (2.0 * mag)
+                        hvb += jq * V[k] / (2.0 * mag * V[k].conjugate())
                     g += 1j * Bsh[k] * V[k] - h
                     da = 1j * Bsh[k] - (hv + hvb)
                     db = -Bsh[k] - 1j * (hv - hvb)
