@@ -378,16 +378,18 @@ _OFFSETS_TYPES: dict[tuple[str, ...], type] = {}
 _GENERATED: dict[tuple, type] = {}
 
 
-def generated_type(name: str, fields: tuple[str, ...], doc: str) -> type:
+def generated_type(name: str, fields: tuple[str, ...], doc: str,
+                   defaults: tuple = ()) -> type:
     """The named tuple ``name`` of ``fields`` (one class per name and field list, so that
     the compiled kernels see one type per registry), documented by ``doc``, which lists
     every field (``tests/test_kernel_protocol.py``).  The kernel structures whose
     per-device fields follow the registry (``Element``, ``BatchParams``, ``Static``) are
-    made by it, as :func:`offsets_type` makes ``Offsets``."""
+    made by it, as :func:`offsets_type` makes ``Offsets``; ``defaults`` are those of its
+    last fields."""
     key = (name, fields)
     cls = _GENERATED.get(key)
     if cls is None:
-        cls = namedtuple(name, fields, module="synergrid.engine.protocol")
+        cls = namedtuple(name, fields, module="synergrid.engine.protocol", defaults=defaults)
         cls.__doc__ = doc
         _GENERATED[key] = cls
     return cls

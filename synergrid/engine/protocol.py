@@ -49,7 +49,7 @@ Offsets = registry.offsets_type()
 
 _STATIC_HEAD = ("models", "exc_mac", "exc_pss", "pss_mac", "tg_mac", "offsets", "salient")
 _STATIC_TAIL = ("bus_inputs", "inj_state", "inj_ret", "rec", "n_ind", "nc_tolerance",
-                "pst_compat", "ctl", "psse_models")
+                "pst_compat", "ctl", "psse_models", "user_exc")
 _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch element
 (:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).  Its fields
 ``<name>_ret`` follow the registry's bus device types (:func:`static_type`).
@@ -72,6 +72,9 @@ _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch el
 - ``pst_compat``: bool, PST 3.0's formulation and quirks.
 - ``ctl``: :class:`~ControllerStatic`, None without controllers.
 - ``psse_models``: True if a device is a PSS/E model of its own kernel (:data:`PSSE_MODELS`).
+- ``user_exc``: (kernels, codes) of the user exciter types of the case
+  (``exciters.user_kernels``: first-class functions of ``exciters.USER_SIGNATURE`` and
+  their float type codes), None without (docs/architecture.md, "A user model library").
 
 A device type the case lacks is None instead: ``<name>_ret`` without devices of that bus
 type, ``inj_state`` and ``inj_ret`` without current injections, ``n_ind`` without
@@ -93,7 +96,7 @@ def static_type(devices: tuple = registry.DEVICES) -> type:
                     for d in bus)
     return registry.generated_type(
         "Static", (*_STATIC_HEAD, *(f"{d.name}_ret" for d in bus), *_STATIC_TAIL),
-        _STATIC_DOC.format(per_device=lines))
+        _STATIC_DOC.format(per_device=lines), defaults=(None,))
 
 
 def bus_inputs_type(devices: tuple = registry.DEVICES) -> type:
