@@ -20,6 +20,7 @@ from synergrid.devices.exciters.base import EXC_COMMON, ExciterLayout
 from synergrid.devices.governors.columns import TG_CON
 from synergrid.devices.pss.columns import PSS_CON
 from synergrid.devices.pss.psse import PSS_INPUT_CODES, PSS_INPUTS_RUN, input_refusal
+from synergrid.devices.registry import device_tables
 from synergrid.devices.spec import Column, TableSpec
 
 __all__ = ["Column", "TableSpec", "ExciterLayout", "EXC_COMMON", "EXCITER_TYPES",
@@ -248,6 +249,9 @@ SPECS: dict[str, TableSpec] = {
     for s in (BUS, LINE, MAC_CON, EXC_CON, PSS_CON, TG_CON, SVC_CON, SHC_CON, SVCM_CTRL,
               IND_CON, MLD_CON, LOAD_CON, IBUS_CON, SW_CON)
 }
+#: The tables of the device types that declare their own (``DeviceType.table``, from the
+#: model's ``ModelSpec``: a STATCOM's ``statcom_con``).
+SPECS.update(device_tables())
 
 #: Scalar settings a PST file may assign, with their defaults.
 SCALARS: dict[str, float] = {"basmva": 100.0, "sys_freq": 60.0}

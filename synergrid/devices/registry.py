@@ -135,6 +135,10 @@ class DeviceType:
     - ``injects``: for a bus device, the state slot that is the reactive current it
       injects at its bus (pu, system base, capacitive > 0), which the network solve takes
       (eq. N-4); None: it injects nothing that way.
+    - ``table``: the layout of its own case table (a ``TableSpec`` its module derives from
+      its ``ModelSpec``), which the case layer reads (``synergrid.case.tables.SPECS``:
+      PST files, padding, range checks, the writer's headers); None: the table is declared
+      in the case layer (the types PST has).
     """
 
     name: str
@@ -151,6 +155,7 @@ class DeviceType:
     outputs: tuple[DeviceOutput, ...] = ()
     bus: Callable[[BuildContext], np.ndarray] | None = None
     injects: int | None = None
+    table: object | None = None
 
     def slot_names(self, p: np.ndarray, k: int) -> tuple[str, ...]:
         """The state names of device ``k`` of parameter array ``p`` (B, n, NP)."""
@@ -367,6 +372,12 @@ MACHINE_TABLES = tuple(t for t in keys.MACHINE_TABLES.values() if t != "mac_con"
 def batch_columns(devices: tuple[DeviceType, ...]) -> dict:
     """{table: the columns ``params`` may vary over the batch} of the types that have any."""
     return {d.tables[0]: d.batch_columns for d in devices if d.batch_columns}
+
+
+def device_tables(devices: tuple[DeviceType, ...] = DEVICES) -> dict:
+    """{table name: TableSpec} of the types that declare their own table
+    (``DeviceType.table``), for the case layer."""
+    return {d.table.name: d.table for d in devices if d.table is not None}
 
 
 def bus_devices(devices: tuple[DeviceType, ...] = DEVICES) -> tuple[DeviceType, ...]:
