@@ -30,7 +30,7 @@ from typing import Callable, Mapping, NamedTuple
 
 import numpy as np
 
-from synergrid.devices import exciters, governors, induction, machines, pss, svc
+from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
 from synergrid import keys
 from synergrid.errors import SimulationError
 
@@ -362,6 +362,13 @@ DEVICES: tuple[DeviceType, ...] = (
                outputs=(DeviceOutput("slip_ind", "ind", 0, "pu"),
                         DeviceOutput("P_ind", "ind", 1, "pu (system base, drawn)"),
                         DeviceOutput("Q_ind", "ind", 2, "pu (system base, drawn)"))),
+    DeviceType("statcom", "STATCOM", (statcom.TABLE,), statcom.NS, statcom.STATE_NAMES,
+               parameters=statcom.parameters, initialise=statcom.initialise,
+               labels=statcom.labels, state_limits=statcom.state_limits, bus=statcom.bus,
+               injects=statcom.IQ, batch_columns=statcom.BATCH_COLUMNS,
+               table=statcom.TABLE_SPEC,
+               outputs=(DeviceOutput("I_statcom", "states", statcom.IQ,
+                                     "pu (system base, capacitive > 0)"),)),
 )
 
 #: The tables whose rows name their machine (column ``machine``): the machine-device

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from synergrid.devices import exciters, governors, induction, machines, pss, svc
+from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
                                        VEX0, VQ, VT, Element, Network, Static, Work)
@@ -140,6 +140,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
                        sig[i, PM] + dpm[i], psse)
     _svc_rates(svc_ret, svc_p, x, dx, off_svc, Vr, u_svc)
     _induction_rates(nind, ind_p, x, dx, off_ind, I, nmac, ind_sig)
+    statcom.stage(S.statcom_ret, P.statcom, x, dx, off.statcom, Vr, u_svc, S.bus_inputs.statcom)
     return iterations
 
 

@@ -1,0 +1,217 @@
+"""STATCOMs: a voltage-source converter behind a reactance, as a controlled current source.
+
+The model is the core of the WECC generic STATCOM, SVSMO3 (PSLF ``svsmo3``, PSS/E
+``SVSMO3U2``/``SVSMO3T2``; docs/models.md "STATCOMs", eqs. S-3...S-6), declared once as
+:data:`SPEC` (its ``statcom_con`` layout, :data:`TABLE_SPEC`, derives from it):
+
+- the bus voltage is measured through a lead-lag (1 + s T_c)/(1 + s T_b) (S-3);
+- a PI regulator with droop X_c orders the reactive current from the error
+  V_ref + u - V_m - X_c I_q, its order limited to +-I_max and, for a converter of voltage
+  |E| = |V| + X_t I_q behind its coupling reactance X_t, to the current that keeps |E|
+  within E_max (S-4); the integrator does not wind up;
+- the converter's current control follows the order with the lag T_o (S-5).
+
+The current I_q (capacitive positive) is injected in quadrature with the bus voltage
+whatever its magnitude (eq. N-4): the STATCOM's reactive power falls as |V|, an SVC's as
+|V|^2, which is why a STATCOM of the same rating holds a faulted bus better.  The
+SVSMO3 functions this model leaves out are named in docs/models.md (short-term rating,
+deadbands, slow reset, voltage-dependent blocking, shunt switching, non-linear droop).
+
+States, three per STATCOM: the measurement lag, the PI integrator (its output, the
+current order of zero error; pu) and the current I_q.  Parameters and states are per
+unit on the system base (the table's STATCOM-base gains, rating and reactances
+converted once).  ``u`` is the supplementary input, added to V_ref, where a damping
+controller (:class:`~synergrid.control.SVCDampingController`) puts its signal.
+
+The device's registry line (:data:`synergrid.devices.registry.DEVICES`) takes the
+functions :func:`parameters`, :func:`initialise`, :func:`labels`, :func:`bus` and
+:func:`state_limits` as they are, and ``engine.stage.evaluate`` calls :func:`stage`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from synergrid.devices.blocks import T_MIN, nonwindup
+from synergrid.devices.spec import Column, ModelSpec, Param, TableSpec
+from synergrid.errors import SimulationError
+
+TABLE = "statcom_con"
+NS = 3
+VM, ZI, IQ = 0, 1, 2
+STATE_NAMES = ("V_meas", "pi_integrator", "I_q")
+(IMAX, XC, KP, KI, TC, TB, TO, XT, EMAX, VREF) = range(10)
+NP = 10
+#: The columns ``params`` may vary over the batch (``statcom_con.Kp``, ...).
+BATCH_COLUMNS = ("Imax", "Xc", "Kp", "Ki", "Tc", "Tb", "To")
+#: Parameter slot of each column read from the table.
+_COLUMNS = {"Imax": IMAX, "Xc": XC, "Kp": KP, "Ki": KI, "Tc": TC, "Tb": TB, "To": TO,
+            "Xt": XT, "Emax": EMAX}
+
+
+def bus(ctx) -> np.ndarray:
+    """The bus row of each STATCOM (``DeviceType.bus``)."""
+    if not ctx.case.has(TABLE):
+        return np.zeros(0, dtype=np.int64)
+    t = ctx.case.table(TABLE)
+    return np.asarray(ctx.op.index.positions(t.bus, case=ctx.case, table=TABLE),
+                      dtype=np.int64)
+
+
+def labels(ctx) -> np.ndarray:
+    """Each STATCOM's bus number (its state names: ``statcom101.I_q``)."""
+    if not ctx.case.has(TABLE):
+        return np.zeros(0, dtype=int)
+    return np.rint(ctx.case.table(TABLE).bus).astype(int)
+
+
+def parameters(ctx) -> np.ndarray:
+    """(B, n, NP) parameters on the system base from ``statcom_con`` and the batch
+    overrides of its :data:`BATCH_COLUMNS`; refuses a row it cannot run."""
+    case, B = ctx.case, ctx.batch
+    if not case.has(TABLE):
+        return np.zeros((B, 0, NP))
+    t = case.table(TABLE)
+    n = len(t)
+    over = ctx.overrides.get(TABLE, {})
+    p = np.zeros((B, n, NP))
+    for name, slot in _COLUMNS.items():
+        p[..., slot] = over[name] if name in over else np.broadcast_to(t[name], (B, n))
+    ratio = (t.mva / case.basmva)[None, :]
+    p[..., IMAX] *= ratio          # currents and gains (current per voltage) to system base
+    p[..., KP] *= ratio
+    p[..., KI] *= ratio
+    p[..., XC] /= ratio            # reactances (voltage per current) to system base
+    p[..., XT] /= ratio
+    for k in range(n):
+        w = f"STATCOM at bus {int(t.bus[k])} {case.where(TABLE, k)}"
+        row = p[:, k]
+        if np.any(row[:, TO] < T_MIN):
+            raise SimulationError("the converter's current-control lag T_o (statcom_con "
+                                  "column 10) must be > 0: the current is a state", device=w)
+        if np.any(row[:, IMAX] <= 0):
+            raise SimulationError("the current rating I_max (statcom_con column 4) must be "
+                                  "> 0", device=w)
+        if np.any(row[:, KP] + row[:, KI] == 0):
+            raise SimulationError("the voltage regulator has no gain: K_p = K_i = 0 "
+                                  "(statcom_con columns 6-7)", device=w)
+        if np.any((row[:, EMAX] > 0) != (row[:, XT] > 0)):
+            raise SimulationError("the converter voltage limit needs both X_t and E_max "
+                                  "(statcom_con columns 11-12), or neither", device=w)
+    return p
+
+
+def initialise(ctx, p: np.ndarray) -> np.ndarray:
+    """(B, n, NS) initial states, and V_ref, from the load flow: the STATCOM takes the
+    reactive generation at its bus that no machine takes, I_q0 = Q_g/V_0 (system base);
+    the measurement sits at V_0, the integrator at I_q0, and V_ref = V_0 + X_c I_q0 holds
+    the error at zero (eqs. S-3...S-5)."""
+    rows = bus(ctx)
+    x = np.zeros(p.shape[:2] + (NS,))
+    if not rows.size:
+        return x
+    v0 = ctx.op.V[rows]
+    iq0 = ctx.q_rest[rows] / v0
+    hi = np.min(_capacitive_limit(p, v0[None, :]), axis=0)
+    lo = np.max(-p[..., IMAX], axis=0)
+    for k in np.flatnonzero((iq0 > hi + 1e-9) | (iq0 < lo - 1e-9)):
+        t = ctx.case.table(TABLE)
+        raise SimulationError(
+            f"the initial current I_q0 = Q_g/V_0 = {iq0[k]:.4g} pu (system base) is outside "
+            f"[{lo[k]:.4g}, {hi[k]:.4g}]: the load flow asks for more reactive power than the "
+            "STATCOM has", device=f"STATCOM at bus {int(t.bus[k])} {ctx.case.where(TABLE, k)}")
+    x[..., VM] = v0
+    x[..., ZI] = iq0
+    x[..., IQ] = iq0
+    p[..., VREF] = v0 + p[..., XC] * iq0
+    return x
+
+
+def _capacitive_limit(p: np.ndarray, v):
+    """The largest capacitive current: I_max, and with a converter voltage limit the
+    current that keeps |V| + X_t I_q <= E_max (S-4)."""
+    xt = np.where(p[..., XT] > 0, p[..., XT], 1.0)
+    e = np.where(p[..., EMAX] > 0, np.maximum((p[..., EMAX] - v) / xt, 0.0), np.inf)
+    return np.minimum(p[..., IMAX], e)
+
+
+def state_limits(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi), each (B, n, NS): the integrator and the current within +-I_max."""
+    lo = np.full(p.shape[:2] + (NS,), -np.inf)
+    hi = np.full(p.shape[:2] + (NS,), np.inf)
+    for slot in (ZI, IQ):
+        lo[..., slot] = -p[..., IMAX]
+        hi[..., slot] = p[..., IMAX]
+    return lo, hi
+
+
+@njit(cache=True)
+def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, v: float,
+             u: float) -> None:
+    """Rates of the STATCOM whose states start at ``x[o]``, at bus voltage ``v`` and
+    supplementary input ``u`` (eqs. S-3...S-5)."""
+    if p[TB] >= T_MIN:
+        a = p[TC] / p[TB]
+        vm = a * v + (1.0 - a) * x[o + VM]
+        dx[o + VM] = (v - x[o + VM]) / p[TB]
+    else:
+        vm = v
+        dx[o + VM] = 0.0
+    imax = p[IMAX]
+    cap = imax
+    if p[EMAX] > 0.0:
+        cap = min(imax, max((p[EMAX] - v) / p[XT], 0.0))
+    z = min(max(x[o + ZI], -imax), imax)
+    err = p[VREF] + u - vm - p[XC] * x[o + IQ]
+    order = p[KP] * err + z
+    rate = p[KI] * err
+    if (order >= cap and rate > 0.0) or (order <= -imax and rate < 0.0):
+        rate = 0.0
+    dx[o + ZI] = nonwindup(z, rate, -imax, imax)
+    order = min(max(order, -imax), cap)
+    dx[o + IQ] = (order - x[o + IQ]) / p[TO]
+
+
+@njit(cache=True, _nrt=False)
+def stage(ret, p: np.ndarray, x: np.ndarray, dx: np.ndarray, off: int, Vr: np.ndarray,
+          u_bus: np.ndarray, u0: int) -> None:
+    """Every STATCOM's rates (``ret``: ``Static.statcom_ret``, None without STATCOMs, when
+    nothing is compiled); STATCOM ``k`` reads input ``u_bus[u0 + k]``."""
+    if ret is not None:
+        for k in range(ret.size):
+            evaluate(p[k], x, dx, off + NS * k, abs(Vr[ret[k]]), u_bus[u0 + k])
+
+
+#: The STATCOM's one declaration: its parameters (unit, range, default, ``statcom_con``
+#: column, SVSMO3 name), states, equations, functions and recorded signal.  Not read from
+#: DYR files (``dyr`` None): docs/models.md, "STATCOMs", says why.
+SPEC = ModelSpec(
+    "SVSMO3 (core)", "statcom", TABLE, 0,
+    "WECC generic STATCOM: a current source in quadrature behind the converter reactance",
+    params=(
+        Param("mva", "MVA", "STATCOM base", 100.0, positive=True, dyr="MBASE"),
+        Param("Imax", "pu", "current rating, capacitive and inductive (STATCOM base)",
+              1.0, positive=True, dyr="Imax1"),
+        Param("Xc", "pu", "droop: reactance of the current compensation (STATCOM base)",
+              nonnegative=True, dyr="Xc0"),
+        Param("Kp", "pu", "voltage regulator proportional gain (current per voltage)",
+              nonnegative=True),
+        Param("Ki", "pu/s", "voltage regulator integral gain", nonnegative=True),
+        Param("Tc", "s", "voltage measurement lead", nonnegative=True, dyr="Tc1"),
+        Param("Tb", "s", "voltage measurement lag (0: none)", nonnegative=True, dyr="Tb1"),
+        Param("To", "s", "converter current-control lag", 0.01, positive=True),
+        Param("Xt", "pu", "converter coupling reactance (STATCOM base; 0: no converter "
+              "voltage limit)", nonnegative=True, dyr=None),
+        Param("Emax", "pu", "converter voltage limit (0: none)", nonnegative=True, dyr=None)),
+    states=STATE_NAMES, equations="docs/models.md S-3...S-6, N-4",
+    parameters=parameters, initialise=initialise, kernel=evaluate,
+    outputs=("I_statcom",))
+
+#: The ``statcom_con`` layout: number and bus, then :data:`SPEC`'s parameters in order.
+TABLE_SPEC = TableSpec(
+    TABLE, "STATCOMs: the WECC generic STATCOM SVSMO3 (its core), on the STATCOM base",
+    (Column("number", "-", "STATCOM number", positive=True, integer=True),
+     Column("bus", "-", "bus number", positive=True, integer=True),
+     *(p.as_column() for p in SPEC.params)),
+    min_columns=7)
