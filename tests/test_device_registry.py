@@ -226,7 +226,7 @@ def test_a_registered_device_takes_its_place(monkeypatch, name):
     system = build(case)
     ntg = len(case.tg_con)
     off, off0 = system.offsets, base.offsets
-    assert off._fields == ("mac", "exc", "pss", "tg", "meter", "svc", "ind", "ctl")
+    assert off._fields == ("mac", "exc", "pss", "tg", "meter", "svc", "ind", "statcom", "ctl")
     assert off.meter == off0.svc and off.svc == off0.svc + ntg
     assert off.ind == off0.ind + ntg and off.ctl == off0.ctl + ntg == system.n_states
     meter = np.arange(off.meter, off.meter + ntg)

@@ -279,7 +279,8 @@ def _input(system, spec: str) -> Input:
     if kind == "u_svc":
         hits = np.flatnonzero(system.input_bus_numbers == int(number))
         if hits.size == 0:
-            raise SimulationError(f"input {spec!r}: there is no SVC or STATCOM at bus {number}")
+            raise SimulationError(f"input {spec!r}: there is no SVC at bus {number} "
+                                  "(nor a STATCOM)")
         return Input("svc", int(hits[0]))
     row = _machine_row(system, number, f"input {spec!r}")
     if kind == "P_m":

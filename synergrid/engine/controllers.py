@@ -255,7 +255,7 @@ def _svc_site(system, c) -> tuple[int, np.ndarray, np.ndarray, int]:
     case = system.case
     hits = np.flatnonzero(system.input_bus_numbers == int(c.svc_bus))
     if hits.size == 0:
-        raise SimulationError(f"there is no SVC or STATCOM at bus {c.svc_bus}",
+        raise SimulationError(f"there is no SVC at bus {c.svc_bus} (nor a STATCOM)",
                               device=c.describe())
     sig = np.array([-1, -1, -1, -1], dtype=np.int64)
     y = np.zeros(2, dtype=np.complex128)
