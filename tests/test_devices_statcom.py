@@ -195,6 +195,7 @@ def test_the_svc_damping_controller_drives_the_statcom():
     assert np.abs(current(damped)[after] - current(plain)[after]).max() > 1e-3
 
 
+@pytest.mark.slow       # a PSO of its own (2 x 2 batched runs): make test-all
 def test_tune_tunes_the_damping_controller_of_a_statcom(tmp_path):
     """``synergrid tune --controllers svcd101`` on a case file with the STATCOM at bus
     101: the damping controller is the SVC's, found at the STATCOM's bus."""
