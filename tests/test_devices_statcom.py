@@ -118,10 +118,12 @@ def test_a_reference_step_follows_the_block_diagram(method, dt, tol):
 
 def test_the_current_limit_holds_without_windup():
     """u = +0.3 pu asks for far more than I_max: the current rises to I_max (system
-    base), never past it, and stays there; the block diagram with its limits agrees."""
+    base), never past it, and stays there; the block diagram with its limits agrees.
+    K_p = 0 here: with a proportional part the conditional integration slides along
+    I_ord = I_max, which a variable-step reference solver cannot step through."""
     imax = ROW["Imax"] * ROW["mva"] / 100.0
-    t, i_ref, _ = block_diagram(0.3, 1.0)
-    r = run(0.3, 1.0)
+    t, i_ref, _ = block_diagram(0.3, 1.0, Kp=0.0)
+    r = run(0.3, 1.0, Kp=0.0)
     i = current(r)
     assert i.max() <= imax + 1e-12
     assert i[-1] == pytest.approx(imax, abs=1e-9) and i_ref[-1] == pytest.approx(imax, abs=1e-9)
