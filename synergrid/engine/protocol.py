@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from synergrid.devices import machines, registry
+from synergrid.devices import exciters, machines, registry
 from synergrid.network.reduction import Network
 
 __all__ = ["PE", "QE", "VT", "EFD", "VEX", "PM", "ID", "IQ", "VD", "VQ", "NSIG", "IND_TE",
@@ -49,7 +49,7 @@ Offsets = registry.offsets_type()
 
 _STATIC_HEAD = ("models", "exc_mac", "exc_pss", "pss_mac", "tg_mac", "offsets", "salient")
 _STATIC_TAIL = ("bus_inputs", "inj_state", "inj_ret", "rec", "n_ind", "nc_tolerance",
-                "pst_compat", "ctl", "psse_models", "user_exc")
+                "pst_compat", "ctl", "psse_models", "user_exc", "exc_kinds")
 _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch element
 (:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).  Its fields
 ``<name>_ret`` follow the registry's bus device types (:func:`static_type`).
@@ -75,6 +75,9 @@ _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch el
 - ``user_exc``: (kernels, codes) of the user exciter types of the case
   (``exciters.user_kernels``: first-class functions of ``exciters.USER_SIGNATURE`` and
   their float type codes), None without (docs/architecture.md, "A user model library").
+- ``exc_kinds``: for each built-in exciter module (``exciters.KINDS``) True if an
+  exciter of the case runs on it, else None (``exciters.kinds_present``): the modules
+  no exciter uses are not compiled.
 
 A device type the case lacks is None instead: ``<name>_ret`` without devices of that bus
 type, ``inj_state`` and ``inj_ret`` without current injections, ``n_ind`` without
@@ -96,7 +99,7 @@ def static_type(devices: tuple = registry.DEVICES) -> type:
                     for d in bus)
     return registry.generated_type(
         "Static", (*_STATIC_HEAD, *(f"{d.name}_ret" for d in bus), *_STATIC_TAIL),
-        _STATIC_DOC.format(per_device=lines), defaults=(None,))
+        _STATIC_DOC.format(per_device=lines), defaults=(None, exciters.ALL_KINDS))
 
 
 def bus_inputs_type(devices: tuple = registry.DEVICES) -> type:
@@ -333,6 +336,9 @@ class Outputs(NamedTuple):
     - ``ctl``: (rows, B, nctl, 2) each controller's output (pu) and phi.
     - ``states``: (rows, B, nrec) the states recorded as device outputs (``Static.rec``;
       a ``DeviceOutput`` of field ``states``).
+    - ``quad``: (rows, B, nmac, NQ) the integrals of the objectives' integrands from t = 0
+      (``Result.integrals``, columns ``result.INTEGRALS``), filled by method radau only
+      (NQ = 0 unless asked: docs/theory.md eq (13.11)).
     """
 
     machine: np.ndarray
@@ -343,17 +349,20 @@ class Outputs(NamedTuple):
     ind: np.ndarray
     ctl: np.ndarray
     states: np.ndarray
+    quad: np.ndarray
 
     @classmethod
     def empty(cls, system, rows: int, fill: float = np.nan,
-              voltages: bool = True) -> "Outputs":
+              voltages: bool = True, integrals: int = 0) -> "Outputs":
         """Output arrays of ``rows`` rows for every element of ``system``, set to ``fill``;
-        without ``voltages`` ``V`` has no bus columns and the step skips computing them."""
+        without ``voltages`` ``V`` has no bus columns and the step skips computing them;
+        ``integrals`` the columns of ``quad``."""
         B, nmac = system.batch_size, system.models.size
         nbus = len(system.case.bus) if voltages else 0
         shapes = ((nmac, N_OUT), (nbus,), (system.pss_mac.size,), (nmac,),
                   (system.svc_bus.size,), (system.ind_bus.size, len(IND_OUT)),
-                  (len(system.controllers), 2), (system.recorded.size,))
+                  (len(system.controllers), 2), (system.recorded.size,),
+                  (nmac, integrals))
         return cls(*(np.full((rows, B) + shape, fill, dtype=complex if name == "V" else float)
                      for name, shape in zip(cls._fields, shapes)))
 

@@ -20,6 +20,8 @@ eq (13.10)); what follows is how the code maps onto them.
 - Steps end exactly at the end of every interval (events and breaks are interval ends);
   rows of the recording grid inside a step are filled from the collocation polynomial
   (docs/theory.md eq (13.10)) and one evaluation there for the recorded signals.
+- The objectives' integrals (J, ITAE) are integrated by the method at its own stages
+  (docs/theory.md eq (13.11)), into ``Outputs.quad`` (``Result.integrals``).
 
 ``lin`` (a matrix A, or None) integrates dx/dt = A x instead of the system: the same code
 path, used by the tests of the method's order and stability.
@@ -35,7 +37,8 @@ from numba import njit
 from synergrid.devices import machines
 from synergrid.engine.integrator import (_check, _copy, _record, _record_devices,
                                          _record_voltages, element)
-from synergrid.engine.protocol import NSIG, StatusCode
+from synergrid.engine.protocol import NSIG, PE, VT, StatusCode
+from synergrid.engine.result import INTEGRALS
 from synergrid.engine.stage import evaluate
 from synergrid.errors import SimulationError
 
@@ -105,6 +108,20 @@ H_START = 1e-4
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-8
 
+#: Columns of the objectives' integrals (``Result.integrals``, docs/theory.md eq (13.11)).
+NQ = len(INTEGRALS)
+#: Integration weights of the cubic through the integrand at s = 0, c_1, c_2, 1 of a step:
+#: column m of row k is the coefficient of s^(m+1)/(m+1) in the integral from 0 to s of
+#: the k-th Lagrange polynomial (docs/theory.md eq (13.11)), for the rows inside a step.
+_NODES = np.r_[0.0, C]
+#: Row m, column k: the coefficient of s^m in the k-th Lagrange polynomial on those nodes.
+LAGRANGE = np.linalg.inv(np.vander(_NODES, 4, increasing=True))
+QUAD_ROWS = LAGRANGE.T / np.arange(1.0, 5.0)
+#: The integrals' columns kept as signed values at the nodes and integrated as |.|
+#: (INTEGRALS from "t_dPe" on), and the Simpson intervals of a step where one changes sign.
+ABS_FROM = 3
+KINK_INTERVALS = 64
+
 
 class Memory(NamedTuple):
     """What every batch element keeps between calls (arrays over the batch B).
@@ -115,6 +132,11 @@ class Memory(NamedTuple):
     - ``limits``: (B,) a signature of the states sitting on a limit.
     - ``stats``: (B, 5) steps, rejected steps, Jacobian evaluations, stage evaluations,
       forced steps (columns :data:`STATS`).
+    - ``qref``: (B, nmac, 3) each machine's angle, V_T and P_e at t = 0, from which the
+      integrands of the objectives' integrals deviate; ``qsum``: (B, nmac, NQ) those
+      integrals from t = 0 to the element's time; ``qset``: (B,) whether ``qref`` is set
+      (docs/theory.md eq (13.11)).
+    - ``inert``: (B, nx) the states the element's last Jacobian left uncoupled.
     """
 
     h: np.ndarray
@@ -122,11 +144,17 @@ class Memory(NamedTuple):
     jac_ok: np.ndarray
     limits: np.ndarray
     stats: np.ndarray
+    qref: np.ndarray
+    qsum: np.ndarray
+    qset: np.ndarray
+    inert: np.ndarray
 
     @classmethod
-    def empty(cls, B: int, nx: int) -> Memory:
+    def empty(cls, B: int, nx: int, nmac: int = 0) -> Memory:
         return cls(h=np.zeros(B), jac=np.zeros((B, nx, nx)), jac_ok=np.zeros(B, np.int64),
-                   limits=np.zeros(B, np.int64), stats=np.zeros((B, len(STATS)), np.int64))
+                   limits=np.zeros(B, np.int64), stats=np.zeros((B, len(STATS)), np.int64),
+                   qref=np.zeros((B, nmac, 3)), qsum=np.zeros((B, nmac, NQ)),
+                   qset=np.zeros(B, np.int64), inert=np.zeros((B, nx), np.int64))
 
 
 class Tolerances(NamedTuple):
@@ -164,15 +192,19 @@ class Scratch(NamedTuple):
     live: np.ndarray     # (nx,) bool: a state with dynamics (False: a padding slot)
     tol: Tolerances      # the tolerances and the longest step
     order: np.ndarray    # (nx,) the elimination order of the LUs (machine states last)
+    act: np.ndarray      # (nx,) that order, the states J couples first (:func:`_factor`)
+    active: np.ndarray   # (1,) how many states J couples
     tr: np.ndarray       # (nx,) real scratch of the permuted solves
     tc: np.ndarray       # (nx,) complex scratch of the permuted solves
+    G: np.ndarray        # (3, nmac, NQ) the integrands at the stages of the last step
+    G0: np.ndarray       # (nmac, NQ) the integrands at the step's start
 
 
 # ---------------------------------------------------------------- dense linear algebra
 @njit(cache=True, _nrt=False)
-def _lu(M, piv) -> bool:
-    """LU factorisation of ``M`` in place, partial pivoting; False if singular."""
-    n = M.shape[0]
+def _lu(M, piv, n) -> bool:
+    """LU factorisation of the leading ``n`` x ``n`` block of ``M`` in place, partial
+    pivoting; False if singular."""
     for k in range(n):
         p = k
         big = abs(M[k, k].real) + abs(M[k, k].imag)     # |re| + |im|: enough to pivot
@@ -200,9 +232,8 @@ def _lu(M, piv) -> bool:
 
 
 @njit(cache=True, _nrt=False)
-def _lu_solve(M, piv, b) -> None:
-    """Solve ``M x = b`` in place with the factors of :func:`_lu`."""
-    n = M.shape[0]
+def _lu_solve(M, piv, b, n) -> None:
+    """Solve ``M x = b`` (the leading ``n`` entries) in place with the factors of :func:`_lu`."""
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -224,29 +255,53 @@ def _lu_solve(M, piv, b) -> None:
 @njit(cache=True, _nrt=False)
 def _factor(J, h, R: Scratch) -> bool:
     """LR = MU_REAL/h I - J and LC = MU_COMPLEX/h I - J, factorised (docs/theory.md
-    eq (13.5)), their rows and columns in the order ``R.order``."""
+    eq (13.5)), their rows and columns in the order ``R.order`` with the states that J
+    leaves uncoupled (their row and column zero: padding, unused model slots, states held
+    on a limit, algebraic slots) moved out: for those the matrices are diagonal, and the
+    LUs cover only the ``R.active[0]`` coupled ones (``R.act``, docs/theory.md §13.2)."""
     n = J.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
-    order = R.order
+    order, act = R.order, R.act
+    m = 0
+    k = n
     for i in range(n):
         oi = order[i]
+        coupled = False
         for j in range(n):
-            R.LR[i, j] = -J[oi, order[j]]
-            R.LC[i, j] = -J[oi, order[j]]
+            if J[oi, j] != 0.0 or J[j, oi] != 0.0:
+                coupled = True
+                break
+        if coupled:
+            act[m] = oi
+            m += 1
+        else:
+            k -= 1
+            act[k] = oi
+    R.active[0] = m
+    for i in range(m):
+        oi = act[i]
+        for j in range(m):
+            R.LR[i, j] = -J[oi, act[j]]
+            R.LC[i, j] = -J[oi, act[j]]
         R.LR[i, i] += mr
         R.LC[i, i] += mc
-    return _lu(R.LR, R.pr) and _lu(R.LC, R.pc)
+    return _lu(R.LR, R.pr, m) and _lu(R.LC, R.pc, m)
 
 
 @njit(cache=True, _nrt=False)
-def _solve(M, piv, order, b, tmp) -> None:
-    """Solve in place with a factorisation of :func:`_factor` (``b`` in state order)."""
-    for i in range(b.size):
-        tmp[i] = b[order[i]]
-    _lu_solve(M, piv, tmp)
-    for i in range(b.size):
-        b[order[i]] = tmp[i]
+def _solve(M, piv, R: Scratch, d, b, tmp) -> None:
+    """Solve in place with a factorisation of :func:`_factor` (``b`` in state order; ``d``
+    the diagonal, MU/h, of the uncoupled states)."""
+    act = R.act
+    m = R.active[0]
+    for i in range(m):
+        tmp[i] = b[act[i]]
+    _lu_solve(M, piv, tmp, m)
+    for i in range(m):
+        b[act[i]] = tmp[i]
+    for i in range(m, b.size):
+        b[act[i]] = b[act[i]] / d
 
 
 # ---------------------------------------------------------------- the stage
@@ -285,6 +340,75 @@ def _rms(v, scale) -> float:
 
 
 @njit(cache=True, _nrt=False)
+def _integrand(t, x, sig, ref, g) -> None:
+    """g (nmac, NQ): the integrands of ``Result.integrals`` at time ``t``, state ``x``
+    with the signals ``sig`` of its stage (docs/theory.md eq (13.11))."""
+    for i in range(g.shape[0]):
+        dd = x[machines.NS * i + machines.DELTA] - ref[i, 0]
+        dw = x[machines.NS * i + machines.OMEGA] - 1.0
+        dv = sig[i, VT] - ref[i, 1]
+        dp = sig[i, PE] - ref[i, 2]
+        g[i, 0] = dd * dd
+        g[i, 1] = dw * dw
+        g[i, 2] = dv * dv
+        g[i, 6] = dp                # signed: integrated as |.| (see _integral)
+        g[i, 7] = dw
+        g[i, 8] = dv
+        g[i, 3] = t * dp
+        g[i, 4] = t * dw
+        g[i, 5] = t * dv
+
+
+@njit(cache=True, _nrt=False)
+def _integral(s, h, i, c, G0, G, full) -> float:
+    """The integral over [0, s] of a step (length h) of column c of machine i: the cubic
+    through the node values G0, G (docs/theory.md eq (13.11)); ``full`` (s = 1) with the
+    Radau weights.  A column from ABS_FROM on is a signed deviation integrated as its
+    absolute value: where the node values keep one sign, |integral|; where they change
+    sign (the deviation crosses zero inside the step), composite Simpson on
+    KINK_INTERVALS intervals of |cubic|, so the kink is resolved."""
+    g0, g1, g2, g3 = G0[i, c], G[0, i, c], G[1, i, c], G[2, i, c]
+    absolute = c >= ABS_FROM
+    if not absolute or (g0 >= 0.0 and g1 >= 0.0 and g2 >= 0.0 and g3 >= 0.0) or \
+            (g0 <= 0.0 and g1 <= 0.0 and g2 <= 0.0 and g3 <= 0.0):
+        if full:
+            v = h * (A_RADAU[2, 0] * g1 + A_RADAU[2, 1] * g2 + A_RADAU[2, 2] * g3)
+        else:
+            v = 0.0
+            for k in range(4):
+                wk = 0.0
+                sp = s
+                for m in range(4):
+                    wk += QUAD_ROWS[k, m] * sp
+                    sp *= s
+                v += wk * (g0 if k == 0 else G[k - 1, i, c])
+            v *= h
+        return abs(v) if absolute else v
+    a0 = LAGRANGE[0, 0] * g0 + LAGRANGE[0, 1] * g1 + LAGRANGE[0, 2] * g2 + LAGRANGE[0, 3] * g3
+    a1 = LAGRANGE[1, 0] * g0 + LAGRANGE[1, 1] * g1 + LAGRANGE[1, 2] * g2 + LAGRANGE[1, 3] * g3
+    a2 = LAGRANGE[2, 0] * g0 + LAGRANGE[2, 1] * g1 + LAGRANGE[2, 2] * g2 + LAGRANGE[2, 3] * g3
+    a3 = LAGRANGE[3, 0] * g0 + LAGRANGE[3, 1] * g1 + LAGRANGE[3, 2] * g2 + LAGRANGE[3, 3] * g3
+    n = KINK_INTERVALS
+    d = s / n
+    acc = 0.0
+    for j in range(n + 1):
+        x = j * d
+        w = 1.0 if j == 0 or j == n else (4.0 if j % 2 else 2.0)
+        acc += w * abs(a0 + x * (a1 + x * (a2 + x * a3)))
+    return h * acc * d / 3.0
+
+
+@njit(cache=True, _nrt=False)
+def _quad_row(out, qsum, s, h, G0, G) -> None:
+    """out (nmac, NQ): the integrals at s = (t - t_n)/h inside the step just taken, from
+    those at its start ``qsum`` and the step's integrands ``G0``, ``G`` (:func:`_integral`,
+    docs/theory.md eq (13.11))."""
+    for i in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            out[i, c] = qsum[i, c] + (_integral(s, h, i, c, G0, G, False) if s > 0.0 else 0.0)
+
+
+@njit(cache=True, _nrt=False)
 def _limit_signature(x, lo, hi) -> int:
     """A number that changes when the set of states on a limit changes."""
     sig = 0
@@ -297,37 +421,77 @@ def _limit_signature(x, lo, hi) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi) -> int:
-    """Forward-difference Jacobian of the stage at ``x`` (docs/theory.md eq (13.6); a state
-    on its upper limit is stepped downwards).  Returns the evaluations made, -1 if one failed."""
+def _column(S, P, seg, x, f0, J, W, R: Scratch, lin, hi, j) -> int:
+    """Column j of the forward-difference Jacobian (docs/theory.md eq (13.6)); 1, or -1 if
+    the evaluation failed."""
     n = x.size
     xj = R.xn
-    _copy(xj, x)
+    dj = FD_STEP * max(1.0, abs(x[j]))
+    if x[j] + dj > hi[j]:
+        dj = -dj
+    xj[j] = x[j] + dj
+    dj = xj[j] - x[j]
+    if _stage(S, P, seg, xj, R.fx, W, R, lin) < 0:
+        return -1
+    for i in range(n):
+        J[i, j] = (R.fx[i] - f0[i]) / dj
+    xj[j] = x[j]
+    return 1
+
+
+@njit(cache=True, _nrt=False)
+def _jacobian(S, P, seg, x, f0, J, W, R: Scratch, lin, lo, hi, inert) -> int:
+    """Forward-difference Jacobian of the stage at ``x`` (docs/theory.md eq (13.6); a state
+    near its upper limit is stepped downwards, one held on a limit gets a zero column,
+    §13.2).  A state that the element's previous Jacobian left uncoupled (``inert``: its
+    row and column zero) and whose rate is zero gets its column only if its row is no
+    longer zero (it moves with the others); ``inert`` is then updated.  Returns the
+    evaluations made, -1 if one failed."""
+    n = x.size
+    _copy(R.xn, x)
     evals = 0
+    deferred = R.tr                     # scratch flags (the solves' scratch, free here)
     for j in range(n):
-        if not R.live[j]:               # a padding slot: no rate, read by nothing
+        deferred[j] = 0.0
+        if not R.live[j] or (f0[j] == 0.0 and (x[j] >= hi[j] or x[j] <= lo[j])) or \
+                (inert[j] != 0 and f0[j] == 0.0):
+            # a padding slot (no rate, read by nothing); a state held on a limit (a
+            # non-windup rate pushing outwards: the held mode's column, zero, since a
+            # difference into the interior would mix in the free mode's rate); or an
+            # uncoupled state at rest (decided below)
             for i in range(n):
                 J[i, j] = 0.0
+            if R.live[j] and inert[j] != 0 and f0[j] == 0.0:
+                deferred[j] = 1.0
             continue
-        dj = FD_STEP * max(1.0, abs(x[j]))
-        if x[j] + dj > hi[j]:
-            dj = -dj
-        xj[j] = x[j] + dj
-        dj = xj[j] - x[j]
         evals += 1
-        if _stage(S, P, seg, xj, R.fx, W, R, lin) < 0:
+        if _column(S, P, seg, x, f0, J, W, R, lin, hi, j) < 0:
             return -1
-        for i in range(n):
-            J[i, j] = (R.fx[i] - f0[i]) / dj
-        xj[j] = x[j]
+    for j in range(n):
+        if deferred[j] != 0.0:
+            for k in range(n):
+                if J[j, k] != 0.0:
+                    evals += 1
+                    if _column(S, P, seg, x, f0, J, W, R, lin, hi, j) < 0:
+                        return -1
+                    break
+    for j in range(n):
+        coupled = False
+        for k in range(n):
+            if J[j, k] != 0.0 or J[k, j] != 0.0:
+                coupled = True
+                break
+        inert[j] = 0 if coupled else 1
     return evals
 
 
 @njit(cache=True, _nrt=False)
-def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin) -> tuple:
+def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin, t, qref, quad) -> tuple:
     """Simplified Newton on the stage increments in the transformed variables
     (docs/theory.md eq (13.3), eq (13.5), eq (13.7)),
-    from the starting guess in ``R.Z``.  Returns (converged, iterations, rate, evaluations)."""
+    from the starting guess in ``R.Z``; the step starts at time ``t``.  With ``quad`` the
+    integrands of the objectives' integrals (deviations from ``qref``) at the stages go to
+    ``R.G`` (docs/theory.md eq (13.11)).  Returns (converged, iterations, rate, evaluations)."""
     n = x.size
     Z, Wt, F = R.Z, R.Wt, R.F
     mr = MU_REAL / h
@@ -346,6 +510,8 @@ def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin) -> tuple:
             evals += 1
             if _stage(S, P, seg, R.xn, F[i], W, R, lin) < 0:
                 return False, it + 1, rate, evals
+            if quad:
+                _integrand(t + C[i] * h, R.xs, R.sig, qref, R.G[i])
         acc = 0.0
         for j in range(n):
             fr = TI_RADAU[0, 0] * F[0, j] + TI_RADAU[0, 1] * F[1, j] + TI_RADAU[0, 2] * F[2, j]
@@ -353,8 +519,8 @@ def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin) -> tuple:
             fb = TI_RADAU[2, 0] * F[0, j] + TI_RADAU[2, 1] * F[1, j] + TI_RADAU[2, 2] * F[2, j]
             R.dr[j] = fr - mr * Wt[0, j]
             R.dc[j] = complex(fa, fb) - mc * complex(Wt[1, j], Wt[2, j])
-        _solve(R.LR, R.pr, R.order, R.dr, R.tr)
-        _solve(R.LC, R.pc, R.order, R.dc, R.tc)
+        _solve(R.LR, R.pr, R, mr, R.dr, R.tr)
+        _solve(R.LC, R.pc, R, mc, R.dc, R.tc)
         for j in range(n):
             a = R.dr[j] / R.scale[j]
             b = R.dc[j].real / R.scale[j]
@@ -390,7 +556,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
     for j in range(n):
         err[j] = R.f0[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                             + E_RADAU[2] * Z[2, j]) / h
-    _solve(R.LR, R.pr, R.order, err, R.tr)
+    _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
     norm = _rms(err, R.scale)
     evals = 0
     if improve and norm > 1.0:
@@ -402,7 +568,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
         for j in range(n):
             err[j] = R.fx[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                                 + E_RADAU[2] * Z[2, j]) / h
-        _solve(R.LR, R.pr, R.order, err, R.tr)
+        _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
         norm = _rms(err, R.scale)
     return norm, evals
 
@@ -453,10 +619,12 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
     span = t1 - t0
     tiny = 1e-12 * max(1.0, abs(t1))
     Z, Q, xn = R.Z, R.Q, R.xn
+    quad = lin is None and O.quad.shape[3] > 0     # the objectives' integrals kept
     for b in range(b_lo, b_hi):
         if not alive[b]:
             continue
         xb = x[b]
+        qref, qsum = M.qref[b], M.qsum[b]
         P = element(A, b)
         lo, hi = P.lo, P.hi
         J = M.jac[b]
@@ -491,8 +659,9 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
             while True:
                 row = r_next < nrec and t0 + r_next * dt < t_new - tiny or \
                     (r_next == 0 and nrec > 0)
+                s_row = (t0 + r_next * dt - t) / hs
                 if row:
-                    _dense(xb, Q, (t0 + r_next * dt - t) / hs, R.fx)
+                    _dense(xb, Q, s_row, R.fx)
                     out = R.F[0]
                     xe = R.fx
                 else:
@@ -503,8 +672,26 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 st[EVALUATIONS] += 1
                 if _stage(S, P, seg, xe, out, W, R, lin) < 0 and not row:
                     failed = True
+                if quad and not row and not failed:
+                    if M.qset[b] == 0:              # t = 0: the references of the integrands
+                        for i in range(nmac):
+                            qref[i, 0] = R.xs[machines.NS * i + machines.DELTA]
+                            qref[i, 1] = R.sig[i, VT]
+                            qref[i, 2] = R.sig[i, PE]
+                            for c in range(NQ):
+                                qsum[i, c] = 0.0
+                        M.qset[b] = 1
+                    elif t_new > t:                 # the step just taken, eq (13.11)
+                        for i in range(nmac):
+                            for c in range(NQ):
+                                qsum[i, c] += _integral(1.0, hs, i, c, R.G0, R.G, True)
+                    _integrand(t_new, R.xs, R.sig, qref, R.G0)
                 if lin is None and (row or (done and record_end)):
-                    _row(k0 + (r_next if row else nrec), b, S, P, net, W, R, O)
+                    k_row = k0 + (r_next if row else nrec)
+                    _row(k_row, b, S, P, net, W, R, O)
+                    if quad:
+                        _quad_row(O.quad[k_row, b], qsum, s_row if row else 0.0, hs, R.G0,
+                                  R.G)
                 if not row:
                     break
                 r_next += 1
@@ -552,7 +739,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 if t + 1.05 * hs > t1:
                     hs = t1 - t
                 if M.jac_ok[b] == 0:
-                    n_ev = _jacobian(S, P, seg, xb, R.f0, J, W, R, lin, lo, hi)
+                    n_ev = _jacobian(S, P, seg, xb, R.f0, J, W, R, lin, lo, hi, M.inert[b])
                     st[JACOBIANS] += 1
                     if n_ev < 0:
                         alive[b] = False
@@ -578,13 +765,18 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                         sx = 1.0 + C[i] * hs / h_old
                         Z[i, j] = sx * (Q[0, j] + sx * (Q[1, j] + sx * Q[2, j])) - q1 \
                             if have_q else 0.0
-                ok, iters, rate, n_ev = _newton(S, P, seg, xb, hs, newton_tol, W, R, lin)
+                ok, iters, rate, n_ev = _newton(S, P, seg, xb, hs, newton_tol, W, R, lin, t,
+                                                qref, quad)
                 st[EVALUATIONS] += n_ev
                 if not ok and hs <= H_MIN:
                     # the shortest step still fails: explicit Euler, a fresh Jacobian
                     for i in range(3):
                         for j in range(nx):
                             Z[i, j] = C[i] * hs * R.f0[j]
+                        if quad:                    # the integrands: those at the start
+                            for q in range(nmac):
+                                for c in range(NQ):
+                                    R.G[i, q, c] = R.G0[q, c]
                     st[FORCED] += 1
                     M.jac_ok[b] = 0
                     err = 1.0 / 16.0
@@ -660,8 +852,10 @@ def scratch(system, tol: Tolerances) -> Scratch:
                    first=np.zeros(system.retained.size, dtype=np.complex128),
                    live=np.array(["unused" not in n for n in system.state_names()]),
                    tol=tol,
-                   order=elimination_order(system), tr=np.zeros(nx),
-                   tc=np.zeros(nx, dtype=np.complex128))
+                   order=elimination_order(system), act=np.zeros(nx, np.int64),
+                   active=np.zeros(1, np.int64), tr=np.zeros(nx),
+                   tc=np.zeros(nx, dtype=np.complex128),
+                   G=np.zeros((3, system.models.size, NQ)), G0=np.zeros((system.models.size, NQ)))
 
 
 def elimination_order(system) -> np.ndarray:
@@ -699,7 +893,7 @@ class RadauStepper:
             raise SimulationError("method radau integrates the physical formulation; build "
                                   "the system without pst_compat")
         self.tol = tol
-        self.memory = Memory.empty(system.batch_size, system.n_states)
+        self.memory = Memory.empty(system.batch_size, system.n_states, system.models.size)
         self._stepper = stepper
         self._scratch = [scratch(system, tol) for _ in range(stepper.threads)]
 
