@@ -144,12 +144,21 @@ def test_the_converter_voltage_limit_holds():
     assert i[-1] < imax - 0.05
 
 
-@pytest.mark.parametrize("row, words", [(dict(To=0.0), "T_o"), (dict(Kp=0.0, Ki=0.0), "no gain"),
+@pytest.mark.parametrize("row, words", [(dict(Kp=0.0, Ki=0.0), "no gain"),
                                         (dict(Imax=0.05), "I_q0"), (dict(Xt=0.1), "E_max")])
 def test_rows_the_model_cannot_run_are_refused(row, words):
     with pytest.raises(SimulationError, match=words) as err:
         build(statcom_case(**row))
     assert "STATCOM at bus 2" in str(err.value)
+
+
+def test_the_table_refuses_a_current_that_is_no_state():
+    """T_o > 0 is the declaration's range (Param positive): the case check names the
+    row and column before any build."""
+    from synergrid.errors import CaseDataError
+
+    with pytest.raises(CaseDataError, match=r"statcom_con row 1: To \(column 10"):
+        statcom_case(To=0.0)
 
 
 @pytest.fixture(scope="module")
