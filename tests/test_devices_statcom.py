@@ -172,21 +172,24 @@ def two_area():
 
 
 def test_a_statcom_holds_a_faulted_bus_better_than_an_svc_of_the_same_rating(two_area):
-    """During the fault (bus 3, next to bus 101) both sit at their capacitive limit; the
-    STATCOM's reactive power falls as |V|, the SVC's as |V|^2, so the STATCOM holds bus
-    101 higher at every instant of the fault (the textbook result)."""
+    """During the fault (bus 3, next to bus 101) both run up to their capacitive limit
+    (through their 20 ms lags); the STATCOM's reactive power falls as |V|, the SVC's as
+    |V|^2, so the STATCOM holds bus 101 higher at every instant of the fault (the
+    textbook result)."""
     from synergrid.studies import statcom as st
 
     r_st, r_svc = two_area["statcom"], two_area["svc"]
     k = (r_st.t >= st.FAULT_WINDOW[0]) & (r_st.t <= st.FAULT_WINDOW[1])
-    v_st, v_svc = st.bus_voltage(r_st)[k], st.bus_voltage(r_svc)[k]
-    assert np.allclose(r_st.extra["I_statcom"][k, 0, 0], st.RATING, atol=1e-9)
-    assert np.allclose(r_svc.extra["B_svc"][k, 0, 0], st.RATING, atol=1e-9)
-    assert v_st.max() < 0.6                          # a deep fault: low voltage
-    assert np.all(v_st > v_svc + 0.01)
-    q_st, q_svc = st.reactive_power(r_st, "statcom")[k], st.reactive_power(r_svc, "svc")[k]
-    np.testing.assert_allclose(q_st, st.RATING * v_st, rtol=1e-12)
-    assert np.all(q_st > 2.0 * q_svc)                # at |V| < 0.5: I|V| > 2 B|V|^2
+    late = k & (r_st.t >= 0.16)
+    i_st, b_svc = r_st.extra["I_statcom"][:, 0, 0], r_svc.extra["B_svc"][:, 0, 0]
+    assert np.all(i_st <= st.RATING + 1e-12) and np.all(b_svc <= st.RATING + 1e-12)
+    assert i_st[late].min() > 0.95 * st.RATING and b_svc[late].min() > 0.95 * st.RATING
+    v_st, v_svc = st.bus_voltage(r_st), st.bus_voltage(r_svc)
+    assert v_st[k].max() < 0.6                       # a deep fault: low voltage
+    assert np.all(v_st[k] > v_svc[k])
+    q_st, q_svc = st.reactive_power(r_st, "statcom"), st.reactive_power(r_svc, "svc")
+    np.testing.assert_allclose(q_st[k], i_st[k] * v_st[k], rtol=1e-12)
+    assert np.all(q_st[late] > 2.0 * q_svc[late])    # near the limits at |V| < 0.5
 
 
 def test_the_svc_damping_controller_drives_the_statcom():
