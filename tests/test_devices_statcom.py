@@ -219,12 +219,18 @@ def test_tune_tunes_the_damping_controller_of_a_statcom(tmp_path):
 
     path = tmp_path / "kundur_statcom.m"
     write_pst(st.two_area_case("statcom"), path)
+    from synergrid.studies.svc_coordination import TAS_SVC_DAMPING
+
     bounds = tmp_path / "bounds.toml"
     bounds.write_text('[bounds]\n"svcd.KS" = [0.5, 20.0]\n')
+    start = tmp_path / "start.toml"        # the chapter-4 gains; K_S is tuned from there
+    start.write_text("[params]\n" + "".join(f'"svcd101.{k}" = {v!r}\n'
+                                            for k, v in TAS_SVC_DAMPING.items()))
     out = tmp_path / "out"
     scenario = Path(__file__).resolve().parents[1] / "examples" / "scenarios" / "kundur_svc.toml"
     assert main(["tune", str(path), "--controllers", "svcd101", "--svc-signal",
-                 "101=line:3-101-2", "--bounds", str(bounds), "--scenario", str(scenario),
+                 "101=line:3-101-2", "--bounds", str(bounds), "--start", str(start),
+                 "--scenario", str(scenario),
                  "--t-end", "1.0", "--dt", "0.002", "--particles", "2", "--iters", "2",
                  "--out", str(out), "--no-plot"]) == 0
     meta = json.loads((out / "gains.json").read_text())
