@@ -426,11 +426,8 @@ def initial_stage(system) -> Stage:
 
 #: The PSS/E model codes of machines, exciters, PSS and governors that have kernels of
 #: their own, which a case without any of them (a PST case) does not compile.
-PSSE_MODELS = ((machines.GENROU, machines.GENSAL),
-               (exciters.EXST1, exciters.ESST3A, exciters.SCRX, exciters.IEEET2),
-               (pss.IEEEST, pss.ST2CUT, pss.STAB2A),
-               (governors.tgov1.CODE, governors.ieeeg1.CODE, governors.hygov.CODE,
-                governors.ieesgo.CODE))
+PSSE_MODELS = ((machines.GENROU, machines.GENSAL), exciters.PSSE_CODES, pss.PSSE_CODES,
+               governors.PSSE_CODES)
 
 def _bus_device_rows(case, layout) -> np.ndarray:
     """The bus rows of every bus device (``DeviceType.bus``), in input order; one bus
