@@ -184,7 +184,8 @@ def stage(ret, p: np.ndarray, x: np.ndarray, dx: np.ndarray, off: int, Vr: np.nd
 
 
 #: The STATCOM's one declaration: its parameters (unit, range, default, ``statcom_con``
-#: column, SVSMO3 name), states, equations, functions and recorded signal.  Not read from
+#: column, SVSMO3 name), states, equations and functions (its recorded signal, I_q, is
+#: its registry line's ``DeviceOutput``).  Not read from
 #: DYR files (``dyr`` None): docs/models.md, "STATCOMs", says why.
 SPEC = ModelSpec(
     "SVSMO3 (core)", "statcom", TABLE, 0,
@@ -205,8 +206,7 @@ SPEC = ModelSpec(
               "voltage limit)", nonnegative=True, dyr=None),
         Param("Emax", "pu", "converter voltage limit (0: none)", nonnegative=True, dyr=None)),
     states=STATE_NAMES, equations="docs/models.md S-3...S-6, N-4",
-    parameters=parameters, initialise=initialise, kernel=evaluate,
-    outputs=("I_statcom",))
+    parameters=parameters, initialise=initialise, kernel=evaluate)
 
 #: The ``statcom_con`` layout: number and bus, then :data:`SPEC`'s parameters in order.
 TABLE_SPEC = TableSpec(
