@@ -158,8 +158,9 @@ def env_rows(num_envs: int, t_end: float, rows_dt: float) -> list[tuple[str, str
     actions = np.random.default_rng(0).integers(0, 6, size=(steps + 1, num_envs))
 
     def episode(method: str, dt: float):
-        env = SynergeticTuningVectorEnv(num_envs, EnvConfig(
-            distribution=rl_supervisor.distribution("oc1", t_end=t_end, dt=dt), method=method))
+        env = SynergeticTuningVectorEnv(num_envs, EnvConfig.preset(
+            "chapter5", distribution=rl_supervisor.distribution("oc1", t_end=t_end, dt=dt),
+            method=method))
         env.reset(seed=0)
         total = np.zeros(num_envs)
         for a in actions[:steps]:

@@ -310,36 +310,16 @@ def test_field_limit_holds_and_releases_as_with_rk4():
     assert np.abs(efd - efd_ref).max() < 1e-3
 
 
-#: One exciter record of each PSS/E type on every kundur machine (tests/test_exciters_psse.py,
-#: test_psse_controls.py, test_exciters_scrx_ieeet2.py, test_exciter_ieeet1.py records).
-_LIMIT_RECORDS = {
-    "IEEEX1": "0.02 50.0 0.06 2.0 1.0 4.0 -4.0 -0.05 0.5 0.08 1.0 0 2.5 0.1 3.5 0.4",
-    "EXDC2": "0.02 20.0 0.02 1.0 1.0 5.2 -4.16 1.0 0.83 0.0754 1.246 0 2.5 0.08 3.5 0.3",
-    "ESDC2A": "0.02 300.0 0.01 2.0 1.0 4.95 -4.9 0.0 1.33 0.0675 0.6 0 3.05 0.279 2.29 0.117",
-    "EXST1": "0.02 0.5 -0.5 1.0 10.0 200.0 0.02 5.0 -5.0 0.05 0.02 1.0",
-    "ESST3A": "0.02 0.2 -0.2 8.0 1.0 5.0 200.0 0.1 5.0 -5.0 1.0 6.15 0.0 6.9 0.2 0.081 5.8 "
-              "20.0 0.4 1.0 0.0",
-}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("model", sorted(_LIMIT_RECORDS))
+@pytest.mark.parametrize("model", ["IEEEX1", "EXDC2", "ESDC2A", "EXST1", "ESST3A"])
 def test_each_exciters_limits_hold_under_radau(model, tmp_path):
-    """Each PSS/E exciter of the limit tests on kundur through a bolted fault that drives
-    its regulator onto its limits: every limited state stays within its bounds at every
-    row, and E_fd follows rk4 at 5e-5 s (limits hit and left at the same times)."""
-    import warnings
+    """Each PSS/E exciter of the limit tests (tests/test_exciters_psse.py's records) on
+    kundur through the 3-101 fault, which drives its regulator onto its limits: under radau
+    every limited state is within its bounds at every 10 ms break, the same states reach
+    a limit as under rk4 at 5e-5 s, and E_fd follows rk4 within 1 % of its swing."""
+    from test_exciters_psse import kundur_with      # the limit tests' own records
 
-    from synergrid.case import load_case
-
-    data = __import__("pathlib").Path(__file__).parent / "data"
-    text = (data / "kundur_genrou.dyr").read_text()
-    path = tmp_path / f"k_{model}.dyr"
-    path.write_text(text + "".join(f"{b} '{model}' 1 {_LIMIT_RECORDS[model]} /\n"
-                                   for b in (1, 2, 3, 4)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        system = build(load_case(data / "kundur.raw", dyr=path))
+    system = build(kundur_with(model, tmp_path))
     sc = load_scenario(scenario_path("kundur")).until(2.0).with_dt(5e-5)
     breaks = tuple(np.round(np.arange(0.01, 2.0, 0.01), 9))
     lo, hi = system.lo[0], system.hi[0]
