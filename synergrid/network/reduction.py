@@ -50,8 +50,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import njit
 
+from synergrid._jitcache import kernel
 from synergrid.case.model import Case
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
@@ -469,7 +469,7 @@ PST_NC_TOLERANCE = 1e-5
 NEWTON_ITERATIONS = 30
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def dense_solve(M: np.ndarray, rhs: np.ndarray, n: int) -> None:
     """Solve ``M[:n, :n] x = rhs[:n]`` in place (Gaussian elimination, partial pivoting);
     ``rhs`` receives x and ``M`` is overwritten."""
@@ -494,7 +494,7 @@ def dense_solve(M: np.ndarray, rhs: np.ndarray, n: int) -> None:
         rhs[r] = acc / M[r, r]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """``out += A v``, one column of ``A`` at a time: each ``out[r]`` still receives its
     terms in column order (the rounding of a row-by-row sum), while the sweep down a
@@ -506,7 +506,7 @@ def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
             out[r] += A[r, j] * vj
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_sources(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                   dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
                   V: np.ndarray) -> None:
@@ -519,7 +519,7 @@ def solve_sources(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
         solve_currents(net.Y, E, sal, c, dirs, I, M, rhs)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                    dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
     """Source currents ``I = Y_red E_eff`` with the exact saliency correction (eq. N-2).
@@ -536,7 +536,7 @@ def solve_currents(Y: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
     _saliency(Y, sal, E, sal, c, dirs, I, M, rhs)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _saliency(Y: np.ndarray, cols: np.ndarray, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
               dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray) -> None:
     """The saliency correction of :func:`solve_currents` on currents ``I`` = Y_red E:
@@ -561,7 +561,7 @@ def _saliency(Y: np.ndarray, cols: np.ndarray, E: np.ndarray, sal: np.ndarray, c
             I[i] += Y[i, cols[b]] * extra
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def lu_solve(net: Network, V: np.ndarray) -> None:
     """Solve ``A x = V`` in place with the sparse factors ``net.lu`` (``Pr A Pc = L U``,
     ``Pr = Pc``): the forward sweep column by column of L, then the backward sweep of U,
@@ -584,7 +584,7 @@ def lu_solve(net: Network, V: np.ndarray) -> None:
                 V[Ui[q]] -= Ux[q] * v
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                  dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
                  V: np.ndarray) -> None:
@@ -610,7 +610,7 @@ def solve_sparse(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
             V[r] += Rs[r, b] * extra
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _ellipse(u: float) -> tuple[float, float]:
     """The quarter ellipse e(u) = sqrt(1 - (u - 1)^2) of PSS/E's low-voltage load currents
     (0 at u = 0, 1 with zero slope at u = 1; docs/models.md eq. L-2) and de/du."""
@@ -618,7 +618,7 @@ def _ellipse(u: float) -> tuple[float, float]:
     return e, (1.0 - u) / e
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
                    low: bool, brk: np.ndarray) -> tuple[complex, complex, complex]:
     """Current a non-conforming load injects at voltage V, and its Wirtinger derivatives.
@@ -661,7 +661,7 @@ def load_injection(V: complex, SP: complex, SI: complex, ylv: complex,
     return -q * V, -q - 0.5 * dq * mag, -0.5 * dq * V * V / mag
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def solve_network(net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
                   dirs: np.ndarray, Bsh: np.ndarray, SP: np.ndarray, SI: np.ndarray,
                   ylv: np.ndarray, V: np.ndarray, I: np.ndarray, J: np.ndarray,
