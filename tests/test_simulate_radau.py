@@ -314,14 +314,17 @@ def test_field_limit_holds_and_releases_as_with_rk4():
 @pytest.mark.parametrize("model", ["IEEEX1", "EXDC2", "ESDC2A", "EXST1", "ESST3A"])
 def test_each_exciters_limits_hold_under_radau(model, tmp_path):
     """Each PSS/E exciter of the limit tests (tests/test_exciters_psse.py's records) on
-    kundur through the 3-101 fault, which drives its regulator onto its limits: under radau
+    kundur through the ANDES runs' fault at bus 8 (1.0-1.1 s, line 8-9 tripped), which
+    drives its regulator onto its limits: under radau
     every limited state is within its bounds at every 10 ms break, the same states reach
     a limit as under rk4 at 5e-5 s, and E_fd follows rk4 within 1 % of its swing."""
     from test_exciters_psse import kundur_with      # the limit tests' own records
 
     system = build(kundur_with(model, tmp_path))
-    sc = load_scenario(scenario_path("kundur")).until(2.0).with_dt(5e-5)
-    breaks = tuple(np.round(np.arange(0.01, 2.0, 0.01), 9))
+    from test_machines_psse import fault_scenario   # the ANDES runs' fault at bus 8
+
+    sc = fault_scenario(8, (8, 9, 1), t_end=2.5, dt=5e-5)
+    breaks = tuple(np.round(np.arange(0.01, 2.5, 0.01), 9))
     lo, hi = system.lo[0], system.hi[0]
     limited = np.isfinite(lo) | np.isfinite(hi)
     runs, on_limit = {}, {}
