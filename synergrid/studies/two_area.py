@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 from synergrid.learning.plant import oc2_case
+from synergrid.simulate.scenario.events import Fault
 from synergrid.studies import comparison as C
 from synergrid.studies import readings as RD
 from synergrid.studies.reproduce.result import under
@@ -242,7 +243,7 @@ def bolted_ms(sc) -> float:
     """How long (ms) the scenario's first fault is fed from both ends: from the fault to
     the first event after it (the near end opened, the line tripped or the fault cleared)."""
     events = list(sc.events)
-    k = next(i for i, ev in enumerate(events) if ev.kind == "fault")
+    k = next(i for i, ev in enumerate(events) if isinstance(ev, Fault))
     return 1e3 * (events[k + 1].t - events[k].t)
 
 
