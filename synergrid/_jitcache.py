@@ -88,6 +88,55 @@ def kernel(function=None, **options):
     return dispatcher
 
 
+def guard(absent=None):
+    """A kernel for a device type a case may lack, chosen when its caller compiles.
+
+    The decorated function (compiled as a :func:`kernel`) runs only where its first
+    argument is not None.  Where it is None the call is the constant ``absent`` (None,
+    0.0, 0, False or a tuple of floats), emitted in place by the caller's compilation:
+    the guard is a numba intrinsic that picks by the argument's type, so a device type
+    the case lacks costs no compilation at all (each dispatcher that compiles to nothing
+    still costs a compilation, docs/performance.md, "Cold start"), while a case that has
+    it calls the compiled body as before.  Compiled callers only.
+    """
+    def wrap(body):
+        import inspect
+
+        import numba
+        from numba.core import types
+        from numba.extending import intrinsic
+
+        params = list(inspect.signature(body).parameters)
+        compiled = kernel(body, _nrt=False)
+        constant = numba.typeof(absent)
+
+        def typer(typingctx, *args):
+            if isinstance(args[0], types.NoneType):
+                def emit_constant(context, builder, sig, values):
+                    if absent is None:
+                        return context.get_dummy_value()
+                    return context.get_constant_generic(builder, sig.return_type, absent)
+                return constant(*args), emit_constant
+            callee = types.Dispatcher(compiled)
+            sig = callee.get_call_type(typingctx, args, {})
+
+            def call(context, builder, sig, values):
+                return context.get_function(callee, sig)(builder, values)
+            return sig, call
+
+        names = ", ".join(params)
+        scope = {"TYPER": typer}
+        exec(f"def {body.__name__}(typingctx, {names}):\n"              # noqa: S102
+             f"    return TYPER(typingctx, {names})\n", scope)
+        function = scope[body.__name__]
+        for name in ("__qualname__", "__module__", "__doc__"):
+            setattr(function, name, getattr(body, name))
+        guarded = intrinsic(function)
+        guarded.kernel = compiled
+        return guarded
+    return wrap
+
+
 def _python_twin(dispatcher):
     """The function of ``dispatcher`` compiled with its wrappers, under another qualified
     name (numba's cache files are named by it)."""

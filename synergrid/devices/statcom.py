@@ -36,6 +36,7 @@ import warnings
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import guard
 from synergrid.devices.blocks import T_MIN, nonwindup
 from synergrid.devices.spec import NOT_STORED, Column, ModelSpec, Param, TableSpec
 from synergrid.errors import SimulationError
@@ -195,14 +196,14 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, v: float,
     dx[o + IQ] = (order - x[o + IQ]) / p[TO]
 
 
-@njit(cache=True, _nrt=False)
+@guard()
 def stage(ret, p: np.ndarray, x: np.ndarray, dx: np.ndarray, off: int, Vr: np.ndarray,
           u_bus: np.ndarray, u0: int) -> None:
     """Every STATCOM's rates (``ret``: ``Static.statcom_ret``, None without STATCOMs, when
-    nothing is compiled); STATCOM ``k`` reads input ``u_bus[u0 + k]``."""
-    if ret is not None:
-        for k in range(ret.size):
-            evaluate(p[k], x, dx, off + NS * k, abs(Vr[ret[k]]), u_bus[u0 + k])
+    nothing is compiled: a guard, inlined into the stage); STATCOM ``k`` reads input
+    ``u_bus[u0 + k]``."""
+    for k in range(ret.size):
+        evaluate(p[k], x, dx, off + NS * k, abs(Vr[ret[k]]), u_bus[u0 + k])
 
 
 #: SVSMO3T2's record: 20 ICONs, then 44 CONs (PSS/E Model Library 35, "SVSMO3T2", CON(J)

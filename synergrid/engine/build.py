@@ -218,13 +218,14 @@ class System:
             psse_models=True if self._has_psse_models() else None,
             user_exc=exciters.user_kernels(self.exc_p), user_pss=pss.user_kernels(self.pss_p),
             exc_kinds=exciters.kinds_present(self.exc_p[0, :, exciters.TYPE]),
-            exc_ifd=True if exciters.field_current_types(self.exc_p[0]).any() else None)
+            exc_ifd=True if _any_of(self.exc_p[0, :, exciters.TYPE],
+                                    exciters.FIELD_CURRENT_CODES) else None)
 
     def _has_psse_models(self) -> bool:
         """Whether a device of the case is a PSS/E model (:data:`PSSE_MODELS`)."""
         codes = (self.models, self.exc_p[0, :, exciters.TYPE], self.pss_p[0, :, pss.TYPE],
                  self.tg_p[0, :, governors.TYPE])
-        return any(np.isin(c, table).any() for c, table in zip(codes, PSSE_MODELS))
+        return any(_any_of(c, table) for c, table in zip(codes, PSSE_MODELS))
 
     def element(self, b: int):
         """The parameters :func:`evaluate` reads for batch element ``b`` (``Element``)."""
@@ -431,6 +432,12 @@ def initial_stage(system) -> Stage:
 #: their own, which a case without any of them (a PST case) does not compile.
 PSSE_MODELS = ((machines.GENROU, machines.GENSAL), exciters.PSSE_CODES, pss.PSSE_CODES,
                governors.PSSE_CODES)
+
+
+def _any_of(codes: np.ndarray, table) -> bool:
+    """Whether any of the type ``codes`` is one of ``table``'s (``np.isin(...).any()``
+    on a few codes, without its cost: System.static runs at every Simulation)."""
+    return not set(np.asarray(codes).tolist()).isdisjoint(np.asarray(table).ravel().tolist())
 
 def _bus_device_rows(case, layout) -> np.ndarray:
     """The bus rows of every bus device (``DeviceType.bus``), in input order; one bus

@@ -17,6 +17,8 @@ check), :class:`SegmentData` (the networks and mechanical-power offsets it runs 
 
 from __future__ import annotations
 
+import functools
+
 from enum import IntEnum
 from typing import NamedTuple
 
@@ -98,6 +100,7 @@ without controllers, a trade stated there).
 """
 
 
+@functools.cache
 def static_type(devices: tuple = registry.DEVICES) -> type:
     """The ``Static`` structure of a registry: fixed fields and one ``<name>_ret``
     (retained-bus index of each device) per bus device type (``DeviceType.bus``)."""
@@ -109,6 +112,7 @@ def static_type(devices: tuple = registry.DEVICES) -> type:
         _STATIC_DOC.format(per_device=lines), defaults=(None, exciters.ALL_KINDS, True))
 
 
+@functools.cache
 def bus_inputs_type(devices: tuple = registry.DEVICES) -> type:
     """``BusInputs``: the first supplementary input (index of ``Element.u_svc``) of each
     bus device type of ``devices``."""
@@ -165,6 +169,7 @@ def _device_lines(devices: tuple, batch: bool) -> str:
     return "".join(out)
 
 
+@functools.cache
 def element_type(devices: tuple = registry.DEVICES) -> type:
     """The ``Element`` structure of a registry: one parameter field per device type, in
     registry order, then the fixed fields."""
@@ -172,6 +177,7 @@ def element_type(devices: tuple = registry.DEVICES) -> type:
                                    _ELEMENT_DOC.format(per_device=_device_lines(devices, False)))
 
 
+@functools.cache
 def batch_params_type(devices: tuple = registry.DEVICES) -> type:
     """``BatchParams``: the fields of :func:`element_type` with the batch axis; its
     class attribute ``element`` is that ``Element`` type (``integrator.element``)."""

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from synergrid._jitcache import kernel
+from synergrid._jitcache import guard, kernel
 from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
@@ -141,17 +141,16 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
 
 
 # The device types a case may lack, each behind an argument that is None when it does
-# (Static): numba prunes the ``is None`` branch at compile time, so a case without them
-# compiles none of their kernels.
+# (Static): each is a ``guard``, whose body is chosen by that argument's type when
+# evaluate compiles and inlined into it, so a case without them compiles none of their
+# kernels and no dispatcher of their own.
 
-@kernel(_nrt=False)
+@guard(0.0)
 def _field_current(on, p: np.ndarray, model: int, mp: np.ndarray, x: np.ndarray, i: int,
                    idg: float, psse) -> float:
     """The field current machine ``i``'s exciter (parameter row ``p``) feeds on, 0 for a
     type that does not; ``on`` (``Static.exc_ifd``) None: no exciter of the case does,
     and the field-current kernels are not compiled."""
-    if on is None:
-        return 0.0
     if exciters.uses_field_current(p):
         # PST's field-current reading only for PST's own exciter types (their COMPAT
         # slot is set under pst_compat), never for a PSS/E exciter.
@@ -159,16 +158,15 @@ def _field_current(on, p: np.ndarray, model: int, mp: np.ndarray, x: np.ndarray,
     return 0.0
 
 
-@kernel(_nrt=False)
+@guard()
 def _induction_sources(nind, off_ind: int, x: np.ndarray, E: np.ndarray, nmac: int) -> None:
     """The induction machines' emfs, sources ``nmac`` on, from their states."""
-    if nind is not None:
-        for k in range(nind):
-            o = off_ind + induction.NS * k
-            E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
+    for k in range(nind):
+        o = off_ind + induction.NS * k
+        E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
 
 
-@kernel(_nrt=False)
+@guard(0)
 def _retained_solve(tolerance, S: Static, net: Network, E: np.ndarray, sal: np.ndarray,
                     sal_c: np.ndarray, dirs: np.ndarray, x: np.ndarray, P: Element,
                     W: Work) -> int:
@@ -177,8 +175,6 @@ def _retained_solve(tolerance, S: Static, net: Network, E: np.ndarray, sal: np.n
     eq. N-4) at their buses, then the source currents ``W.I`` and the retained-bus
     voltages ``W.Vr``.  Returns the iterations, or -1 if it failed; without retained buses
     (``tolerance`` None) nothing is compiled."""
-    if tolerance is None:
-        return 0
     _svc_shunts(S.svc_ret, P.svc, x, S.offsets.svc, W.Bsh)
     _injections(S.inj_state, S.inj_ret, x, W.Iq)
     return solve_network(net, E, sal, sal_c, dirs, W.Bsh, W.Iq, P.SP, P.SI, P.ylv, W.Vr, W.I,
@@ -207,37 +203,33 @@ def _injections(inj_state, inj_ret, x: np.ndarray, Iq: np.ndarray) -> None:
             Iq[inj_ret[k]] += x[inj_state[k]]
 
 
-@kernel(_nrt=False)
+@guard(False)
 def _controllers(C, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
                  mac_p: np.ndarray, svc_p: np.ndarray, net: Network, W: Work,
                  u_exc: np.ndarray, u_svc: np.ndarray) -> bool:
     """The controllers' stage (:func:`~synergrid.engine.controllers.run`) and whether
     there was one; ``C`` None (no controllers) compiles to ``False``, so a case without
     controllers never compiles the host."""
-    if C is None:
-        return False
     ctlhost.run(C, p, x, dx, sig, mac_p, svc_p, net, W, u_exc, u_svc)
     return True
 
 
-@kernel(_nrt=False)
+@guard()
 def _svc_rates(svc_ret, svc_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_svc: int,
                Vr: np.ndarray, u_svc: np.ndarray) -> None:
     """The SVCs' state rates, if the case has SVCs (``svc_ret`` not None)."""
-    if svc_ret is not None:
-        for k in range(svc_ret.size):
-            svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
+    for k in range(svc_ret.size):
+        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
 
 
-@kernel(_nrt=False)
+@guard()
 def _induction_rates(nind, ind_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_ind: int,
                      I: np.ndarray, nmac: int, ind_sig: np.ndarray) -> None:
     """The induction machines' state rates and signals, if the case has any (``nind``
     not None)."""
-    if nind is not None:
-        for k in range(nind):
-            te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k,
-                                         I[nmac + k])
-            ind_sig[k, IND_TE] = te
-            ind_sig[k, IND_P] = pm
-            ind_sig[k, IND_Q] = qm
+    for k in range(nind):
+        te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k,
+                                     I[nmac + k])
+        ind_sig[k, IND_TE] = te
+        ind_sig[k, IND_P] = pm
+        ind_sig[k, IND_Q] = qm

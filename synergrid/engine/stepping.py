@@ -1,8 +1,9 @@
 """A run that can be advanced, re-parameterised and checkpointed at chosen instants.
 
 :class:`Simulation` is the loop behind :func:`synergrid.simulate.simulate`: it walks the
-scenario's segments of constant topology, cut into CHUNK-step calls of the compiled
-:func:`~synergrid.engine.integrator.run_segment`.  Unlike ``simulate`` it can stop at
+scenario's segments of constant topology, one call of the compiled
+:func:`~synergrid.engine.integrator.run_segment` per piece (CHUNK-step calls while a
+progress bar is shown).  Unlike ``simulate`` it can stop at
 chosen instants ``breaks`` (each segment is cut there into pieces, so a break is always
 a step boundary) and then
 
@@ -37,7 +38,8 @@ from synergrid.engine.threads import BatchStepper
 from synergrid.errors import ParamKeyError, SimulationError
 from synergrid.keys import parse_param
 
-#: Steps per compiled call; long segments are cut into chunks so a progress bar can move.
+#: Steps per compiled call while a progress bar is shown (long segments are cut into
+#: chunks so that it can move; without one a piece is one call).
 CHUNK = 400
 #: Runs estimated to take longer than this (s) show a progress bar on a terminal.
 PROGRESS_AFTER = 2.0
@@ -268,8 +270,9 @@ class Simulation:
             dpm_next = self._dpm[s + 1] if s + 1 < len(self.segments) else self._dpm[s]
             self._stepper.set_line_status(self._lines[s])
             while self._done < p.n and self.alive.any():
-                # radau: the rest of the piece in one call, its own steps inside
-                m = min(CHUNK, p.n - self._done) if self._radau is None else p.n - self._done
+                # radau, or no progress bar to move: the rest of the piece in one call
+                m = min(CHUNK, p.n - self._done) if self._radau is None and \
+                    self._bar is not None else p.n - self._done
                 final = self._done + m == p.n and end_of_segment
                 seg = SegmentData(net=net, net_next=nxt if final else net, dpm=self._dpm[s],
                                   dpm_next=dpm_next if final else self._dpm[s])

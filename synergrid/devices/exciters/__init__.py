@@ -36,7 +36,7 @@ import numpy as np
 from numba import cfunc, njit, types
 from numba.core.types import WrapperAddressProtocol
 
-from synergrid._jitcache import kernel
+from synergrid._jitcache import guard, kernel
 from synergrid.devices.blocks import lag
 from synergrid.devices.exciters import dc, esst3a, exst1, ieeet2, scrx, smpexc, st3
 from synergrid.devices.exciters.base import (COMMON_COLUMNS, COMPAT, EFD, HEAD, KA, LL, NS,
@@ -368,52 +368,39 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, vt: float,
 
 
 # One guard per built-in module: ``on`` None (no exciter of the module in the case)
-# compiles to a constant, and numba never compiles the module's kernel.
+# compiles to a constant, and numba never compiles the module's kernel; otherwise the
+# module's kernel is called from evaluate directly (the guard is inlined, _jitcache.guard).
 
-@kernel
+@guard((0.0, 0.0))
 def _smpexc(on, p, x, dx, o, vtr, vs, vs_vex):
-    if on is None:
-        return 0.0, 0.0
     return smpexc.evaluate(p, x, dx, o, vtr, vs, vs_vex)
 
 
-@kernel
+@guard(0.0)
 def _dc(on, p, x, dx, o, vtr, vt, vs):
-    if on is None:
-        return 0.0
     return dc.evaluate(p, x, dx, o, vtr, vt, vs)
 
 
-@kernel
+@guard(0.0)
 def _st3(on, p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd):
-    if on is None:
-        return 0.0
     return st3.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
 
 
-@kernel
+@guard(0.0)
 def _exst1(on, p, x, dx, o, vtr, vt, vs, ifd):
-    if on is None:
-        return 0.0
     return exst1.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
 
 
-@kernel
+@guard(0.0)
 def _esst3a(on, p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd):
-    if on is None:
-        return 0.0
     return esst3a.evaluate(p, x, dx, o, vtr, vs, vd, vq, idg, iqg, ifd)
 
 
-@kernel
+@guard(0.0)
 def _scrx(on, p, x, dx, o, vtr, vt, vs, ifd):
-    if on is None:
-        return 0.0
     return scrx.evaluate(p, x, dx, o, vtr, vt, vs, ifd)
 
 
-@kernel
+@guard(0.0)
 def _ieeet2(on, p, x, dx, o, vtr, vs):
-    if on is None:
-        return 0.0
     return ieeet2.evaluate(p, x, dx, o, vtr, vs)
