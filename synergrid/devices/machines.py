@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from synergrid._jitcache import kernel
+from synergrid._jitcache import guard, kernel
 from synergrid.devices import genrou, gensal
 from synergrid.devices.machine_columns import (  # noqa: F401 (the layout, re-exported)
     CLASSICAL, D, D1, DELTA, EDP, EQP, GENROU, GENSAL, H, INF, MODEL_CODES, MODEL_NAMES, MPOT,
@@ -261,11 +261,12 @@ def _init_psse(models: np.ndarray, p: np.ndarray, V: np.ndarray, Ig: np.ndarray,
 # Stage kernels: compiled without reference counting (docs/performance.md).
 @kernel(_nrt=False)
 def source(model: int, p: np.ndarray, x: np.ndarray, i: int,
-           psse=True) -> tuple[float, float]:
+           psse=True, sub=True) -> tuple[float, float]:
     """Machine-frame source (E_d,src, E_q,src) behind x_net of machine ``i`` (eq. M-1).
 
     ``psse`` None: the case has no GENROU or GENSAL machine, and their code is not
-    compiled (numba drops the branch; ``Static.psse_models``)."""
+    compiled (numba drops the branch; ``Static.psse_models``); ``sub`` None: no
+    subtransient machine, likewise (``Static.subtransient``)."""
     if psse is not None:
         if model == GENROU:
             return genrou.source(p, x, i)
@@ -273,14 +274,20 @@ def source(model: int, p: np.ndarray, x: np.ndarray, i: int,
             return gensal.source(p, x, i)
     o = NS * i
     if model == SUBTRANSIENT:
-        k = p[XDP] - p[XL]
-        psidpp = ((p[XDPP] - p[XL]) * x[o + EQP] + (p[XDP] - p[XDPP]) * x[o + PSIKD]) / k
-        kq = p[XQP] - p[XL]
-        psiqpp = ((p[XQPP] - p[XL]) * x[o + EDP] + (p[XQP] - p[XQPP]) * x[o + PSIKQ]) / kq
-        return -psiqpp, psidpp
+        return _subtransient_source(sub, p, x, o)
     if model == TWO_AXIS:
         return x[o + EDP], x[o + EQP]
     return 0.0, x[o + EQP]
+
+
+@guard((0.0, 0.0))
+def _subtransient_source(on, p: np.ndarray, x: np.ndarray, o: int) -> tuple[float, float]:
+    """:func:`source` of a subtransient machine whose states start at ``x[o]``."""
+    k = p[XDP] - p[XL]
+    psidpp = ((p[XDPP] - p[XL]) * x[o + EQP] + (p[XDP] - p[XDPP]) * x[o + PSIKD]) / k
+    kq = p[XQP] - p[XL]
+    psiqpp = ((p[XQPP] - p[XL]) * x[o + EDP] + (p[XQP] - p[XQPP]) * x[o + PSIKQ]) / kq
+    return -psiqpp, psidpp
 
 
 @kernel(_nrt=False)
@@ -295,12 +302,12 @@ def esat(p: np.ndarray, eqp: float) -> float:
 
 @kernel(_nrt=False)
 def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
-                  pst_st3: bool, psse=True) -> float:
+                  pst_st3: bool, psse=True, sub=True) -> float:
     """Field current of machine ``i`` (machine base): the term E_fd balances in (M-3)..(M-5).
 
     ``pst_st3`` gives the value PST's ``exc_st3`` computes for its rectifier load, with
     the saturated E'_q taken as max(E'_q, A E'_q^2 + B E'_q + C) at every stage.
-    ``psse`` as in :func:`source`.
+    ``psse`` and ``sub`` as in :func:`source`.
     """
     if psse is not None:
         if model == GENROU:
@@ -319,6 +326,13 @@ def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
         sat = esat(p, eqp)
     if model == TWO_AXIS:
         return sat + (p[XD] - p[XDP]) * Id
+    return _subtransient_field(sub, p, x, o, eqp, sat, Id)
+
+
+@guard(0.0)
+def _subtransient_field(on, p: np.ndarray, x: np.ndarray, o: int, eqp: float, sat: float,
+                        Id: float) -> float:
+    """:func:`field_current` of a subtransient machine, from its saturated E'_q ``sat``."""
     k8 = p[XDP] - p[XL]
     k9 = (p[XDPP] - p[XL]) / k8
     k10 = (p[XDP] - p[XDPP]) / k8
@@ -327,14 +341,16 @@ def field_current(model: int, p: np.ndarray, x: np.ndarray, i: int, Id: float,
 
 @kernel(_nrt=False)
 def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
-          Id: float, Iq: float, Te: float, vex: float, pm: float, psse=True) -> None:
+          Id: float, Iq: float, Te: float, vex: float, pm: float, psse=True,
+          sub=True) -> None:
     """Rates of machine ``i`` (eqs. M-2..M-5) given machine-base currents, air-gap power
     ``Te``, field voltage and mechanical power (machine base).
 
     Under the ``"speed"`` torque convention both powers are divided by the speed before
     they enter the swing equation, under ``"shaft"`` the mechanical power only (the
     air-gap power of a stator at rated speed is the electrical torque): docs/theory.md
-    eq (11.1)-(11.3), docs/models.md "Torque convention"."""
+    eq (11.1)-(11.3), docs/models.md "Torque convention".  ``psse`` and ``sub`` as in
+    :func:`source`."""
     o = NS * i
     if p[INF] != 0.0:
         for k in range(NS):
@@ -364,21 +380,29 @@ def rates(model: int, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int,
         elif model == GENSAL:
             gensal.flux_rates(p, x, dx, i, Id, Iq, vex)
     if model == ONE_AXIS or model == TWO_AXIS:
-        dx[o + EQP] = (vex - field_current(model, p, x, i, Id, pst_st3, psse)) / p[TDOP]
+        dx[o + EQP] = (vex - field_current(model, p, x, i, Id, pst_st3, psse, sub)) / p[TDOP]
     if model == TWO_AXIS:
         dx[o + EDP] = (-x[o + EDP] + (p[XQ] - p[XQP]) * Iq) / p[TQOP]
     elif model == SUBTRANSIENT:
-        eqp = x[o + EQP]
-        dx[o + EQP] = (vex - field_current(model, p, x, i, Id, pst_st3, psse)) / p[TDOP]
-        dx[o + PSIKD] = (-x[o + PSIKD] + eqp - (p[XDP] - p[XL]) * Id) / p[TDOPP]
-        k13 = p[XQP] - p[XL]
-        k14 = (p[XQPP] - p[XL]) / k13
-        k15 = (p[XQP] - p[XQPP]) / k13
-        edp = x[o + EDP]
-        psikq = x[o + PSIKQ]
-        dx[o + EDP] = (-edp - (p[XQ] - p[XQP]) / k13 * k15 * (edp - psikq)
-                       - (p[XQ] - p[XQP]) * k14 * Iq) / p[TQOP]
-        dx[o + PSIKQ] = (edp - psikq - k13 * Iq) / p[TQOPP]
+        _subtransient_rates(sub, p, x, dx, i, Id, Iq, vex, pst_st3, psse)
+
+
+@guard()
+def _subtransient_rates(on, p: np.ndarray, x: np.ndarray, dx: np.ndarray, i: int, Id: float,
+                        Iq: float, vex: float, pst_st3: bool, psse) -> None:
+    """The flux rates of :func:`rates` for a subtransient machine ``i``."""
+    o = NS * i
+    eqp = x[o + EQP]
+    dx[o + EQP] = (vex - field_current(SUBTRANSIENT, p, x, i, Id, pst_st3, psse, on)) / p[TDOP]
+    dx[o + PSIKD] = (-x[o + PSIKD] + eqp - (p[XDP] - p[XL]) * Id) / p[TDOPP]
+    k13 = p[XQP] - p[XL]
+    k14 = (p[XQPP] - p[XL]) / k13
+    k15 = (p[XQP] - p[XQPP]) / k13
+    edp = x[o + EDP]
+    psikq = x[o + PSIKQ]
+    dx[o + EDP] = (-edp - (p[XQ] - p[XQP]) / k13 * k15 * (edp - psikq)
+                   - (p[XQ] - p[XQP]) * k14 * Iq) / p[TQOP]
+    dx[o + PSIKQ] = (edp - psikq - k13 * Iq) / p[TQOPP]
 
 
 #: The declaration of PSS/E's GENCLS, read onto PST's classical machine (constant E'

@@ -219,7 +219,8 @@ class System:
             user_exc=exciters.user_kernels(self.exc_p), user_pss=pss.user_kernels(self.pss_p),
             exc_kinds=exciters.kinds_present(self.exc_p[0, :, exciters.TYPE]),
             exc_ifd=True if _any_of(self.exc_p[0, :, exciters.TYPE],
-                                    exciters.FIELD_CURRENT_CODES) else None)
+                                    exciters.FIELD_CURRENT_CODES) else None,
+            subtransient=True if _any_of(self.models, (machines.SUBTRANSIENT,)) else None)
 
     def _has_psse_models(self) -> bool:
         """Whether a device of the case is a PSS/E model (:data:`PSSE_MODELS`)."""

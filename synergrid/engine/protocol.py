@@ -52,7 +52,7 @@ Offsets = registry.offsets_type()
 _STATIC_HEAD = ("models", "exc_mac", "exc_pss", "pss_mac", "tg_mac", "offsets", "salient")
 _STATIC_TAIL = ("bus_inputs", "inj_state", "inj_ret", "rec", "n_ind", "nc_tolerance",
                 "pst_compat", "ctl", "psse_models", "user_exc", "user_pss", "exc_kinds",
-                "exc_ifd")
+                "exc_ifd", "subtransient")
 _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch element
 (:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).  Its fields
 ``<name>_ret`` follow the registry's bus device types (:func:`static_type`).
@@ -86,6 +86,8 @@ _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch el
 - ``exc_ifd``: True if an exciter of the case feeds on its machine's field current
   (``exciters.field_current_types``), else None: the field-current kernels are then not
   compiled.
+- ``subtransient``: True if a machine of the case is PST's subtransient model, else None:
+  that model's kernels are then not compiled.
 
 A device type the case lacks is None instead: ``<name>_ret`` without devices of that bus
 type, ``inj_state`` and ``inj_ret`` without current injections, ``rec`` without recorded
@@ -93,10 +95,10 @@ states, ``n_ind`` without
 induction machines, ``nc_tolerance`` without retained buses (no Newton solve),
 ``psse_models`` without PSS/E machine, exciter, PSS and governor models (a PST case),
 ``ctl`` without controllers (the host is then not compiled).  numba types None apart and
-drops the code that tests it (``if arg is None``), so each set of device types present
-compiles its own specialisation of :func:`evaluate` without the kernels it never runs
-(the cold start, docs/performance.md; pruning the controllers costs 5-15 % of a stage
-without controllers, a trade stated there).
+drops the code that tests it (``if arg is None``, or a ``_jitcache.guard``), so each set
+of device types present compiles its own specialisation of :func:`evaluate` without the
+kernels it never runs (the cold start, docs/performance.md; pruning the controllers costs
+5-15 % of a stage without controllers, a trade stated there).
 """
 
 
@@ -109,7 +111,7 @@ def static_type(devices: tuple = registry.DEVICES) -> type:
                     for d in bus)
     return registry.generated_type(
         "Static", (*_STATIC_HEAD, *(f"{d.name}_ret" for d in bus), *_STATIC_TAIL),
-        _STATIC_DOC.format(per_device=lines), defaults=(None, exciters.ALL_KINDS, True))
+        _STATIC_DOC.format(per_device=lines), defaults=(None, exciters.ALL_KINDS, True, True))
 
 
 @functools.cache

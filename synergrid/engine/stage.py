@@ -48,7 +48,8 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     """
     models, exc_mac, exc_pss, pss_mac, tg_mac = S.models, S.exc_mac, S.exc_pss, S.pss_mac, \
         S.tg_mac
-    sal, svc_ret, nind, C, psse = S.salient, S.svc_ret, S.n_ind, S.ctl, S.psse_models
+    sal, svc_ret, nind, C, psse, sub = S.salient, S.svc_ret, S.n_ind, S.ctl, S.psse_models, \
+        S.subtransient
     mac_p, exc_p, pss_p, tg_p, svc_p, ind_p = P.mac, P.exc, P.pss, P.tg, P.svc, P.ind
     lo, hi, sal_c, u_exc, u_svc = P.lo, P.hi, P.salient_c, P.u_exc, P.u_svc
     E, I, dirs, Vr, ind_sig, CW = W.E, W.I, W.dirs, W.Vr, W.ind_sig, W.ctl
@@ -62,7 +63,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
             elif x[k] < lo[k]:
                 x[k] = lo[k]
     for i in range(nmac):
-        ed, eq = machines.source(models[i], mac_p[i], x, i, psse)
+        ed, eq = machines.source(models[i], mac_p[i], x, i, psse, sub)
         sig[i, VD] = ed         # kept for the terminal voltage below (one source per stage)
         sig[i, VQ] = eq
         d = x[machines.NS * i + machines.DELTA]
@@ -111,7 +112,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
         v = (vs[q] if q >= 0 else 0.0) + u_exc[k]
         v_vex = (vs_hold[q] + u_exc[k]) if (q >= 0 and use_hold) else v
         p = exc_p[k]
-        ifd = _field_current(S.exc_ifd, p, models[i], mac_p[i], x, i, sig[i, ID], psse)
+        ifd = _field_current(S.exc_ifd, p, models[i], mac_p[i], x, i, sig[i, ID], psse, sub)
         efd, vex = exciters.evaluate(p, x, dx, o=off_exc + exciters.NS * k, vt=sig[i, VT],
                                      vs=v, vs_vex=v_vex, vd=sig[i, VD], vq=sig[i, VQ],
                                      idg=sig[i, ID], iqg=sig[i, IQ], ifd=ifd,
@@ -133,7 +134,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
         mpot = p[machines.MPOT]
         te = sig[i, PE] * mpot + p[machines.RA] * (sig[i, ID] ** 2 + sig[i, IQ] ** 2)
         machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
-                       sig[i, PM] + dpm[i], psse)
+                       sig[i, PM] + dpm[i], psse, sub)
     _svc_rates(svc_ret, svc_p, x, dx, off_svc, Vr, u_svc)
     _induction_rates(nind, ind_p, x, dx, off_ind, I, nmac, ind_sig)
     statcom.stage(S.statcom_ret, P.statcom, x, dx, off.statcom, Vr, u_svc, S.bus_inputs.statcom)
@@ -147,14 +148,15 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
 
 @guard(0.0)
 def _field_current(on, p: np.ndarray, model: int, mp: np.ndarray, x: np.ndarray, i: int,
-                   idg: float, psse) -> float:
+                   idg: float, psse, sub) -> float:
     """The field current machine ``i``'s exciter (parameter row ``p``) feeds on, 0 for a
     type that does not; ``on`` (``Static.exc_ifd``) None: no exciter of the case does,
     and the field-current kernels are not compiled."""
     if exciters.uses_field_current(p):
         # PST's field-current reading only for PST's own exciter types (their COMPAT
         # slot is set under pst_compat), never for a PSS/E exciter.
-        return machines.field_current(model, mp, x, i, idg, p[exciters.COMPAT] != 0.0, psse)
+        return machines.field_current(model, mp, x, i, idg, p[exciters.COMPAT] != 0.0, psse,
+                                      sub)
     return 0.0
 
 
