@@ -144,3 +144,62 @@ def test_every_machine_model_has_one_declaration():
                                                   "subtransient": "mac_sub"}
     assert [p.name for p in pst["subtransient"].params if p.positive] == ["mva", "xdp", "Tdop",
                                                                         "Tdopp", "H"]
+
+
+def _pst_archive(name: str):
+    from synergrid.case import read_pst
+
+    return read_pst(Path(__file__).resolve().parent / "data" / "pst" / "pst3_archive" / name)
+
+
+def test_svc_induction_and_machine_slots_are_derived_from_the_declarations():
+    """The SVCs', induction machines' and synchronous machines' parameter slots are named
+    after their declarations (svc.SPECS, induction.SPEC, mac_con's columns): each module's
+    slot map runs 0..NP-1, and a build puts each declared parameter a kernel reads into
+    the slot of its name (on the system base where the model converts it)."""
+    from synergrid import cases
+    from synergrid.devices import induction, machine_columns, machines, svc
+    from synergrid.dynamics import build
+
+    for mod in (svc, induction, machine_columns):
+        assert list(mod.SLOTS.values()) == list(range(mod.NP)), mod.__name__
+    declared = {p.name for s in svc.SPECS for p in s.params}
+    assert {n for n in svc.SLOTS if n in declared} == {"Bmax", "Bmin", "Kr", "Tr", "Tb", "Xc",
+                                                       "Kp", "Ki"}
+
+    pst = _pst_archive("datasmib_svc.m.gz")            # PST's svc (svc_con)
+    p = build(pst).svc_p[0, 0]
+    t = pst.svc_con
+    for name in ("Kr", "Tr", "Tb"):
+        assert p[svc.SLOTS[name]] == t[name][0], name
+    for name in ("Bmax", "Bmin"):
+        assert p[svc.SLOTS[name]] == t[name][0] * t.mva[0] / pst.basmva, name
+    assert p[svc.SLOTS["type"]] == svc.PST
+    tcr = cases.load("kundur_svc")                     # the TCR (shc_con + svcm_ctrl)
+    p = build(tcr).svc_p[0, 0]
+    assert p[svc.SLOTS["Xc"]] == tcr.shc_con.Xc[0]
+    for name in ("Kp", "Ki"):
+        assert p[svc.SLOTS[name]] == tcr.table("svcm_ctrl")[name][0], name
+    assert p[svc.SLOTS["Xl"]] == tcr.shc_con.Xc[0] * tcr.shc_con.XlXc[0]
+
+    motors = _pst_archive("data3m9b.m.gz")             # ind_con + mld_con
+    system = build(motors)
+    p = system.ind_p[0]
+    for name in ("rs", "H"):
+        assert list(p[:, induction.SLOTS[name]]) == list(motors.ind_con[name]), name
+    mld = motors.mld_con
+    for name in ("i1", "i2"):
+        assert list(p[:, induction.SLOTS[name]]) == list(mld[name]), name
+    scale = p[:, induction.F1] / mld.f1                # f1, f2 scaled alike (T_L = T_e)
+    assert p[:, induction.F2] == pytest.approx(scale * mld.f2, rel=1e-12)
+    assert list(p[:, induction.SLOTS["mpot"]]) == list(motors.basmva / motors.ind_con.mva)
+
+    mac = motors.mac_con
+    pm = build(motors, pst_compat=False).mac_p[0]
+    read = [n for n in machine_columns.SLOTS if n in machine_columns.MAC_CON.names]
+    for name in read:
+        want = motors.basmva / mac.mva if name == "mva" else mac[name]
+        if name in ("xqp", "xqpp", "Tqop", "Tqopp"):     # PST's defaults for zeros
+            continue
+        assert list(pm[:, machine_columns.SLOTS[name]]) == list(want), name
+    assert machines.MPOT == machine_columns.SLOTS["mva"]

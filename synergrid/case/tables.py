@@ -1,8 +1,11 @@
 """Column declarations of the PST/PAT data matrices.
 
-Each PST matrix (``bus``, ``line``, ``mac_con``, ...) is declared once here: its columns
-in PST order with a short name, unit, meaning, default (used when a file gives fewer
+Each PST matrix (``bus``, ``line``, ``mac_con``, ...) is declared once: its columns in
+PST order with a short name, unit, meaning, default (used when a file gives fewer
 columns) and the checks that apply (``positive``, ``nonnegative``, ``integer``).  The
+network's matrices are declared here; the device tables are their device modules',
+most derived from the models' ``ModelSpec`` s (``exc_con``'s types, ``svc_con``,
+``shc_con``, ``svcm_ctrl``, ``ind_con``, ``mld_con``, ``statcom_con``).  The
 reader pads short rows from these defaults, :mod:`synergrid.case.validate` derives its
 range checks from them, and the PST writer generates its comment headers from them.
 
@@ -18,11 +21,13 @@ from __future__ import annotations
 from synergrid.devices.exciters import EXC_CON, EXCITER_TYPES
 from synergrid.devices.exciters.base import EXC_COMMON, ExciterLayout
 from synergrid.devices.governors.columns import TG_CON
+from synergrid.devices.induction import IND_CON, MLD_CON
 from synergrid.devices.machine_columns import MAC_CON
 from synergrid.devices.pss.columns import PSS_CON
 from synergrid.devices.pss.psse import PSS_INPUT_CODES, PSS_INPUTS_RUN, input_refusal
 from synergrid.devices.registry import device_tables
 from synergrid.devices.spec import Column, TableSpec
+from synergrid.devices.svc import SHC_CON, SVC_CON, SVCM_CTRL
 
 __all__ = ["Column", "TableSpec", "ExciterLayout", "EXC_COMMON", "EXCITER_TYPES",
            "exciter_layout", "PSS_INPUT_CODES", "PSS_INPUTS_RUN", "input_refusal", "SPECS",
@@ -82,98 +87,6 @@ def exciter_layout(name: str) -> ExciterLayout:
             return lay
     raise KeyError(f"no exciter type {name!r}")
 
-
-SVC_CON = TableSpec(
-    "svc_con",
-    "PST static var compensators (susceptance regulator)",
-    (
-        _c("number", "-", "SVC number", integer=True, positive=True),
-        _c("bus", "-", "bus number", integer=True, positive=True),
-        _c("mva", "MVA", "SVC base", 100.0, positive=True),
-        _c("Bmax", "pu", "maximum susceptance (SVC base)"),
-        _c("Bmin", "pu", "minimum susceptance (SVC base)"),
-        _c("Kr", "pu", "regulator gain"),
-        _c("Tr", "s", "regulator time constant", nonnegative=True),
-        _c("Tc", "s", "lead time constant of the regulator's lead-lag", nonnegative=True),
-        _c("Tb", "s", "lag time constant of the regulator's lead-lag (0: none)",
-           nonnegative=True),
-    ),
-    min_columns=7,
-)
-
-SHC_CON = TableSpec(
-    "shc_con",
-    "the dissertation's thyristor-controlled SVC / STATCOM (PAT format)",
-    (
-        _c("bus", "-", "bus number", integer=True, positive=True),
-        _c("Vref", "pu", "reference |V| at the bus", 1.0),
-        _c("control", "-", "0 fixed reactance/voltage, 1 voltage magnitude control", integer=True),
-        _c("model", "-", "0 SVC, 1 STATCOM", integer=True, nonnegative=True),
-        _c("xt", "pu", "transformer reactance", nonnegative=True),
-        _c("Xc", "pu", "|Xc| capacitor reactance", positive=True),
-        _c("XlXc", "-", "ratio Xl/Xc", positive=True),
-        _c("lf", "-", "load-flow solution flag"),
-        _c("alpha_crit", "rad", "critical firing angle"),
-        _c("Cdc", "pu", "dc side capacitor (STATCOM)"),
-        _c("Vdc", "kV", "dc side voltage level (STATCOM)"),
-        _c("kV", "kV", "ac base voltage"),
-        _c("turns", "-", "transformer turns ratio"),
-    ),
-    min_columns=7,
-)
-
-SVCM_CTRL = TableSpec(
-    "svcm_ctrl",
-    "the dissertation's SVC internal PI regulator",
-    (
-        _c("number", "-", "SVC number", integer=True, positive=True),
-        _c("on", "-", "1 controller active, 0 inactive", 1.0, integer=True),
-        _c("Kp", "pu", "proportional gain"),
-        _c("Ki", "pu/s", "integral gain"),
-        _c("c5", "-", "unused"),
-        _c("c6", "-", "unused"),
-        _c("Ilim", "pu", "limit of the regulator current"),
-        _c("c8", "-", "unused"),
-    ),
-    min_columns=4,
-)
-
-IND_CON = TableSpec(
-    "ind_con",
-    "induction machines (motor base)",
-    (
-        _c("number", "-", "motor number", integer=True, positive=True),
-        _c("bus", "-", "bus number", integer=True, positive=True),
-        _c("mva", "MVA", "motor base", positive=True),
-        _c("rs", "pu", "stator resistance", nonnegative=True),
-        _c("xs", "pu", "stator leakage reactance", positive=True),
-        _c("Xm", "pu", "magnetising reactance", positive=True),
-        _c("rr", "pu", "rotor resistance", positive=True),
-        _c("xr", "pu", "rotor leakage reactance", positive=True),
-        _c("H", "s", "motor plus load inertia constant", positive=True),
-        _c("rr2", "pu", "second cage rotor resistance", nonnegative=True),
-        _c("xr2", "pu", "second cage rotor reactance", nonnegative=True),
-        _c("dbf", "-", "deep-bar factor", nonnegative=True),
-        _c("isat", "pu", "saturation current", nonnegative=True),
-        _c("c14", "-", "not used"),
-        _c("frac", "-", "fraction of the bus load taken by the motor", nonnegative=True),
-    ),
-    min_columns=9,
-)
-
-MLD_CON = TableSpec(
-    "mld_con",
-    "induction-motor load torque: T = f1 s^i1 + f2 (1 - s)^i2 (motor base)",
-    (
-        _c("number", "-", "motor number", integer=True, positive=True),
-        _c("bus", "-", "bus number", integer=True, positive=True),
-        _c("f1", "pu", "stiction load"),
-        _c("i1", "-", "stiction load exponent"),
-        _c("f2", "pu", "external load"),
-        _c("i2", "-", "external load exponent"),
-    ),
-    min_columns=6,
-)
 
 LOAD_CON = TableSpec(
     "load_con",

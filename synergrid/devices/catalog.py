@@ -9,7 +9,7 @@ conversion to table rows (``synergrid.case.psse``), and docs/models.md's paramet
 
 from __future__ import annotations
 
-from synergrid.devices import exciters, governors, machines, pss, statcom
+from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
 from synergrid.devices.exciters.base import EXC_COMMON, own_params
 from synergrid.devices.governors.columns import TG_CON
 from synergrid.devices.machine_columns import MAC_CON
@@ -18,13 +18,15 @@ from synergrid.devices.spec import (ModelSpec, Param, TableSpec, markdown_models
                                     markdown_table)
 
 #: The device tables whose rows a model's parameters fill, by name.
-TABLES: dict[str, TableSpec] = {t.name: t for t in (MAC_CON, exciters.EXC_CON, PSS_CON, TG_CON,
-                                                    statcom.TABLE_SPEC)}
+TABLES: dict[str, TableSpec] = {t.name: t for t in (
+    MAC_CON, exciters.EXC_CON, PSS_CON, TG_CON, *svc.TABLES.values(), induction.IND_CON,
+    induction.MLD_CON, statcom.TABLE_SPEC)}
 #: The tables of the model kinds a user may register (machines are built in only).
 KINDS = {"exciter": "exc_con", "pss": "pss_con", "governor": "tg_con"}
 
 _BUILT_IN: tuple[ModelSpec, ...] = (*machines.SPECS, *exciters.SPECS.values(), *pss.SPECS,
-                                    *governors.SPECS, statcom.SPEC)
+                                    *governors.SPECS, *svc.SPECS, induction.SPEC,
+                                    statcom.SPEC)
 _USER: list[ModelSpec] = []
 #: Bumped by every :func:`register` and :func:`unregister` (:func:`generation`).
 _GENERATION = 0
@@ -96,13 +98,15 @@ def unregister(spec: ModelSpec) -> None:
 
 
 def column_index(spec: ModelSpec, name: str) -> int:
-    """The 0-based column of ``spec``'s table that stores its parameter column ``name``
-    (an exciter's own columns sit from column 10 on, in its parameters' order)."""
+    """The 0-based column that stores ``spec``'s parameter column ``name``, in ``spec``'s
+    table or the one its parameter names (``Param.table``; an exciter's own columns sit
+    from column 10 on, in its parameters' order)."""
     if spec.table == "exc_con":
         own = [p.stored for p in own_params(spec)]
         if name in own:
             return EXC_COMMON + own.index(name)
-    return TABLES[spec.table].names[name]
+    table = next((p.table for p in spec.params if p.stored == name and p.table), spec.table)
+    return TABLES[table].names[name]
 
 
 def table_row(spec: ModelSpec, columns: dict[str, float], number: int) -> list[float]:
@@ -133,13 +137,16 @@ def device_row(spec: ModelSpec, columns: dict[str, float], number: int,
 def _column_cell(spec: ModelSpec, p: Param) -> str:
     if p.stored is None:
         return "-"
-    return f"{p.stored} ({column_index(spec, p.stored) + 1})"
+    table = f"{p.table} " if p.table else ""
+    return f"{table}{p.stored} ({column_index(spec, p.stored) + 1})"
 
 
 #: The headings of docs/models.md's generated parameter tables, by kind.
 DOC_KINDS = {"machine": "Machines (`mac_con`)",
              "exciter": "Exciters (`exc_con`)", "pss": "Stabilisers (`pss_con`)",
-             "governor": "Turbine-governors (`tg_con`)"}
+             "governor": "Turbine-governors (`tg_con`)",
+             "svc": "SVCs (`svc_con`; `shc_con` with `svcm_ctrl`)",
+             "induction": "Induction machines (`ind_con` with `mld_con`)"}
 
 
 def markdown(kind: str) -> str:

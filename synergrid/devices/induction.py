@@ -18,7 +18,9 @@ share of the bus active load, its reactive power then taken off the bus load, an
 scaled so that T_L equals T_e at that slip.  Column 15 = 0 means a motor being started
 (s = 1, v' = 0, unscaled load torque).
 
-States, three per machine: v'_d, v'_q, s.
+States, three per machine: v'_d, v'_q, s.  The model is declared once, as :data:`SPEC`
+(its ``ind_con`` and ``mld_con`` layouts, :data:`IND_CON` and :data:`MLD_CON`, and its
+parameter slots, :data:`SLOTS`, derive from it).
 """
 
 from __future__ import annotations
@@ -28,14 +30,57 @@ import math
 import numpy as np
 
 from synergrid._jitcache import kernel
+from synergrid.devices.spec import (Column, DeviceOutput, ModelSpec, Param, derived_table,
+                                    slot_map)
 from synergrid.errors import SimulationError
 
 NS = 3
 VDP, VQP, SLIP = range(NS)
 STATE_NAMES = ("vdp", "vqp", "slip")
 
-(MPOT, RS, XSP, XSD, RTR, H, WB, F1, I1, F2, I2) = range(11)
-NP = 11
+
+def _ind(name, unit, meaning, **flags) -> Param:
+    return Param(name, unit, meaning, dyr=None, **flags)
+
+
+def _mld(name, unit, meaning) -> Param:
+    return Param(name, unit, meaning, dyr=None, table="mld_con")
+
+
+#: The machine's parameters (declared once: :data:`SPEC`): ``ind_con`` columns 3 on,
+#: then its load torque's ``mld_con`` columns 3 on, in order.
+_PARAMS = (
+    _ind("mva", "MVA", "motor base", positive=True),
+    _ind("rs", "pu", "stator resistance", nonnegative=True),
+    _ind("xs", "pu", "stator leakage reactance", positive=True),
+    _ind("Xm", "pu", "magnetising reactance", positive=True),
+    _ind("rr", "pu", "rotor resistance", positive=True),
+    _ind("xr", "pu", "rotor leakage reactance", positive=True),
+    _ind("H", "s", "motor plus load inertia constant", positive=True),
+    _ind("rr2", "pu", "second cage rotor resistance", nonnegative=True),
+    _ind("xr2", "pu", "second cage rotor reactance", nonnegative=True),
+    _ind("dbf", "-", "deep-bar factor", nonnegative=True),
+    _ind("isat", "pu", "saturation current", nonnegative=True),
+    _ind("c14", "-", "not used"),
+    _ind("frac", "-", "fraction of the bus load taken by the motor", nonnegative=True),
+    _mld("f1", "pu", "stiction load"),
+    _mld("i1", "-", "stiction load exponent"),
+    _mld("f2", "pu", "external load"),
+    _mld("i2", "-", "external load exponent"))
+#: The columns of the double-cage, deep-bar and saturated-leakage variants (must be 0).
+_VARIANTS = ("rr2", "xr2", "dbf", "isat")
+
+#: Parameter slots, by name: the declared parameters the kernel reads (the load torque's
+#: f1, f2 scaled to the machine's torque at the initial slip), then those the builder
+#: derives: S_sys/S_mot, X' (x_s + X_m x_r/(X_m + x_r)), X - X', 1/T'_o and omega0.
+SLOTS = slot_map(_PARAMS, ("rs", "H", "f1", "i1", "f2", "i2"),
+                 ("mpot", "xsp", "xsd", "rtr", "wb"))
+(RS, H, F1, I1, F2, I2, MPOT, XSP, XSD, RTR, WB) = SLOTS.values()
+NP = len(SLOTS)
+#: The signals recorded for every machine (``Outputs.ind`` columns).
+OUTPUTS = (DeviceOutput("slip_ind", "ind", 0, "pu"),
+           DeviceOutput("P_ind", "ind", 1, "pu (system base, drawn)"),
+           DeviceOutput("Q_ind", "ind", 2, "pu (system base, drawn)"))
 
 
 def _where(case, k: int) -> str:
@@ -54,30 +99,34 @@ def motor_parameters(case, op, batch: int):
     admittances (system base)."""
     ind = case.ind_con
     n = len(ind)
-    raw = ind.array
     pos = op.index.positions(ind.bus, case=case, table="ind_con")
-    mld = case.mld_con.array if case.has("mld_con") else np.zeros((0, 6))
+    mld = case.mld_con.array if case.has("mld_con") else np.zeros((0, MLD_CON.width))
+    torque = [MLD_CON.names[c] for c in ("f1", "i1", "f2", "i2")]
+    variants = [IND_CON.names[c] for c in _VARIANTS]
     p = np.zeros((n, NP))
     x = np.zeros((n, NS))
     taken = np.zeros(n, dtype=complex)
     wb = case.basrad
+    raw, col = ind.array, IND_CON.names
     for k in range(n):
         w = _where(case, k)
-        if np.any(raw[k, 9:13] != 0):
-            raise SimulationError("double-cage, deep-bar and saturated-leakage motors "
-                                  "(ind_con columns 10-13) are not modelled", device=w)
-        rows = np.flatnonzero(mld[:, 0] == raw[k, 0])
+        if np.any(raw[k, variants] != 0):
+            raise SimulationError(
+                "double-cage, deep-bar and saturated-leakage motors (ind_con columns "
+                f"{min(variants) + 1}-{max(variants) + 1}) are not modelled", device=w)
+        number = raw[k, col["number"]]
+        rows = np.flatnonzero(mld[:, MLD_CON.names["number"]] == number)
         if rows.size != 1:
             raise SimulationError(f"needs exactly one mld_con row (load torque) with motor "
-                                  f"number {int(raw[k, 0])}; found {rows.size}", device=w)
-        f1, i1, f2, i2 = mld[rows[0], 2:6]
-        rs, xs, Xm, rr, xr = raw[k, 3], raw[k, 4], raw[k, 5], raw[k, 6], raw[k, 7]
-        frac = raw[k, 14]
-        mpot = case.basmva / raw[k, 2]
+                                  f"number {int(number)}; found {rows.size}", device=w)
+        f1, i1, f2, i2 = mld[rows[0], torque]
+        rs, xs, Xm, rr, xr = (raw[k, col[c]] for c in ("rs", "xs", "Xm", "rr", "xr"))
+        frac = raw[k, col["frac"]]
+        mpot = case.basmva / raw[k, col["mva"]]
         Xs, Xr = xs + Xm, xr + Xm
         xsp = xs + Xm * xr / Xr
         p[k, MPOT], p[k, RS], p[k, XSP], p[k, XSD] = mpot, rs, xsp, Xs - xsp
-        p[k, RTR], p[k, H], p[k, WB] = wb * rr / Xr, raw[k, 8], wb
+        p[k, RTR], p[k, H], p[k, WB] = wb * rr / Xr, raw[k, col["H"]], wb
         V = op.V[pos[k]] * np.exp(1j * op.theta[pos[k]])
         if frac == 0:
             x[k, SLIP] = 1.0
@@ -148,3 +197,28 @@ def rates(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, cur: complex) ->
     v = complex(vdp, vqp) + complex(p[RS], p[XSP]) * im
     sm = v * im.conjugate() / p[MPOT]
     return te, sm.real, sm.imag
+
+
+#: The induction machine's one declaration: its parameters (unit, range, default,
+#: ``ind_con``/``mld_con`` column; PST's model, not read from DYR files), states,
+#: equations, functions (its builder makes the states with the parameters, as PST's
+#: ``mac_ind`` does) and recorded signals.
+SPEC = ModelSpec(
+    "induction", "induction", "ind_con", 0, "single-cage induction machine (Brereton, "
+    "Lewis and Young), motor or generator", _PARAMS, states=STATE_NAMES,
+    equations="docs/models.md I-1...I-3", pst="mac_ind", parameters=motor_parameters,
+    initialise=motor_parameters, kernel=rates, outputs=OUTPUTS)
+
+
+def _key(name: str, meaning: str) -> Column:
+    return Column(name, "-", meaning, integer=True, positive=True)
+
+
+#: ``ind_con`` and ``mld_con``, derived from :data:`SPEC`: motor and bus number, then
+#: the declared parameters' columns in order.
+IND_CON = derived_table("ind_con", "induction machines (motor base)",
+                        (_key("number", "motor number"), _key("bus", "bus number")), (SPEC,),
+                        min_columns=9)
+MLD_CON = derived_table(
+    "mld_con", "induction-motor load torque: T = f1 s^i1 + f2 (1 - s)^i2 (motor base)",
+    (_key("number", "motor number"), _key("bus", "bus number")), (SPEC,), min_columns=6)

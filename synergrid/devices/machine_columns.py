@@ -7,7 +7,7 @@ for PSS/E's) reads the same names without importing the others.
 
 from __future__ import annotations
 
-from synergrid.devices.spec import Column, Param, TableSpec
+from synergrid.devices.spec import Column, Param, TableSpec, slot_map
 
 
 def _c(name, unit, meaning, default=0.0, **flags) -> Column:
@@ -60,12 +60,21 @@ NS = 6
 DELTA, OMEGA, EQP, EDP, PSIKD, PSIKQ = range(NS)
 STATE_NAMES = ("delta", "omega", "eqp", "edp", "psikd", "psikq")
 
-# Parameter columns of the (B, nmac, NP) machine array.  SAT_A..SAT_C: PST's quadratic
-# (eq. M-6); PSAT_A, PSAT_B: PSS/E's B (psi - A)^2 / psi; TORQUE: the swing equation's
-# torque convention.
+#: Parameter slots of the (B, nmac, NP) machine array, by name: the ``mac_con`` columns
+#: the kernels read (``mva`` holds S_sys/S_mac, the others the column, PST's defaults
+#: applied), then those the build derives: x_net and x_qs (the stator's source reactances,
+#: eq. M-1), PST's saturation quadratic (SAT_A..SAT_C, eq. M-6) and its mode, P_m0,
+#: omega0, the infinite-bus flag, the torque convention and PSS/E's saturation
+#: B (psi - A)^2 / psi (PSAT_A, PSAT_B).
+SLOTS = slot_map(MAC_CON.columns,
+                 ("mva", "ra", "xl", "xd", "xdp", "xdpp", "xq", "xqp", "xqpp", "Tdop",
+                  "Tdopp", "Tqop", "Tqopp", "H", "D", "D1"),
+                 ("xnet", "xqs", "sat_a", "sat_b", "sat_c", "sat_mode", "pm0", "wb", "inf",
+                  "torque", "psat_a", "psat_b"))
 (MPOT, RA, XL, XD, XDP, XDPP, XQ, XQP, XQPP, TDOP, TDOPP, TQOP, TQOPP, H, D, D1,
- XNET, XQS, SAT_A, SAT_B, SAT_C, SAT_MODE, PM0, WB, INF, TORQUE, PSAT_A, PSAT_B) = range(28)
-NP = 28
+ XNET, XQS, SAT_A, SAT_B, SAT_C, SAT_MODE, PM0, WB, INF, TORQUE, PSAT_A, PSAT_B) = \
+    SLOTS.values()
+NP = len(SLOTS)
 
 #: Torque conventions (column ``TORQUE``; docs/models.md, "Torque convention"):
 #: ``"power"`` treats the mechanical and air-gap powers as torques (PST); ``"speed"``

@@ -31,6 +31,7 @@ from typing import Callable, Mapping, NamedTuple
 import numpy as np
 
 from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
+from synergrid.devices.spec import DeviceOutput
 from synergrid import keys
 from synergrid.errors import SimulationError
 
@@ -84,23 +85,6 @@ class BuildContext:
     _ind_x0: np.ndarray | None = field(default=None, repr=False)
 
 
-class DeviceOutput(NamedTuple):
-    """One signal the step loop records for every device of a type (``integrator._record``
-    writes it, compiled and explicit), as the Result names it.
-
-    - ``name``: its key in ``Result.extra``, ``units`` and ``extra_numbers``.
-    - ``field``: the ``Outputs`` field it is recorded in.
-    - ``column``: its column of that field's last axis (None: the field has one value
-      per device); for the field ``states``, the state slot recorded (every device's).
-    - ``unit``: its unit, for ``Result.units``.
-    """
-
-    name: str
-    field: str
-    column: int | None
-    unit: str
-
-
 @dataclass(frozen=True, eq=False)
 class DeviceType:
     """One device type of the engine: where its data is, how many states each device
@@ -123,7 +107,8 @@ class DeviceType:
       machine's number, its bus number, its own number).
     - ``batch_columns``: the columns of its first table that ``params`` may vary over the
       batch (``table.column`` keys; its module's ``BATCH_COLUMNS``); empty: none.
-    - ``outputs``: the :class:`DeviceOutput` signals recorded per device (besides the
+    - ``outputs``: the :class:`~synergrid.devices.spec.DeviceOutput` signals (its
+      model's ``ModelSpec.outputs``) recorded per device (besides the
       machine signals that are ``Result`` fields), in ``Result.extra`` when the case has
       a device of the type.
     - ``bus(ctx)``: (n,) the bus row of each device, for a device at a bus (a shunt
@@ -137,8 +122,9 @@ class DeviceType:
       (eq. N-4); None: it injects nothing that way.
     - ``table``: the layout of its own case table (a ``TableSpec`` its module derives from
       its ``ModelSpec``), which the case layer reads (``synergrid.case.tables.SPECS``:
-      PST files, padding, range checks, the writer's headers); None: the table is declared
-      in the case layer (the types PST has).
+      PST files, padding, range checks, the writer's headers); None: the types PST has,
+      whose tables the case layer lists in PST's file order (their modules derive them
+      from their specs too: ``svc.SVC_CON``, ``induction.IND_CON``, ...).
     """
 
     name: str
@@ -354,21 +340,16 @@ DEVICES: tuple[DeviceType, ...] = (
     DeviceType("svc", "static var compensator", ("svc_con", "shc_con"), svc.NS,
                svc.STATE_NAMES, parameters=_svc_parameters, initialise=_init_svcs,
                labels=_svc_labels, state_limits=svc.state_limits, type_slot=svc.TYPE,
-               outputs=(DeviceOutput("B_svc", "svc", None,
-                                     "pu (system base, capacitive > 0)"),),
-               bus=_svc_bus),
+               outputs=svc.OUTPUTS, bus=_svc_bus),
     DeviceType("ind", "induction machine", ("ind_con",), induction.NS, induction.STATE_NAMES,
                parameters=_motor_parameters, initialise=_init_motors, labels=_motor_labels,
-               outputs=(DeviceOutput("slip_ind", "ind", 0, "pu"),
-                        DeviceOutput("P_ind", "ind", 1, "pu (system base, drawn)"),
-                        DeviceOutput("Q_ind", "ind", 2, "pu (system base, drawn)"))),
+               outputs=induction.OUTPUTS),
     DeviceType("statcom", "STATCOM", (statcom.TABLE,), statcom.NS, statcom.STATE_NAMES,
                parameters=statcom.parameters, initialise=statcom.initialise,
                labels=statcom.labels, state_limits=statcom.state_limits, bus=statcom.bus,
                injects=statcom.IQ, batch_columns=statcom.BATCH_COLUMNS,
                table=statcom.TABLE_SPEC,
-               outputs=(DeviceOutput("I_statcom", "states", statcom.IQ,
-                                     "pu (system base, capacitive > 0)"),)),
+               outputs=statcom.SPEC.outputs),
 )
 
 #: The tables whose rows name their machine (column ``machine``): the machine-device

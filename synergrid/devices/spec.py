@@ -22,7 +22,7 @@ read a declaration.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 
 @dataclass(frozen=True)
@@ -80,6 +80,9 @@ class Param:
     - ``dyr_check``: the DYR reader's check where it is looser than the range (the build
       then refuses the value, naming the device; "text": a quoted text the reader keeps
       out of the values, such as an ID); None: :attr:`check`.
+    - ``table``: the table whose column stores it where that is not the model's own
+      ("" : the model's ``ModelSpec.table``; an SVC's regulator gains in ``svcm_ctrl``,
+      an induction machine's load torque in ``mld_con``).
     """
 
     name: str
@@ -92,6 +95,7 @@ class Param:
     column: str | None = ""
     dyr: str | None = ""
     dyr_check: str | None = None
+    table: str = ""
 
     @property
     def stored(self) -> str | None:
@@ -129,6 +133,24 @@ class Param:
                       dyr=(dyr,) if dyr is not None and dyr != column else ())
 
 
+class DeviceOutput(NamedTuple):
+    """One signal the step loop records for every device of a type (``integrator._record``
+    writes it, compiled and explicit), as the Result names it; a model declares its own
+    (``ModelSpec.outputs``), and its registry line records them.
+
+    - ``name``: its key in ``Result.extra``, ``units`` and ``extra_numbers``.
+    - ``field``: the ``Outputs`` field it is recorded in.
+    - ``column``: its column of that field's last axis (None: the field has one value
+      per device); for the field ``states``, the state slot recorded (every device's).
+    - ``unit``: its unit, for ``Result.units``.
+    """
+
+    name: str
+    field: str
+    column: int | None
+    unit: str
+
+
 @dataclass(frozen=True, eq=False)
 class ModelSpec:
     """The one declaration of a device model.
@@ -154,6 +176,8 @@ class ModelSpec:
       but not run by the engine); ``limits``: the fixed bounds of its non-windup states
       (``limits(p, lo, hi)``; None: all free); for the signatures a registered model's
       functions have, see :func:`synergrid.devices.register`.
+    - ``outputs``: the signals recorded for each of its devices besides its states and
+      the machine signals that are ``Result`` fields (:class:`DeviceOutput`).
     """
 
     name: str
@@ -174,6 +198,7 @@ class ModelSpec:
     initialise: Callable | None = None
     kernel: Callable | None = None
     limits: Callable | None = None
+    outputs: tuple[DeviceOutput, ...] = ()
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.params]
@@ -198,6 +223,16 @@ class ModelSpec:
                 return p
         raise KeyError(f"{self.name} has no DYR parameter {dyr_name!r}")
 
+    def stored_in(self, table: str) -> tuple[Param, ...]:
+        """Its parameters stored in columns of ``table``, in declaration order."""
+        own = table == self.table
+        return tuple(p for p in self.params if p.stored is not None
+                     and (p.table == table or (own and p.table == "")))
+
+    def table_of(self, p: Param) -> str:
+        """The table whose column stores parameter ``p``."""
+        return p.table or self.table
+
     def dyr_columns(self, values: dict[str, float]) -> dict[str, float]:
         """{column: value} of a DYR record's ``values`` (by DYR name): each stored
         parameter from the record (its default where the record lacks it), then
@@ -213,6 +248,36 @@ class ModelSpec:
         return out
 
 
+def derived_table(name: str, meaning: str, leading: tuple[Column, ...], specs,
+                  min_columns: int) -> TableSpec:
+    """The layout of table ``name``: its ``leading`` columns (device number, bus, a
+    switch: what no model parameter is), then the columns of the parameters ``specs``
+    store in it, in declaration order (a column two specs share, once)."""
+    columns, seen = list(leading), {c.name for c in leading}
+    for spec in specs:
+        for p in spec.stored_in(name):
+            if p.stored not in seen:
+                columns.append(p.as_column())
+                seen.add(p.stored)
+    return TableSpec(name, meaning, tuple(columns), min_columns)
+
+
+def slot_map(params, read: tuple[str, ...], derived: tuple[str, ...] = ()) -> dict[str, int]:
+    """The parameter-array slot of each name, decided by name: first the declared
+    parameters a kernel reads (``read``: names of ``params``, a ModelSpec's parameters
+    or a TableSpec's columns, in slot order), then the ``derived`` slots its builder
+    computes.  A ``read`` name that is not declared, or a name given twice, is refused
+    at import.  The slots are plain ints at module level (constants to numba)."""
+    declared = {p.name for p in params}
+    missing = [n for n in read if n not in declared]
+    if missing:
+        raise ValueError(f"slots {missing} name no declared parameter")
+    names = (*read, *derived)
+    if len(set(names)) != len(names):
+        raise ValueError("a slot is named twice")
+    return {n: k for k, n in enumerate(names)}
+
+
 def markdown_models(specs) -> str:
     """One row per model of ``specs``: its table type code, name, PST function, DYR name,
     named states, the equations it cites and its meaning."""
@@ -226,6 +291,11 @@ def markdown_models(specs) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _cell(text: str) -> str:
+    """``text`` as a Markdown table cell (its bars escaped)."""
+    return text.replace("|", "\\|")
+
+
 def markdown_table(specs, columns: Callable[[ModelSpec, Param], str]) -> str:
     """The parameter table of ``specs`` as docs/models.md prints it: one row per
     parameter, with its model, name, unit, range, default, column and DYR name, and its
@@ -236,5 +306,5 @@ def markdown_table(specs, columns: Callable[[ModelSpec, Param], str]) -> str:
         for p in spec.params:
             dyr = p.dyr_name if spec.dyr is not None and p.dyr_name is not None else "-"
             lines.append(f"| {spec.name} | {p.name} | {p.unit} | {p.range} | {p.default:g} | "
-                         f"{columns(spec, p)} | {dyr} | {p.meaning} |")
+                         f"{columns(spec, p)} | {dyr} | {_cell(p.meaning)} |")
     return "\n".join(lines) + "\n"

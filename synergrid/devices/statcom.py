@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from synergrid.devices.blocks import T_MIN, nonwindup
-from synergrid.devices.spec import NOT_STORED, Column, ModelSpec, Param, TableSpec
+from synergrid.devices.spec import NOT_STORED, Column, DeviceOutput, ModelSpec, Param, TableSpec
 from synergrid.errors import SimulationError
 
 TABLE = "statcom_con"
@@ -261,9 +261,9 @@ def _dyr_row(values: dict) -> dict:
 
 
 #: The STATCOM's one declaration: its parameters (unit, range, default, ``statcom_con``
-#: column, SVSMO3T2 name), the SVSMO3T2 record order, states, equations and functions
-#: (its recorded signal, I_q, is its registry line's ``DeviceOutput``).  The DYR record
-#: names a FACTS device of the RAW file (``ModelSpec.dyr_facts``), not a generator.
+#: column, SVSMO3T2 name), the SVSMO3T2 record order, states, equations, functions and
+#: recorded signal (its current I_q).  The DYR record names a FACTS device of the RAW
+#: file (``ModelSpec.dyr_facts``), not a generator.
 _IN_RECORD = {p.dyr_name for p in _STORED}
 SPEC = ModelSpec(
     "SVSMO3 (core)", "statcom", TABLE, 0,
@@ -271,7 +271,8 @@ SPEC = ModelSpec(
     params=(*_STORED, *(_off(n) for n in (*ICONS, *CONS) if n not in _IN_RECORD)),
     states=STATE_NAMES, equations="docs/models.md S-3...S-6, N-4",
     dyr="SVSMO3T2", dyr_record=(*ICONS, *CONS), dyr_facts=True, dyr_row=_dyr_row,
-    parameters=parameters, initialise=initialise, kernel=evaluate)
+    parameters=parameters, initialise=initialise, kernel=evaluate,
+    outputs=(DeviceOutput("I_statcom", "states", IQ, "pu (system base, capacitive > 0)"),))
 
 #: The ``statcom_con`` layout: number and bus, then :data:`SPEC`'s parameters in order.
 TABLE_SPEC = TableSpec(

@@ -26,6 +26,8 @@ from numba import njit
 
 from synergrid._jitcache import kernel
 from synergrid.devices.blocks import T_MIN, clip, nonwindup, pst_limit
+from synergrid.devices.spec import (Column, DeviceOutput, ModelSpec, Param, derived_table,
+                                    slot_map)
 from synergrid.errors import SimulationError
 
 PST, TCR = 0, 1
@@ -35,14 +37,68 @@ BCV, BCON = 0, 1
 ALPHA, XI = 0, 1
 STATE_NAMES = {PST: ("B_cv", "B_con", "unused"), TCR: ("alpha", "pi_integrator", "unused")}
 
-(TYPE, BMAX, BMIN, KR, TR, A, TB, VREF, XC, XL, KP, KI, TD, REGULATED, COMPAT) = range(15)
-NP = 15
+#: PST's ``svc`` (declared once: :data:`PST_SPEC`; ``svc_con`` columns 3 on, in order).
+_PST_PARAMS = (
+    Param("mva", "MVA", "SVC base", 100.0, positive=True, dyr=None),
+    Param("Bmax", "pu", "maximum susceptance (SVC base)", dyr=None),
+    Param("Bmin", "pu", "minimum susceptance (SVC base)", dyr=None),
+    Param("Kr", "pu", "regulator gain", dyr=None),
+    Param("Tr", "s", "regulator time constant", nonnegative=True, dyr=None),
+    Param("Tc", "s", "lead time constant of the regulator's lead-lag", nonnegative=True,
+          dyr=None),
+    Param("Tb", "s", "lag time constant of the regulator's lead-lag (0: none)",
+          nonnegative=True, dyr=None))
+
+
+def _shc(name, unit, meaning, default=0.0, **flags) -> Param:
+    return Param(name, unit, meaning, default, dyr=None, **flags)
+
+
+def _ctrl(name, unit, meaning, **flags) -> Param:
+    return Param(name, unit, meaning, dyr=None, table="svcm_ctrl", **flags)
+
+
+#: The dissertation's TCR (:data:`TCR_SPEC`): ``shc_con`` columns 3 on, then its PI
+#: regulator's ``svcm_ctrl`` columns 3 on (the columns it does not model are named so).
+_TCR_PARAMS = (
+    _shc("control", "-", "0 fixed reactance/voltage, 1 voltage magnitude control",
+         integer=True),
+    _shc("model", "-", "0 SVC, 1 STATCOM", integer=True, nonnegative=True),
+    _shc("xt", "pu", "transformer reactance", nonnegative=True),
+    _shc("Xc", "pu", "|Xc| capacitor reactance", positive=True),
+    _shc("XlXc", "-", "ratio Xl/Xc", positive=True),
+    _shc("lf", "-", "load-flow solution flag"),
+    _shc("alpha_crit", "rad", "critical firing angle"),
+    _shc("Cdc", "pu", "dc side capacitor (STATCOM)"),
+    _shc("Vdc", "kV", "dc side voltage level (STATCOM)"),
+    _shc("kV", "kV", "ac base voltage"),
+    _shc("turns", "-", "transformer turns ratio"),
+    _ctrl("Kp", "pu", "proportional gain"),
+    _ctrl("Ki", "pu/s", "integral gain"),
+    _ctrl("c5", "-", "unused"),
+    _ctrl("c6", "-", "unused"),
+    _ctrl("Ilim", "pu", "limit of the regulator current"),
+    _ctrl("c8", "-", "unused"))
+
+#: Parameter slots, by name: the declared parameters the kernel reads (PST's, on the
+#: system base, then the TCR's), then those the builder derives (the model code, the
+#: lead ratio a = T_C/T_B, V_ref, X_L = X_C X_L/X_C, the firing delay, the regulator's
+#: switch and the PST-compatibility flag).  A TCR's B_max, B_min are derived from its
+#: reactances.
+SLOTS = slot_map((*_PST_PARAMS, *_TCR_PARAMS),
+                 ("Bmax", "Bmin", "Kr", "Tr", "Tb", "Xc", "Kp", "Ki"),
+                 ("type", "a", "Vref", "Xl", "Td", "regulated", "compat"))
+(BMAX, BMIN, KR, TR, TB, XC, KP, KI, TYPE, A, VREF, XL, TD, REGULATED, COMPAT) = \
+    SLOTS.values()
+NP = len(SLOTS)
 #: The dissertation's firing delay, "about 3 ms" (docs/theory.md §3.3); no data column holds it.
 FIRING_DELAY = 0.003
 #: Firing-angle range of the TCR (rad).
 ALPHA_MIN, ALPHA_MAX = 0.5 * math.pi, math.pi
 #: PST drops a negative damping signal while the SVC bus voltage is below this (pu).
 PST_LOW_VOLTAGE_DAMPING = 0.9
+#: The signal recorded for every SVC.
+OUTPUTS = (DeviceOutput("B_svc", "svc", None, "pu (system base, capacitive > 0)"),)
 
 
 def has_svc(case) -> bool:
@@ -71,6 +127,11 @@ def _where(case, table: str, k: int) -> str:
     return f"SVC at bus {int(case.table(table).bus[k])} {case.where(table, k)}"
 
 
+def _col(table: str, name: str) -> int:
+    """The 1-based column of ``table`` that holds ``name`` (for messages)."""
+    return TABLES[table].names[name] + 1
+
+
 def svc_parameters(case, op, batch: int, pst_compat: bool):
     """Parameters (B, nsvc, NP), initial states (B, nsvc, NS), bus rows and names.
 
@@ -80,55 +141,58 @@ def svc_parameters(case, op, batch: int, pst_compat: bool):
     """
     rows, buses, where = [], [], []
     if case.has("svc_con"):
-        raw = case.svc_con.array
-        for k in range(len(raw)):
+        t = case.svc_con
+        for k in range(len(t)):
             r = np.zeros(NP)
             r[TYPE] = PST
-            mva = raw[k, 2]
-            r[BMAX], r[BMIN] = raw[k, 3] * mva / case.basmva, raw[k, 4] * mva / case.basmva
-            r[KR], r[TR] = raw[k, 5], raw[k, 6]
-            # PST's svc: column 8 is the lead T_C, column 9 the lag T_B (0: no lead-lag).
-            lead, lagt = raw[k, 7], raw[k, 8]
+            mva = t.mva[k]
+            r[BMAX], r[BMIN] = t.Bmax[k] * mva / case.basmva, t.Bmin[k] * mva / case.basmva
+            r[KR], r[TR] = t.Kr[k], t.Tr[k]
+            # PST's svc: T_C is the lead, T_B the lag (0: no lead-lag).
+            lead, lagt = t.Tc[k], t.Tb[k]
             r[TB] = lagt
             r[A] = lead / lagt if lagt != 0 else 1.0
             r[REGULATED] = 1.0
             w = _where(case, "svc_con", k)
             if r[TR] < T_MIN:
-                raise SimulationError("the SVC regulator needs T_R > 0 (svc_con column 7)",
-                                      device=w)
+                raise SimulationError(f"the SVC regulator needs T_R > 0 (svc_con column "
+                                      f"{_col('svc_con', 'Tr')})", device=w)
             if r[KR] == 0:
-                raise SimulationError("the SVC regulator gain K_R (svc_con column 6) is zero",
-                                      device=w)
+                raise SimulationError(f"the SVC regulator gain K_R (svc_con column "
+                                      f"{_col('svc_con', 'Kr')}) is zero", device=w)
             if r[BMIN] > r[BMAX]:
-                raise SimulationError(f"B_min = {raw[k, 4]:g} exceeds B_max = {raw[k, 3]:g}",
+                raise SimulationError(f"B_min = {t.Bmin[k]:g} exceeds B_max = {t.Bmax[k]:g}",
                                       device=w)
             rows.append(r)
-            buses.append(raw[k, 1])
+            buses.append(t.bus[k])
             where.append(w)
     if case.has("shc_con"):
         shc = case.shc_con
-        ctrl = case.table("svcm_ctrl").array if case.has("svcm_ctrl") else np.zeros((0, 8))
+        ctrl = case.table("svcm_ctrl").array if case.has("svcm_ctrl") else \
+            np.zeros((0, SVCM_CTRL.width))
+        number, on, kp, ki = (SVCM_CTRL.names[n] for n in ("number", "on", "Kp", "Ki"))
         for k in range(len(shc)):
             w = _where(case, "shc_con", k)
             if shc.model[k] != 0:
-                raise SimulationError("a STATCOM (shc_con column 4 = 1) is not modelled; only "
-                                      "the SVC (0) is", device=w)
+                raise SimulationError(f"a STATCOM (shc_con column {_col('shc_con', 'model')} "
+                                      "= 1) is not modelled; only the SVC (0) is", device=w)
             if shc.xt[k] != 0:
-                raise SimulationError("an SVC behind a coupling transformer (shc_con column 5 "
-                                      "!= 0) is not modelled", device=w)
+                raise SimulationError("an SVC behind a coupling transformer (shc_con column "
+                                      f"{_col('shc_con', 'xt')} != 0) is not modelled",
+                                      device=w)
             r = np.zeros(NP)
             r[TYPE] = TCR
             r[XC] = shc.Xc[k]
             r[XL] = shc.Xc[k] * shc.XlXc[k]
             r[BMIN], r[BMAX] = 1.0 / r[XC] - 1.0 / r[XL], 1.0 / r[XC]
-            reg = [j for j in range(len(ctrl)) if ctrl[j, 0] == k + 1]
+            reg = [j for j in range(len(ctrl)) if ctrl[j, number] == k + 1]
             if len(reg) > 1:
                 raise SimulationError(f"svcm_ctrl has {len(reg)} rows for this SVC", device=w)
-            on = bool(reg) and ctrl[reg[0], 1] != 0 and shc.control[k] != 0
-            if on:
-                r[KP], r[KI] = ctrl[reg[0], 2], ctrl[reg[0], 3]
+            active = bool(reg) and ctrl[reg[0], on] != 0 and shc.control[k] != 0
+            if active:
+                r[KP], r[KI] = ctrl[reg[0], kp], ctrl[reg[0], ki]
             r[TD] = FIRING_DELAY
-            r[REGULATED] = 1.0 if on else 0.0
+            r[REGULATED] = 1.0 if active else 0.0
             rows.append(r)
             buses.append(shc.bus[k])
             where.append(w)
@@ -221,3 +285,40 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, v: float, u: 
         rate = 0.0
     dx[o + XI] = nonwindup(xi, rate, ALPHA_MIN, ALPHA_MAX)
     dx[o + ALPHA] = (clip(order, ALPHA_MIN, ALPHA_MAX) - x[o + ALPHA]) / p[TD]
+
+
+#: The two SVC models' declarations: their parameters (unit, range, default, table
+#: column; neither is read from DYR files), states, equations, functions and recorded
+#: signal.  The registry line reads :data:`NS`, :data:`STATE_NAMES` and :data:`OUTPUTS`.
+PST_SPEC = ModelSpec(
+    "svc", "svc", "svc_con", PST, "PST's SVC: a susceptance regulator with lead-lag",
+    _PST_PARAMS, states=STATE_NAMES[PST], equations="docs/models.md S-1", pst="svc",
+    parameters=svc_parameters, initialise=init_svcs, kernel=evaluate, outputs=OUTPUTS)
+TCR_SPEC = ModelSpec(
+    "tcr", "svc", "shc_con", TCR, "the dissertation's TCR with a fixed capacitor, PI "
+    "firing-angle control", _TCR_PARAMS, states=STATE_NAMES[TCR],
+    equations="docs/models.md S-2, docs/theory.md (4.4)", parameters=svc_parameters,
+    initialise=init_svcs, kernel=evaluate, outputs=OUTPUTS)
+SPECS = (PST_SPEC, TCR_SPEC)
+
+
+def _key(name: str, meaning: str, default: float = 0.0, **flags) -> Column:
+    return Column(name, "-", meaning, default, **flags)
+
+
+#: The three tables, derived from the declarations: number (or bus) and the columns
+#: that are no model parameter, then the declared parameters' columns in order.
+SVC_CON = derived_table(
+    "svc_con", "PST static var compensators (susceptance regulator)",
+    (_key("number", "SVC number", integer=True, positive=True),
+     _key("bus", "bus number", integer=True, positive=True)), SPECS, min_columns=7)
+SHC_CON = derived_table(
+    "shc_con", "the dissertation's thyristor-controlled SVC / STATCOM (PAT format)",
+    (_key("bus", "bus number", integer=True, positive=True),
+     Column("Vref", "pu", "reference |V| at the bus", 1.0)), SPECS, min_columns=7)
+SVCM_CTRL = derived_table(
+    "svcm_ctrl", "the dissertation's SVC internal PI regulator",
+    (_key("number", "SVC number", integer=True, positive=True),
+     _key("on", "1 controller active, 0 inactive", 1.0, integer=True)), SPECS,
+    min_columns=4)
+TABLES = {t.name: t for t in (SVC_CON, SHC_CON, SVCM_CTRL)}
