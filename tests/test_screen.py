@@ -176,3 +176,178 @@ def test_tasks_never_part_a_branch_s_elements(case39):
     assert [t["elements"] for t in result.timings] == [2, 2, 2]
     assert all(t["cpu"] > 0 and t["wall"] > 0 for t in result.timings)
     assert set(result.phases) == {"build", "tasks"}
+
+
+# --- the checkpoint journal: resume after an interruption, bytes written ------------------
+
+_RESUME = dict(contingencies="all-lines", limit=3, chunk=1, horizon=1.0, t_clear=0.25)
+
+
+def _exact(rows):
+    return [{**r, "t_lost": repr(r["t_lost"])} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def clean_run(case39):
+    return screen(case39, **_RESUME)
+
+
+def _interrupt_after(monkeypatch, n: int) -> None:
+    """Stop the screening (as a kill would) when task ``n`` starts."""
+    from synergrid.analysis import screen as mod
+
+    real, started = mod._timed_task, []
+
+    def task(spec, elements):
+        if len(started) == n:
+            raise KeyboardInterrupt
+        started.append(1)
+        return real(spec, elements)
+
+    monkeypatch.setattr(mod, "_timed_task", task)
+
+
+def _journal_lines(path) -> list[dict]:
+    import json
+
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.mark.parametrize("stop", [0, 1, 2])
+def test_a_screening_interrupted_after_any_task_resumes_to_the_same_table(
+        case39, clean_run, tmp_path, monkeypatch, stop):
+    """Killed when task ``stop`` starts: the journal holds the settings and the ``stop``
+    tasks before it; a rerun runs only the others and gives the clean run's table bit for
+    bit; the finished journal holds every task once, in task order."""
+    path = tmp_path / "cp.json"
+    with monkeypatch.context() as m:
+        _interrupt_after(m, stop)
+        with pytest.raises(KeyboardInterrupt):
+            screen(case39, **_RESUME, checkpoint=path)
+    lines = _journal_lines(path)
+    assert "settings" in lines[0] and [r["task"] for r in lines[1:]] == list(range(stop))
+    resumed = screen(case39, **_RESUME, checkpoint=path)
+    assert _exact(resumed.rows) == _exact(clean_run.rows)
+    assert sorted(t["task"] for t in resumed.timings) == list(range(stop, 3))
+    assert [r["task"] for r in _journal_lines(path)[1:]] == [0, 1, 2]
+
+
+def test_a_torn_last_line_is_run_again_and_a_damaged_one_is_an_error(case39, clean_run,
+                                                                      tmp_path, monkeypatch):
+    """A kill while a task is appended leaves part of its line: the resume drops it, runs
+    that task again and gives the clean table; a damaged line before the last is a
+    one-line error naming the file and line; the single-object checkpoint of old is read."""
+    import json
+
+    path = tmp_path / "cp.json"
+    with monkeypatch.context() as m:
+        _interrupt_after(m, 2)
+        with pytest.raises(KeyboardInterrupt):
+            screen(case39, **_RESUME, checkpoint=path)
+    whole = path.read_text()
+    lines = whole.splitlines()
+    torn = json.dumps({"task": 2, "rows": [[0.0, 0.5]]})
+    for tail in (torn[:17], torn, torn[:17] + "\n", "\0\0\0\0"):
+        path.write_text(whole + tail)
+        resumed = screen(case39, **_RESUME, checkpoint=path)
+        assert _exact(resumed.rows) == _exact(clean_run.rows)
+        assert [t["task"] for t in resumed.timings] == [2]
+        path.write_text(whole)
+    path.write_text("\n".join([lines[0], lines[1][:20], lines[2]]) + "\n")
+    with pytest.raises(SimulationError) as info:
+        screen(case39, **_RESUME, checkpoint=path)
+    assert str(info.value).startswith(f"{path}:2: ") and "\n" not in str(info.value)
+    old = {"settings": json.loads(lines[0])["settings"],
+           "done": {str(r["task"]): r["rows"] for r in map(json.loads, lines[1:])}}
+    path.write_text(json.dumps(old))
+    resumed = screen(case39, **_RESUME, checkpoint=path)
+    assert _exact(resumed.rows) == _exact(clean_run.rows)
+    assert [t["task"] for t in resumed.timings] == [2]
+
+
+def _bytes_written() -> int:
+    """What this process has passed to write() so far (Linux's /proc/self/io ``wchar``)."""
+    with open("/proc/self/io") as fh:
+        return int(next(ln for ln in fh if ln.startswith("wchar:")).split()[1])
+
+
+def test_checkpoint_bytes_grow_linearly_with_the_tasks(tmp_path):
+    """n tasks of 32 rows appended to the journal and compacted at the end: the bytes
+    written (counted by the kernel, /proc/self/io) stay within 2.1x the final file for
+    n = 10, 100 and 1,000 (rewriting the whole file after each task writes about n/2
+    times it)."""
+    import os
+
+    from synergrid.analysis.screen import Journal
+
+    if not os.path.exists("/proc/self/io"):
+        pytest.skip("needs Linux's /proc/self/io")
+    rows = [[0.0, 0.123456789012345, float("nan"), float("nan"), ""]] * 31 + \
+        [[1.0, 1.2345678901234567, float("nan"), float("nan"),
+          "a rotor angle left the reference"]]
+    for n in (10, 100, 1000):
+        path = tmp_path / f"j{n}.json"
+        journal = Journal(path, {"case": "x", "tasks": n})
+        before = _bytes_written()
+        done = journal.load()
+        for k in range(n):
+            done[str(k)] = rows
+            journal.append(k, rows)
+        journal.rewrite(done)
+        written = _bytes_written() - before
+        size = path.stat().st_size
+        assert written <= 2.1 * size, (n, written, size)
+        assert abs(written - journal.written) <= 0.01 * written
+        again = Journal(path, {"case": "x", "tasks": n}).load()
+        assert json_equal(again, done)
+
+
+def json_equal(a, b) -> bool:
+    import json
+
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+# --- a threaded Dask cluster ------------------------------------------------------------
+
+def test_each_thread_builds_its_own_system(case39):
+    """Threads of one worker process never share a system (a task adds its networks to
+    its system's cache and drops them when it ends): two threads get two, one thread the
+    same one each time."""
+    import threading
+
+    from synergrid.analysis import screen as mod
+    from synergrid.dynamics import build
+
+    base = build(case39)
+    spec = {"token": "t", "case": case39, "op": base.op, "ignore": [], "torque": None}
+    got = {}
+
+    def work(name):
+        got[name] = (mod._system(spec), mod._system(spec))
+
+    threads = [threading.Thread(target=work, args=(n,)) for n in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert got["a"][0] is got["a"][1] and got["b"][0] is got["b"][1]
+    assert got["a"][0] is not got["b"][0]
+
+
+def test_a_threaded_dask_cluster_gives_the_serial_table(case39, clean_run):
+    """A LocalCluster of two threaded workers (processes=False: both in this process)
+    screens to the serial table bit for bit, and leaves this process's environment
+    (SYNERGRID_THREADS) as it was."""
+    pytest.importorskip("distributed")
+    import os
+
+    from synergrid.engine.threads import ENV
+    from synergrid.tuning.executors import DaskExecutor
+
+    before = os.environ.get(ENV)
+    with DaskExecutor(workers=2, processes=False) as ex:
+        threaded = screen(case39, **_RESUME, executor=ex)
+    assert _exact(threaded.rows) == _exact(clean_run.rows)
+    assert len({t["worker"] for t in threaded.timings}) == 1     # one process
+    assert os.environ.get(ENV) == before

@@ -18,9 +18,11 @@ reduced once, in that task, and dropped when it ends (:meth:`System.network` cac
 A task is a pure function of the case and its element list, so the serial executor and
 a Dask cluster (:class:`synergrid.tuning.executors.DaskExecutor`) give the same results
 bit for bit.  On Dask the case is scattered once to every worker (``broadcast=True``),
-and each worker builds its system once; a task ships only its element list and returns
-two small arrays per element.  Results are checkpointed (atomically) after every task;
-a run started with an existing checkpoint of the same settings skips the tasks it holds.
+and each worker builds its system once (each thread of a threaded worker its own); a
+task ships only its element list and returns two small arrays per element.  Results are
+checkpointed after every task, by appending the task to a journal (:class:`Journal`:
+O(n) bytes for n tasks, rewritten atomically in task order at the end); a run started
+with an existing checkpoint of the same settings skips the tasks it holds.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 import warnings
 from dataclasses import dataclass, field
 
@@ -228,42 +231,58 @@ def elements(case, contingencies: list[Contingency], fault_at: str) -> list[tupl
     return out
 
 
-#: Built systems per worker process, by the settings token (the case ships once per worker).
-_SYSTEMS: dict[str, object] = {}
+#: This thread's built systems (``_LOCAL.systems``: by the settings token; the case ships
+#: once per worker).  Per thread, not per process: a task adds its networks to its
+#: system's cache and drops them when it ends, so the threads of a threaded worker (a
+#: LocalCluster with ``processes=False``, or more than one thread per worker) must not
+#: share a system; each builds its own.
+_LOCAL = threading.local()
+
+
+def _systems() -> dict:
+    """The calling thread's built systems, by settings token (:data:`_LOCAL`)."""
+    systems = getattr(_LOCAL, "systems", None)
+    if systems is None:
+        systems = _LOCAL.systems = {}
+    return systems
 
 
 def _system(spec: dict, batch: int | None = None):
-    """The worker's system of ``spec`` (built once per worker), or with ``batch`` the
-    batch of that many elements a task runs on (built once per size; it shares the base
-    system's networks, whose cache holds the pre-fault network and the current task's)."""
+    """The worker thread's system of ``spec`` (built once per worker thread), or with
+    ``batch`` the batch of that many elements a task runs on (built once per size; it
+    shares the base system's networks, whose cache holds the pre-fault network and the
+    current task's)."""
     from synergrid.dynamics import build
 
+    systems = _systems()
     token = spec["token"]
-    if token not in _SYSTEMS:
-        _SYSTEMS.clear()
-        _SYSTEMS[token] = build(spec["case"], spec["op"], ignore=tuple(spec["ignore"]),
-                                torque=spec["torque"])
-    base = _SYSTEMS[token]
+    if token not in systems:
+        systems.clear()
+        systems[token] = build(spec["case"], spec["op"], ignore=tuple(spec["ignore"]),
+                               torque=spec["torque"])
+    base = systems[token]
     if batch is None:
         return base
     key = f"{token}/{batch}"
-    if key not in _SYSTEMS:
+    if key not in systems:
         models = {int(n): m for n, m in zip(base.machine_numbers, spec["models"])}
-        _SYSTEMS[key] = build(base.case, base.op, models=models, batch=batch,
-                               ignore=tuple(spec["ignore"]), torque=spec["torque"])
-    system = _SYSTEMS[key]
+        systems[key] = build(base.case, base.op, models=models, batch=batch,
+                             ignore=tuple(spec["ignore"]), torque=spec["torque"])
+    system = systems[key]
     system._networks = base._networks
     return system
 
 
 def _prepare_worker(spec: dict) -> None:
     """On a Dask worker, before its first task: one thread per batch (the workers already
-    share the cores), the system built from the case shipped to it, and the compiled
+    share the cores; not in a threaded worker, which runs in the caller's process, whose
+    environment is left alone), the system built from the case shipped to it, and the compiled
     kernels loaded by one step of one element, so that no task pays for them."""
     from synergrid.simulate.elementwise import simulate_each
     from synergrid.simulate.scenario import Scenario
 
-    _one_thread()
+    if _process() != spec["process"]:
+        _one_thread()          # not in a threaded worker: that is the caller's process
     simulate_each(_system(spec, 1), [Scenario(t_end=spec["dt"], dt=spec["dt"])],
                   method=spec["method"], angle_limit=spec["angle_limit"])
 
@@ -304,12 +323,11 @@ def cut_tasks(todo: list[tuple], chunk: int) -> list[list[tuple]]:
 def _timed_task(spec: dict, task: list[tuple]) -> tuple[list[list], dict]:
     """:func:`run_task` and what it cost: the CPU time of the thread that ran it (which
     the load of other processes does not inflate) and its wall time."""
-    import socket
     import time
 
     wall, cpu = time.perf_counter(), time.thread_time()
     rows = run_task(spec, task)
-    return rows, {"worker": f"{socket.gethostname()}:{os.getpid()}",
+    return rows, {"worker": _process(),
                   "cpu": time.thread_time() - cpu, "wall": time.perf_counter() - wall}
 
 
@@ -405,8 +423,10 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
                 "ignore": sorted(ignore),
                 "torque": base.torque, "operating_point": point[:16]}
     spec = dict(settings, case=base.case, op=base.op, token=f"{id(base)}-{time.time()}",
+                process=_process(),
                 models=[mac.MODEL_NAMES[int(m)] for m in base.models])
-    done = _resume(checkpoint, settings)
+    journal = Journal(checkpoint, settings) if checkpoint is not None else None
+    done = journal.load() if journal is not None else {}
     client = getattr(executor, "client", None)   # a DaskExecutor (or anything with one)
     if executor is not None and client is None:
         raise SimulationError(f"screen runs serially (executor=None) or on a Dask client "
@@ -423,7 +443,8 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
         rows, cost = answer
         done[str(k)] = rows
         timings.append(dict(cost, task=k, elements=len(tasks[k])))
-        _save(checkpoint, settings, done)
+        if journal is not None:
+            journal.append(k, rows)
         if bar is not None:
             bar.update(len(tasks[k]))
 
@@ -444,11 +465,13 @@ def screen(case, contingencies="all-lines", *, t_clear: float = 0.1, horizon: fl
                 finished(futures[fut], fut.result())
         else:
             t0 = time.perf_counter()
-            _SYSTEMS.clear()
-            _SYSTEMS[spec["token"]] = base
+            _systems().clear()
+            _systems()[spec["token"]] = base
             for k in pending:
                 finished(k, _timed_task(spec, tasks[k]))
         phases["tasks"] = time.perf_counter() - t0
+        if journal is not None and pending:
+            journal.rewrite(done)          # every task done: the journal in task order
     finally:
         if bar is not None:
             bar.close()
@@ -501,6 +524,13 @@ def plot_weakest(result: ScreenResult, path, n: int = 20) -> None:
     os.replace(tmp, path)
 
 
+def _process() -> str:
+    """This process, as ``host:pid``."""
+    import socket
+
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
 def _one_thread() -> None:
     """On a Dask worker: step each batch on one thread (as ProcessExecutor's workers do)."""
     from synergrid.engine.threads import ENV
@@ -508,19 +538,91 @@ def _one_thread() -> None:
     os.environ[ENV] = "1"
 
 
-def _resume(path, settings: dict) -> dict:
-    if path is None or not os.path.exists(path):
-        return {}
-    with open(path) as fh:
-        data = json.load(fh)
-    if data.get("settings") != json.loads(json.dumps(settings)):
-        raise SimulationError(f"{path}: the checkpoint is of another screening (different "
-                              "case, contingencies or settings); remove it or pass another")
-    return data["done"]
+class Journal:
+    """The checkpoint of a screening: an append-only journal of completed tasks.
 
+    The file is JSON lines: the first holds the settings (``{"settings": ...}``), each
+    further line one completed task (``{"task": k, "rows": [...]}``, floats written
+    exactly, NaN as JSON's ``NaN``).  A task is appended in one write and flushed to disk
+    (``fsync``) when it finishes, so each checkpoint costs the bytes of that task alone and
+    a screening of n tasks writes O(n) bytes in all (rewriting the whole file after every
+    task, as before, wrote O(n²)); :attr:`written` counts them.  A run that finishes
+    rewrites the journal once, atomically (:func:`synergrid._io.atomic_file`), with its
+    tasks in task order.  A kill can tear only the last line (the one being appended):
+    :meth:`load` drops such a line and that task runs again, and the journal is rewritten
+    atomically without it before anything is appended.  A damaged line before the last
+    is an error naming the file and line.  The single JSON object of the checkpoints
+    written before the journal (``{"settings": ..., "done": {...}}``) is read too."""
 
-def _save(path, settings: dict, done: dict) -> None:
-    if path is None:
-        return
-    with atomic_file(path) as fh:
-        json.dump({"settings": settings, "done": done}, fh)
+    def __init__(self, path, settings: dict):
+        self.path = os.fspath(path)
+        self.settings = json.loads(json.dumps(settings))
+        #: bytes written to the checkpoint so far (appends and rewrites)
+        self.written = 0
+
+    def load(self) -> dict:
+        """The completed tasks' rows by task number (as text), from the journal if it
+        exists (checking its settings), and the journal ready for appends."""
+        done: dict[str, list] = {}
+        clean = True
+        if os.path.exists(self.path):
+            with open(self.path, encoding="utf-8", newline="") as fh:
+                lines = fh.read().split("\n")
+            torn = lines.pop()                 # "" when the last line ended properly
+            if not lines and torn.lstrip().startswith('{"settings"'):
+                lines, torn = [torn], ""       # a checkpoint of old: one object, no newline
+            records = []
+            for k, text in enumerate(lines, start=1):
+                try:
+                    records.append(json.loads(text))
+                except ValueError:
+                    if k == len(lines) and not torn:
+                        torn = text            # an unfinished last line, newline written
+                        break
+                    raise SimulationError(f"{self.path}:{k}: the checkpoint's line {k} is "
+                                          "damaged (not one completed task); remove the file "
+                                          "to screen from the start") from None
+            if not records:
+                raise SimulationError(f"{self.path}: the checkpoint is empty (no settings "
+                                      "line); remove it or pass another")
+            head = records[0]
+            if not isinstance(head, dict) or head.get("settings") != self.settings:
+                raise SimulationError(f"{self.path}: the checkpoint is of another screening "
+                                      "(different case, contingencies or settings); remove "
+                                      "it or pass another")
+            if "done" in head:                 # the single-object checkpoint of old
+                done.update(head["done"])
+                clean = False
+            for k, rec in enumerate(records[1:], start=2):
+                if not (isinstance(rec, dict) and isinstance(rec.get("rows"), list)
+                        and isinstance(rec.get("task"), int)):
+                    raise SimulationError(f"{self.path}:{k}: the checkpoint's line {k} is not "
+                                          "a completed task; remove the file to screen from "
+                                          "the start")
+                done[str(rec["task"])] = rec["rows"]
+            clean = clean and not torn
+        else:
+            clean = False
+        if not clean:
+            self.rewrite(done)
+        return done
+
+    def append(self, task: int, rows: list) -> None:
+        """Add one completed task to the journal (one write, flushed to disk)."""
+        line = (json.dumps({"task": task, "rows": rows}) + "\n").encode("utf-8")
+        with open(self.path, "ab") as fh:
+            fh.write(line)
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.written += len(line)
+
+    def rewrite(self, done: dict) -> None:
+        """The whole journal written anew, atomically: the settings, then ``done``'s tasks
+        in task order."""
+        lines = [json.dumps({"settings": self.settings})]
+        lines += [json.dumps({"task": int(k), "rows": done[k]})
+                  for k in sorted(done, key=int)]
+        text = "\n".join(lines) + "\n"
+        with atomic_file(self.path) as fh:
+            fh.write(text)
+        self.written += len(text.encode("utf-8"))
