@@ -220,3 +220,84 @@ def test_double_quotes_and_blank_separators_take_the_fast_path(activsg200_raw, d
         else:
             _same_case(fast[0], slow[0])
             assert fast[1] == slow[1], name
+
+
+def _record_reader(text: str, file: str, monkeypatch):
+    from synergrid.case.psse import dyr
+
+    with monkeypatch.context() as m:
+        m.setattr(dyr, "_fast_records", lambda *args: None)
+        return dyr.parse_dyr(text, file).records
+
+
+def test_dyr_records_are_stored_by_model_and_read_as_records(data_dir, monkeypatch):
+    """The fast path stores each model's records by column (no object per record): the
+    columns hold exactly the records' buses, IDs, lines and values, in file order within
+    a model; the record sequence reads like the record reader's list (length, positions,
+    negative positions, slices, iteration in file order), and counts() agrees."""
+    from synergrid.case.psse import dyr
+
+    path = data_dir / "psse" / "ieee14_all.dyr"
+    text = path.read_text()
+    data = dyr.parse_dyr(text, str(path))
+    fast, slow = data.records, _record_reader(text, str(path), monkeypatch)
+    assert isinstance(fast, dyr.DyrRecords) and isinstance(slow, list)
+    assert len(fast) == len(slow) and len(fast.columns) > 1
+    assert fast == slow and slow == list(fast) and list(fast) == slow
+    assert fast[-1] == slow[-1] and fast[3:9:2] == slow[3:9:2]
+    with pytest.raises(IndexError):
+        fast[len(slow)]
+    assert [c.model.name for c in fast.columns] == list(dict.fromkeys(r.model for r in slow))
+    for col in fast.columns:
+        mine = [r for r in slow if r.model == col.model.name]
+        assert col.bus.tolist() == [r.bus for r in mine]
+        assert col.id == [r.id for r in mine] and col.line.tolist() == [r.line for r in mine]
+        assert col.values.tolist() == [[r.values[p.name] for p in col.model.params]
+                                       for r in mine]
+    counted: dict[str, int] = {}
+    for r in slow:
+        counted[r.model] = counted.get(r.model, 0) + 1
+    assert data.counts() == counted
+    assert fast != slow[:-1] and fast != slow[::-1]
+
+
+def test_dyr_spellings_the_fast_path_groups_as_the_record_reader_does(monkeypatch):
+    """Model names in any case ('gencls' is GENCLS) grouped under one model, interleaved
+    models kept in file order, unquoted IDs, an empty ID (read as '1'), a record over
+    several lines and a comment: the same records as the record reader."""
+    from synergrid.case.psse import dyr
+
+    text = ("1 'GENCLS' 1 4.0 0.0 /\n"
+            "2 'gencls' '' 3.0 0.5 /\n"
+            "3 'GENROU' 'A' 6.5 0.06 0.2 0.05 4.0 0.0 1.8 1.75 0.6\n"
+            "   0.8 0.23 0.15 0.09 0.38 /\n"
+            "4 'Gencls' 'B1' 5.0 0.0 /\n"
+            "5 'GENCLS' 7 2.0 0.0 / a comment\n")
+    fast = dyr._fast_records(text, "mixed.dyr")
+    assert fast is not None and [len(c) for c in fast.columns] == [4, 1]
+    slow = _record_reader(text, "mixed.dyr", monkeypatch)
+    assert fast == slow
+    assert [(r.model, r.bus, r.id, r.line) for r in fast] == [
+        ("GENCLS", 1, "1", 1), ("GENCLS", 2, "1", 2), ("GENROU", 3, "A", 3),
+        ("GENCLS", 4, "B1", 5), ("GENCLS", 5, "7", 6)]
+
+
+@pytest.mark.parametrize("name", ["case_ACTIVSg200", "case_ACTIVSg500"])
+def test_the_typical_rule_s_gencls_file_takes_the_fast_path(data_dir, name, monkeypatch):
+    """The one-line GENCLS records the typical-data rule writes for a MATPOWER case (the
+    DYR text every screening of such a case reads): the fast path, the record reader's
+    records, and the same machines built from either."""
+    from synergrid.case.psse import dyr
+    from synergrid.case.typical import typical_dyr, with_typical_dynamics
+
+    case = validate(read_matpower(data_dir / "matpower" / f"{name}.m"))
+    text, _ = typical_dyr(case)
+    fast = dyr._fast_records(text, "rule.dyr")
+    assert fast is not None and [c.model.name for c in fast.columns] == ["GENCLS"]
+    assert fast == _record_reader(text, "rule.dyr", monkeypatch)
+    built = with_typical_dynamics(case)
+    with monkeypatch.context() as m:
+        m.setattr(dyr, "_fast_records", lambda *args: None)
+        again = with_typical_dynamics(case)
+    assert np.array_equal(built.tables["mac_con"], again.tables["mac_con"])
+    assert built.origin["mac_con"] == again.origin["mac_con"]

@@ -40,13 +40,11 @@ or governor input in the engine).
 
 from __future__ import annotations
 
-import gc
 import os
 import re
+import sys
 import warnings
-from collections.abc import Mapping
-from contextlib import contextmanager
-from itertools import repeat
+from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 from dataclasses import dataclass, field
 
@@ -93,7 +91,10 @@ class DyrData:
     """The records of a DYR file: all of them, and those the engine cannot run yet."""
 
     file: str
-    records: list[DyrRecord] = field(default_factory=list)
+    #: every record, in file order: a list (the record reader's), or the fast path's
+    #: :class:`DyrRecords` (stored by model, :class:`DyrColumns`; a record is made when it
+    #: is read)
+    records: Sequence[DyrRecord] = field(default_factory=list)
     pending: list[DyrRecord] = field(default_factory=list)
     dropped: list[DyrRecord] = field(default_factory=list)
     unknown: list[tuple[str, int]] = field(default_factory=list)
@@ -107,6 +108,8 @@ class DyrData:
 
     def counts(self) -> dict[str, int]:
         """How many records of each model the file has (known models only)."""
+        if isinstance(self.records, DyrRecords):
+            return {c.model.name: len(c) for c in self.records.columns}
         out: dict[str, int] = {}
         for r in self.records:
             out[r.model] = out.get(r.model, 0) + 1
@@ -234,6 +237,69 @@ class _Values(tuple, Mapping):
         return repr(dict(self))
 
 
+@dataclass(frozen=True, eq=False)
+class DyrColumns:
+    """The records of one model, stored by column: their buses, IDs, lines, and one
+    ``(n, model.count)`` array of their parameters in DYR record order (the fast path's
+    storage: no object per record).  :meth:`record` is record ``k`` as the record reader
+    makes it (its values a view of row ``k``)."""
+
+    model: DyrModel
+    bus: np.ndarray          #: int64, one per record
+    id: list[str]
+    values: np.ndarray       #: float64, (records, model.count)
+    line: np.ndarray         #: int64, the line each record starts on
+    file: str
+
+    def __len__(self) -> int:
+        return len(self.id)
+
+    def record(self, k: int) -> DyrRecord:
+        return tuple.__new__(DyrRecord, (
+            self.model.name, int(self.bus[k]), self.id[k],
+            tuple.__new__(_Values, (self.model.index, self.values, k)), int(self.line[k]),
+            self.file, ""))
+
+
+class DyrRecords(Sequence):
+    """The records of a DYR file in file order, stored by model (:class:`DyrColumns`,
+    :attr:`columns`): record ``j`` is row ``row[j]`` of ``columns[which[j]]``, made (a
+    :class:`DyrRecord`) each time it is read.  Equal to any sequence of the same
+    records."""
+
+    __slots__ = ("columns", "_which", "_row")
+
+    def __init__(self, columns: list[DyrColumns], which: np.ndarray, row: np.ndarray):
+        self.columns = columns
+        self._which, self._row = which, row
+
+    def __len__(self) -> int:
+        return int(self._row.size)
+
+    def __getitem__(self, j):
+        if isinstance(j, slice):
+            return [self[i] for i in range(*j.indices(len(self)))]
+        j = range(len(self))[j]                      # negative positions; IndexError
+        return self.columns[int(self._which[j])].record(int(self._row[j]))
+
+    def __iter__(self):
+        if len(self.columns) == 1:
+            return map(self.columns[0].record, range(len(self)))
+        made = [c.record for c in self.columns]
+        return map(lambda b, k: made[b](k), self._which.tolist(), self._row.tolist())
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Sequence) or isinstance(other, (str, bytes)):
+            return NotImplemented
+        return len(self) == len(other) and all(a == b for a, b in zip(self, other))
+
+    __hash__ = None      # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        models = ", ".join(f"{len(c)} {c.model.name}" for c in self.columns)
+        return f"DyrRecords({models})"
+
+
 def _spans(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """The positions of every character of the tokens [starts, ends)."""
     lengths = ends - starts
@@ -241,7 +307,7 @@ def _spans(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return np.repeat(starts - offsets, lengths) + np.arange(int(lengths.sum()))
 
 
-def _fast_records(text: str, file: str) -> list[DyrRecord] | None:
+def _fast_records(text: str, file: str) -> DyrRecords | None:
     """Every record of ``text``, read without the field-by-field tokenizer, or None when
     the text needs it (double quotes, a quoted text with a blank, comma or slash, an empty
     field, a record after a '/', a quote in a comment, ANDES's records, an unquoted model
@@ -322,59 +388,47 @@ def _fast_records(text: str, file: str) -> list[DyrRecord] | None:
     if flat.size != int(width.sum()):
         return None
     at = np.cumsum(width) - width              # each record's bus in ``flat``
-    buses = flat[at].astype(np.int64).tolist()
-    given_names = list(map(quoted.__getitem__, marks.searchsorted(starts[model]).tolist()))
-    upper = {n: n.upper() for n in set(given_names)}
-    names = list(map(upper.__getitem__, given_names))
-    q = marks.searchsorted(starts[ident]).tolist()
-    if is_quoted.all():
-        ids = list(map(quoted.__getitem__, q))
-    else:
-        ids = [quoted[j] if isq else given[s:e] for j, isq, s, e in
-               zip(q, is_quoted.tolist(), starts[ident].tolist(), ends[ident].tolist())]
-    one: dict[str, str] = {"": "1"}            # each ID's text once ('' reads as '1')
-    ids = [one.setdefault(i, i) for i in ids]
+    pieces = np.array(quoted, dtype=object)    # the quoted texts, by marker
     del quoted
-    lines = (np.flatnonzero(chars == 10).searchsorted(starts[first]) + 1).tolist()
-    kinds = np.array(names, dtype=object)
-    out: list[DyrRecord | None] = [None] * held.size
-    with _bulk():
-        for name in set(upper.values()):
-            model_ = MODELS.get(name)
-            if model_ is None or model_.facts:
-                return None                    # a FACTS record: no generator ID
-            rows = np.flatnonzero(kinds == name) if len(upper) > 1 else np.arange(held.size)
-            if (width[rows] != model_.count + 1).any():
-                return None                    # another parameter count: its own message
-            values = flat[at[rows][:, None] + 1 + np.arange(model_.count)]
-            if not _plausible(model_, values):
-                return None
-            k = rows.tolist()
-            n = len(k)
-            made = list(map(tuple.__new__, repeat(DyrRecord, n), zip(
-                repeat(name, n), map(buses.__getitem__, k), map(ids.__getitem__, k),
-                map(tuple.__new__, repeat(_Values, n),
-                    zip(repeat(model_.index, n), repeat(values, n), range(n))),
-                map(lines.__getitem__, k), repeat(file, n), repeat("", n))))
-            if n == held.size:
-                out = made
-            else:
-                for j, r in zip(k, made):
-                    out[j] = r
-    return out
-
-
-@contextmanager
-def _bulk():
-    """No cyclic garbage collection while many records are made at once (they hold no
-    cycles; each collection would walk all the objects made so far)."""
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
+    given_names = pieces[marks.searchsorted(starts[model])]
+    q = marks.searchsorted(starts[ident])
+    if is_quoted.all():
+        ids = pieces[q]
+    else:
+        ids = np.array([pieces[j] if isq else given[s:e] for j, isq, s, e in
+                        zip(q.tolist(), is_quoted.tolist(), starts[ident].tolist(),
+                            ends[ident].tolist())], dtype=object)
+    del pieces
+    ids[ids == ""] = "1"                       # '' reads as '1'
+    lines = np.flatnonzero(chars == 10).searchsorted(starts[first]) + 1
+    variants: dict[str, list[str]] = {}        # each model's spellings ('GENCLS', 'gencls')
+    for given_name in set(given_names.tolist()):
+        variants.setdefault(given_name.upper(), []).append(given_name)
+    groups = []
+    for name, spellings in variants.items():
+        model_ = MODELS.get(name)
+        if model_ is None or model_.facts:
+            return None                        # a FACTS record: no generator ID
+        if len(variants) == 1 and len(spellings) == 1:
+            rows = np.arange(held.size)
+        else:
+            rows = np.flatnonzero(np.logical_or.reduce([given_names == g for g in spellings]))
+        if (width[rows] != model_.count + 1).any():
+            return None                        # another parameter count: its own message
+        values = flat[at[rows][:, None] + 1 + np.arange(model_.count)]
+        if not _plausible(model_, values):
+            return None
+        groups.append((int(rows[0]), model_, rows, values))
+    groups.sort(key=lambda g: g[0])            # the models in the order they first appear
+    which = np.empty(held.size, dtype=np.intp)
+    row = np.empty(held.size, dtype=np.intp)
+    columns = []
+    for b, (_, model_, rows, values) in enumerate(groups):
+        which[rows], row[rows] = b, np.arange(rows.size)
+        columns.append(DyrColumns(model_, flat[at[rows]].astype(np.int64),
+                                  list(map(sys.intern, ids[rows].tolist())), values,
+                                  lines[rows], file))
+    return DyrRecords(columns, which, row)
 
 
 def _plausible(model: DyrModel, values: np.ndarray) -> bool:
@@ -438,10 +492,14 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
     machines: dict[tuple[int, str], DyrRecord] = {}
     seen: dict[tuple[int, str], int] = {}
     controllers: list[DyrRecord] = []
-    kind = {name: MODELS[name].kind for name in {rec.model for rec in data.records}}
+    devices: list[DyrRecord] = []
+    kind: dict[str, str] = {}
     for rec in data.records:
         if rec.device:
-            continue                       # a FACTS device's: _device_tables
+            devices.append(rec)            # a FACTS device's: _device_tables
+            continue
+        if rec.model not in kind:
+            kind[rec.model] = MODELS[rec.model].kind
         if (rec.bus, rec.id) not in info.generators:
             raise CaseDataError(f"{rec.model} names generator {rec.id!r} at bus {rec.bus}, "
                                 f"which is not an in-service generator of {info.raw_file}",
@@ -485,7 +543,7 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
     for table, (rows, lines) in controller_tables(converted, numbers).items():
         case.tables[table], case.origin[table] = rows, lines
         case.sources[table] = file
-    _device_tables(case, info, [rec for rec in data.records if rec.device], data)
+    _device_tables(case, info, devices, data)
     missing = sorted(set(info.generators) - set(machines))
     if missing:
         warnings.warn(f"{file}: no machine model for generator(s) "
