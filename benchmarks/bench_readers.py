@@ -8,13 +8,16 @@ target and ACTIVSg70k's read beside 2 s (issue 21, item 2).
   shunts, generators, branches, two-winding transformers), read by ``read_raw``.
 - PSS/E DYR: for every in-service generator of ACTIVSg70k, the GENROU, ST2CUT, ESST3A and
   TGOV1 records of ieee14_all.dyr's unit 1 with the bus and ID replaced (a realistic mix of
-  multi-line records), and the typical-data rule's one-line GENCLS records, read by
-  ``parse_dyr``.
+  multi-line records); and the typical-data rule's one-line GENCLS records of ACTIVSg2000,
+  ACTIVSg10k and ACTIVSg70k (0.01, 0.04 and 0.2 MB: the DYR text every simulation or
+  screening of those cases reads, :func:`synergrid.case.typical.with_typical_dynamics`),
+  read by ``parse_dyr``.
 
 Each is the smallest of ``--repeat`` reads (more for a read under a second: as many as
 fit in about one, at most 50), wall and CPU time (``time.process_time``:
 what the reader itself costs, which the load of other processes does not inflate as it
-does wall time); MB/s is file size over wall time, with the CPU figure beside it.  Memory:
+does wall time); MB/s is file size over wall time and over CPU time, each beside the
+target with its verdict (the wall figure needs a quiet machine).  Memory:
 the peak of Python allocations during one read (``tracemalloc``) over the file size.  The
 same files are read by ANDES's parsers (``andes.io.matpower.m2mpc``; ``andes.io.psse.read``
 into a bare System), on the 10k case, in the same run, and the ratio printed.
@@ -45,6 +48,9 @@ TARGET_MB_S = 20.0
 TARGET_70K_S = 2.0
 MATPOWER_CASES = ("case_ACTIVSg2000", "case9241pegase", "case_ACTIVSg10k", "case_ACTIVSg70k")
 RAW_CASES = ("case_ACTIVSg10k", "case_ACTIVSg70k")
+#: The typical-data rule's GENCLS file (what every run of a MATPOWER case reads) of each;
+#: ACTIVSg70k's also with four models per unit.
+DYR_CASES = ("case_ACTIVSg2000", "case_ACTIVSg10k", "case_ACTIVSg70k")
 TEMPLATE = Path(__file__).resolve().parents[1] / "tests" / "data" / "psse" / "ieee14_all.dyr"
 
 
@@ -67,9 +73,10 @@ def measure(label: str, path: Path, read, repeat: int, big: bool = False) -> tup
     read()
     peak = tracemalloc.get_traced_memory()[1] / 1e6
     tracemalloc.stop()
-    rate = mb / wall
-    text = (f"{wall:6.3f} s wall, {cpu:6.3f} s CPU: {rate:6.1f} MB/s ({mb / cpu:6.1f} MB/s of "
-            f"CPU; target >= {TARGET_MB_S:g}: {verdict(rate, TARGET_MB_S, 'higher')})")
+    rate, cpu_rate = mb / wall, mb / cpu
+    text = (f"{wall:6.3f} s wall, {cpu:6.3f} s CPU; MB/s vs target >= {TARGET_MB_S:g}: "
+            f"wall {rate:6.1f} {verdict(rate, TARGET_MB_S, 'higher'):6s}, "
+            f"CPU {cpu_rate:6.1f} {verdict(cpu_rate, TARGET_MB_S, 'higher'):6s}")
     if big:
         text += f"; <= {TARGET_70K_S:g} s: {verdict(wall, TARGET_70K_S, 'lower')}"
     text += f"; peak {peak:.0f} MB = {peak / mb:.1f}x the file"
@@ -103,13 +110,16 @@ def rows(folder: Path, work: Path, repeat: int, peers: bool) -> list[tuple[str, 
         _quiet(lambda: write_raw(case, raw))()
         out.append(measure(f"PSS/E RAW {name}", raw, lambda: read_raw(raw), repeat,
                            big=name == "case_ACTIVSg70k"))
-    big = cases["case_ACTIVSg70k"]
-    for label, text in (("GENROU+ST2CUT+ESST3A+TGOV1", realistic_dyr(big)),
-                        ("gencls-fuel, one-line GENCLS", typical_dyr(big)[0])):
-        dyr = work / f"{label.split()[0].replace('+', '_')}.dyr"
-        dyr.write_text(text)
-        out.append(measure(f"DYR ACTIVSg70k {label}", dyr,
-                           lambda: parse_dyr(dyr.read_text(), str(dyr)), repeat))
+    for name in DYR_CASES:
+        case = cases.get(name) or _quiet(lambda: validate(read_matpower(folder / f"{name}.m")))()
+        files = [("gencls-fuel, one-line GENCLS", typical_dyr(case)[0])]
+        if name == "case_ACTIVSg70k":
+            files.append(("GENROU+ST2CUT+ESST3A+TGOV1", realistic_dyr(case)))
+        for label, text in files:
+            dyr = work / f"{name}_{label.split()[0].replace('+', '_')}.dyr"
+            dyr.write_text(text)
+            out.append(measure(f"DYR {name.replace('case_', '')} {label}", dyr,
+                               lambda: parse_dyr(dyr.read_text(), str(dyr)), repeat))
     if peers:
         out += peer_rows(folder, work, repeat)
     return out

@@ -164,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         ("  from CPU times (each process its own core)",
          f"{bound:5.2f}x bound; task CPU per element 2 workers / 1: {per2 / per1:.3f}"),
         ("results " + ("serial = " if serial is not None else "") + "1 worker = 2 workers",
-         "bit for bit" if agree else "DIFFER"),
+         ("bit for bit" if agree else "DIFFER") + " (target: identical results: "
+         + ("met" if agree else "missed") + ")"),
         ("elements lost", f"{sum(r['status'] != 'stable' for r in runs[2]['result'].rows)} "
                           f"of {n}; could not be screened: {len(runs[2]['result'].failed)}"),
     ]
