@@ -36,7 +36,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import best_of, print_table, require, verdict  # noqa: E402
+from common import best_of, print_table, require, seconds, verdict  # noqa: E402
 
 from synergrid.case import read_matpower, validate  # noqa: E402
 from synergrid.case.psse import read_raw  # noqa: E402
@@ -74,13 +74,13 @@ def measure(label: str, path: Path, read, repeat: int, big: bool = False) -> tup
     peak = tracemalloc.get_traced_memory()[1] / 1e6
     tracemalloc.stop()
     rate, cpu_rate = mb / wall, mb / cpu
-    text = (f"{wall:6.3f} s wall, {cpu:6.3f} s CPU; MB/s vs target >= {TARGET_MB_S:g}: "
+    text = (f"{seconds(wall):>9s} wall, {seconds(cpu):>9s} CPU; MB/s vs target >= {TARGET_MB_S:g}: "
             f"wall {rate:6.1f} {verdict(rate, TARGET_MB_S, 'higher'):6s}, "
             f"CPU {cpu_rate:6.1f} {verdict(cpu_rate, TARGET_MB_S, 'higher'):6s}")
     if big:
         text += f"; <= {TARGET_70K_S:g} s: {verdict(wall, TARGET_70K_S, 'lower')}"
     text += f"; peak {peak:.0f} MB = {peak / mb:.1f}x the file"
-    return f"{label} ({mb:.1f} MB)", text
+    return f"{label} ({mb:.{1 if mb >= 1 else 3}f} MB)", text
 
 
 def realistic_dyr(case) -> str:
