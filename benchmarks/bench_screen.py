@@ -60,6 +60,12 @@ def _autogroup() -> bool:
         return False
 
 
+def _so_far(text: str) -> None:
+    """A run's result as soon as it is known (a run stopped by a time limit keeps them)."""
+    print(f"  so far ({time.strftime('%H:%M:%S')}, load {os.getloadavg()[0]:.1f}): {text}",
+          flush=True)
+
+
 def _cpu(pids: list[int]) -> list[float]:
     """user + system CPU seconds of each process."""
     import psutil
@@ -130,7 +136,12 @@ def main(argv: list[str] | None = None) -> int:
         t0, c0 = time.perf_counter(), time.process_time()
         serial = screen(case, todo, **kw)
         serial_wall, serial_cpu = time.perf_counter() - t0, time.process_time() - c0
-    runs = {n: dask_run(case, todo, n, kw) for n in (1, 2)}
+        _so_far(f"serial: {serial_wall:.1f} s wall, {serial_cpu:.1f} s CPU")
+    runs = {}
+    for k in (1, 2):
+        runs[k] = dask_run(case, todo, k, kw)
+        _so_far(f"{k} worker{'s' * (k > 1)}: {runs[k]['wall']:.1f} s wall, tasks "
+                f"{sum(runs[k]['task_cpu']):.1f} s CPU")
     n = len(runs[1]["result"].rows)
     speedup = runs[1]["wall"] / runs[2]["wall"]
     bound = cpu_bound(runs[1]) / cpu_bound(runs[2])
