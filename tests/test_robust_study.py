@@ -173,3 +173,54 @@ def test_wscc9_two_axis_survives_a_one_second_fault_like_the_exciter_alone():
         system = build(base, models=C.one_axis(base, C.PLANTS["two-axis"]),
                        controllers=cfg.controllers)
         assert simulate(system, sc, method=R.METHOD, progress=False).status[0].ok, key
+
+
+@pytest.mark.parametrize("name, bus, tol", [("ieee50", 6, 0.01), ("kundur", 3, 0.02)])
+def test_braking_is_the_swing_equation_summed_over_the_machines(name, bus, tol):
+    """Σ_i 2 H_i (S_i/S_b) Δω_i = −braking − ∫ Σ_i D_i (S_i/S_b) Δω_i dt after a fault.
+    ieee50 (r_a = 0, 100 MVA machines, no governors): to 0.23 % of the swing, the
+    trapezoid across the fault's two jumps of P_e at 0.5 ms; kundur (900 MVA machines on
+    100 MVA, so the machine-base P_m is converted): to 0.9 %, the change of the armature
+    losses that the terminal power P_e leaves out.  Leaving out D misses by 7 % (kundur)
+    and 100 % (ieee50, whose three largest units have D = 1474-5000), the base by 25x."""
+    import numpy as np
+    from scipy.integrate import cumulative_trapezoid
+
+    from synergrid import cases
+    from synergrid.simulate import Event, Scenario, simulate
+
+    case = cases.load(name)
+    r = simulate(case, Scenario(t_end=3.0, dt=5e-4, events=(
+        Event(0.1, "fault", bus=bus), Event(0.2, "clear_fault", bus=bus))), method="rk4",
+        progress=False)
+    mac = case.mac_con
+    scale = np.asarray(mac.mva, float) / case.basmva
+    w = r.omega[:, 0] - 1.0
+    momentum = (2.0 * np.asarray(mac.H, float) * scale * (w - w[0])).sum(axis=1)
+    damped = cumulative_trapezoid((np.asarray(mac.D, float) * scale * w).sum(axis=1), r.t,
+                                  initial=0.0)
+    b = R.braking(r, case)
+    assert np.abs(momentum).max() > 1.0
+    assert np.abs(momentum + b + damped).max() < tol * np.abs(momentum).max()
+
+
+def test_the_why_figure_labels_stay_beside_their_own_panels():
+    """Every y label of the robust study's "why" figure fits the height of its panel, so
+    no label runs into its neighbour's (the labels are broken onto lines)."""
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from synergrid.studies import comparison as C
+
+    t = np.linspace(0.0, 10.0, 50)
+    fig = C.panel_figure("Why: test", [(label, [("a", t, np.sin(t))]) for label in
+                                       R.WHY_LABELS], C.Traces())
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    boxes = []
+    for ax in fig.axes:
+        label = ax.yaxis.label.get_window_extent(renderer)
+        assert label.height <= ax.get_window_extent(renderer).height
+        boxes.append(label)
+    for upper, lower in zip(boxes, boxes[1:]):
+        assert lower.y1 < upper.y0

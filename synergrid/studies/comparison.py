@@ -228,24 +228,49 @@ def decimate(t: np.ndarray) -> slice:
     return slice(None, None, max(1, t.size // PLOT_POINTS))
 
 
+#: Font size (pt) of the panels' y labels in :func:`figure`.
+YLABEL_SIZE = 9.0
+
+
+def fitted_label(text: str, height_in: float, size: float = YLABEL_SIZE) -> str:
+    """``text`` broken at spaces into lines no longer than about 80 % of a panel
+    ``height_in`` inches tall (a character is taken as 0.6 em wide), so that the vertical
+    label of a panel stays beside its own axes instead of running into its neighbours'."""
+    import textwrap
+
+    chars = max(8, int(0.8 * 72.0 * height_in / (0.6 * size)))
+    return "\n".join(textwrap.wrap(text, chars)) if len(text) > chars else text
+
+
 def figure(out_dir: Path, stem: str, title: str,
            panels: Sequence[tuple[str, Sequence[tuple[str, np.ndarray, np.ndarray]]]],
            traces: Traces, xlabel: str = "time (s)") -> list[Path]:
-    """Draw ``panels`` (ylabel, [(label, x, y), ...]) one above the other; write
-    ``stem``.png and ``stem``.svg; record every line in ``traces``."""
+    """Draw ``panels`` (ylabel, [(label, x, y), ...]) one above the other
+    (:func:`panel_figure`); write ``stem``.png and ``stem``.svg; record every line in
+    ``traces``."""
+    return save_both(panel_figure(title, panels, traces, xlabel), Path(out_dir) / stem)
+
+
+def panel_figure(title: str,
+                 panels: Sequence[tuple[str, Sequence[tuple[str, np.ndarray, np.ndarray]]]],
+                 traces: Traces, xlabel: str = "time (s)"):
+    """The Figure of :func:`figure`: one panel per entry of ``panels``, each y label
+    broken to fit beside its own panel (:func:`fitted_label`); every line recorded in
+    ``traces``."""
     from synergrid.studies.figures import new_figure
 
-    fig = new_figure(len(panels), title, height=2.4)
+    height = 2.4
+    fig = new_figure(len(panels), title, height=height)
     for ax, (ylabel, lines) in zip(fig.axes, panels):
         for label, x, y in lines:
             k = decimate(np.asarray(x))
             ax.plot(x[k], y[k], linewidth=1.0, label=label)
             traces.add(title, ylabel, label, x[k], y[k])
-        ax.set_ylabel(ylabel)
+        ax.set_ylabel(fitted_label(ylabel, height), fontsize=YLABEL_SIZE)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     fig.axes[-1].set_xlabel(xlabel)
-    return save_both(fig, Path(out_dir) / stem)
+    return fig
 
 
 # ---------------------------------------------------------------------- tables

@@ -452,6 +452,10 @@ def run(*, out_dir: Path, quick: bool = False, progress: bool = True) -> StudyRe
             if c.id.startswith("J") and runs is not None:
                 r["split"] = ", ".join(f"{k} {common_part(runs[k].result):.4g}"
                                        for k in ("pss", "robust"))
+                entry = _entry(r["study"], r["scenario"])
+                r["braking"] = braking_note(runs, max(ev.t for ev in
+                                                      entry.scenario_fn(False).events),
+                                            entry.case())
     res.claims += [_claim(c) for c in checks]
     res.figures += _ratio_figure(out, table)
     traces = C.Traces()
@@ -550,6 +554,8 @@ def _describe_row(r: dict) -> str:
         what = f"J = {r['J']:.4g}"
     split = (f"; of J, the common swing of all machines (k1 N ∫ mean(δ − δ0)²) is "
              f"{r['split']}" if "split" in r else "")
+    if "braking" in r:
+        split += f"; {r['braking']}"
     return f"{r['study']} {r['scenario']}: robust {what} ({r['ref']}{split})"
 
 
@@ -602,7 +608,8 @@ def _failure_figures(out: Path, checks, kept, ccts, quick, traces) -> list[Path]
             if c.id.startswith(("survive", "J")):
                 runs = kept[(r["study"], r["scenario"], r["plant"])]
                 files += _run_figure(out, stem, f"{c.plant}, {r['study']} {r['scenario']}",
-                                     [runs["pss"], runs["synergetic"], runs["robust"]], traces)
+                                     [runs["pss"], runs["synergetic"], runs["robust"]],
+                                     _entry(r["study"], r["scenario"]).case(), traces)
             elif c.id.startswith("cct"):
                 name = r["study"].removeprefix("smallsignal-")
                 files += _cct_figure(out, stem, name, c.plant, ccts[(name, c.plant)], traces)
@@ -641,20 +648,70 @@ def common_part(result) -> float:
     return float(ISE_WEIGHTS[0] * n * integrate(result.t, m ** 2, 0.0, T_FINAL))
 
 
-def _run_figure(out, stem, title, runs, traces) -> list[Path]:
-    """Angle spread, common swing and the fields of the first two machines the robust
-    controller (the last of ``runs``) controls, in every run of ``runs``."""
+def braking(result, case) -> np.ndarray:
+    """∫_0^t Σ_i (ΔP_e,i − ΔP_m,i) dt (pu·s on the system base of ``case``, the case the
+    run simulated; Δ from t = 0, the pre-disturbance equilibrium) of batch element 0,
+    infinite buses left out: the electrical power drawn beyond the mechanical since
+    t = 0, which decelerates the whole system (Σ_i 2 H_i (S_i/S_b) Δω_i = −braking −
+    ∫ Σ_i D_i (S_i/S_b) Δω_i dt, docs/models.md's swing equation summed, up to the change
+    of the armature losses, which the terminal power P_e leaves out; docs/theory.md §2.7,
+    "What the design does not reach").  Negative while a fault accelerates the machines;
+    with no governor only the loads' voltage dependence, the network's losses and D
+    bring it back, and until it has climbed back the whole system stays ahead of its
+    pre-fault angles, which J weighs once per machine (:func:`common_part`)."""
+    from scipy.integrate import cumulative_trapezoid
+
+    from synergrid.analysis.objectives import _machine_bases, infinite_buses
+
+    moving = ~infinite_buses(result)
+    pm = result.extra["Pm"][:, 0] * _machine_bases(result, case) / case.basmva
+    net = ((result.Pe[:, 0] - result.Pe[0, 0]) - (pm - pm[0]))[:, moving].sum(axis=1)
+    return cumulative_trapezoid(net, result.t, initial=0.0)
+
+
+#: Seconds after the last event at which :func:`braking_note` reads the braking.
+BRAKING_AFTER = (2.0, 4.0)
+
+
+def braking_note(runs: dict, t_event: float, case) -> str:
+    """The braking (:func:`braking`) of the PSS and the robust runs of ``runs`` (on
+    ``case``) at the scenario's last event ``t_event`` (the momentum the disturbance
+    left, negative) and :data:`BRAKING_AFTER` seconds later, as text for a failed J row."""
+    parts = []
+    at = [t_event, *(t_event + d for d in BRAKING_AFTER)]
+    for key in ("pss", "robust"):
+        r = runs[key].result
+        vals = np.interp(at, r.t, braking(r, case))
+        parts.append(f"{key} " + ", ".join(f"{v:+.3g}" for v in vals))
+    times = ", ".join(["the last event", *(f"+{d:g} s" for d in BRAKING_AFTER)])
+    return f"net braking ∫Σ(P_e − P_m) dt (pu·s) at {times}: " + "; ".join(parts)
+
+
+def _entry(study: str, scenario: str) -> Entry:
+    return next(e for e in ENTRIES if (e.study, e.scenario) == (study, scenario))
+
+
+def _run_figure(out, stem, title, runs, case, traces) -> list[Path]:
+    """Angle spread, common swing, the net braking of the whole system (on ``case``) and
+    the fields of the first two machines the robust controller (the last of ``runs``)
+    controls, in every run of ``runs``."""
     def lines(signal):
         return [(r.label + ("" if r.ok else f" (lost {r.result.status[0].t:.2f} s)"),
                  r.result.t, signal(r)) for r in runs]
 
-    panels = [("rotor-angle spread (deg)", lines(lambda r: spread(r.result))),
-              ("mean over machines of delta - delta0 (deg; J's common part)",
-               lines(lambda r: common_swing(r.result))),
-              ("E_fd, controlled gens (pu)",
-               [(f"{r.label} gen {m}", r.result.t, r.result.Efd[:, 0, r.result.machine_index(m)])
-                for r in runs for m in _controlled(runs[-1])[:2]])]
+    spread_, common, brake, field = WHY_LABELS
+    panels = [(spread_, lines(lambda r: spread(r.result))),
+              (common, lines(lambda r: common_swing(r.result))),
+              (brake, lines(lambda r: braking(r.result, case))),
+              (field, [(f"{r.label} gen {m}", r.result.t,
+                        r.result.Efd[:, 0, r.result.machine_index(m)])
+                       for r in runs for m in _controlled(runs[-1])[:2]])]
     return C.figure(out, stem, f"Why: {title}", panels, traces)
+
+
+#: The y labels of the panels of :func:`_run_figure`.
+WHY_LABELS = ("rotor-angle spread (deg)", "mean of δ − δ0 over machines (deg; J's common part)",
+              "net braking ∫Σ(ΔP_e − ΔP_m) dt (pu·s)", "E_fd, controlled gens (pu)")
 
 
 def _controlled(run) -> list[int]:
