@@ -135,7 +135,7 @@ def tuning_rows(particles: int, checked: int, rows_dt: float,
     rad(X[:1])
     t_rk4, J_rk4 = best_of(lambda: rk4(X), 2)
     t_rad, J_rad = best_of(lambda: rad(X), 2)
-    work = rad.simulate(X, voltages=False)
+    work = rad.simulate(X, voltages=False, signals=False)     # what rad(X) runs
     J_ref = ref(X[:checked])
     speedup = t_rk4 / t_rad
     d_rad = np.abs(J_rad[:checked] / J_ref - 1.0)

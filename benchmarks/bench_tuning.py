@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     t_default, _ = timed(lambda: default(X))
     stiff(X[:1])                                    # compile
     t_stiff, _ = timed(lambda: stiff(X))
-    work = stiff.simulate(X, voltages=False).stats
+    work = stiff.simulate(X, voltages=False, signals=False).stats     # what stiff(X) runs
     speedup = t_default / t_stiff
     singles = X[:max(1, args.singles)]
     t_loop, _ = timed(lambda: [objective(x[None]) for x in singles])

@@ -421,3 +421,99 @@ def test_each_exciters_limits_hold_and_release_as_with_rk4(model, tmp_path):
     efd, efd_ref = r.Efd[:, 0], ref.Efd[:, 0]
     swing = np.abs(efd_ref - efd_ref[0]).max()
     assert np.abs(efd - efd_ref).max() < 1e-2 * swing
+
+
+def test_sparse_factors_solve_as_the_dense_elimination():
+    """The LUs of eq (13.5) over the factors' nonzero entries only (docs/theory.md §13.2):
+    on a sparse matrix that needs row exchanges, real and complex, the solution is that
+    of a dense solve, and the recorded pattern holds every nonzero of the factors."""
+    rng = np.random.default_rng(3)
+    n = 12
+    A = np.where(rng.random((n, n)) < 0.25, rng.standard_normal((n, n)), 0.0)
+    A[np.arange(n), np.arange(n)] = 1e-3          # small pivots: rows are exchanged
+    b = rng.standard_normal(n)
+    for M in (A.copy(), A + 0.5j * np.where(A != 0.0, 1.0, 0.0)):
+        rhs = b.astype(M.dtype)
+        expected = np.linalg.solve(M, rhs)
+        F, piv = M.copy(), np.zeros(n, np.int64)
+        cols, ptr, idx = np.zeros(n, np.int64), np.zeros((2, n + 1), np.int64), \
+            np.zeros((2, n * n), np.int64)
+        assert radau._lu(F, piv, n, cols, ptr, idx)
+        assert np.any(piv != np.arange(n))
+        lower = {(i, int(j)) for i in range(n) for j in idx[0, ptr[0, i]:ptr[0, i + 1]]}
+        upper = {(i, int(j)) for i in range(n) for j in idx[1, ptr[1, i]:ptr[1, i + 1]]}
+        nonzero = {(i, j) for i in range(n) for j in range(n) if i != j and F[i, j] != 0}
+        assert lower | upper == nonzero and len(nonzero) < n * (n - 1)
+        x = rhs.copy()
+        radau._lu_solve(F, piv, ptr, idx, x, n)
+        assert np.allclose(x, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_rows_without_signals_cost_no_evaluation_and_keep_states_and_integrals():
+    """``signals=False`` (docs/theory.md §13.4): the same steps and, bit for bit, the same
+    angles, speeds and integrals on every row, the signals NaN, and one evaluation fewer
+    per row filled inside a step; refused by the explicit methods.  The tuning
+    objective's J and ITAE ask for it (they read states and integrals only)."""
+    from synergrid.analysis.objectives import ise, itae, reads_signals
+
+    case, sc = _kundur_fault()
+    system = build(case)
+    sc = sc.with_dt(0.01)
+    full = simulate(system, sc, method="radau", voltages=False)
+    bare = simulate(system, sc, method="radau", voltages=False, signals=False)
+    for k in ("steps", "rejected", "jacobians", "switches"):
+        assert np.array_equal(full.stats[k], bare.stats[k])
+    assert np.array_equal(full.delta, bare.delta) and np.array_equal(full.omega, bare.omega)
+    assert np.array_equal(full.integrals, bare.integrals)
+    assert np.isnan(bare.Efd).all() and np.isnan(bare.Pe).all() and np.isnan(bare.Vt).all()
+    assert not np.isnan(full.Efd).any()
+    saved = int(full.stats["evaluations"][0] - bare.stats["evaluations"][0])
+    # every row but the end's own state; and where a row evaluated the stage inside a
+    # step, the clips' check could not stand in for the next step's rate (§13.3a)
+    assert full.t.size - 1 <= saved <= full.t.size - 1 + int(full.stats["steps"][0])
+    assert ise(bare, t_final=3.0) == ise(full, t_final=3.0)
+    assert itae(bare, t_final=3.0) == itae(full, t_final=3.0)
+    assert not reads_signals(ise, {}) and not reads_signals(itae, {})
+    assert reads_signals(ise, {"reference": 1}) and reads_signals(lambda r: 0.0, {})
+    with pytest.raises(SimulationError, match="signals=False"):
+        simulate(system, sc, method="rk4", signals=False)
+
+
+def test_clip_check_is_the_next_steps_rate_on_the_band():
+    """The clips' check after a step (docs/theory.md §13.3a) is the rate at the new state
+    while every clip stays on its band: a run whose ceiling is never reached costs no
+    evaluation per step more than the same run with the clip's limits removed (untracked;
+    the tracked run adds two per Jacobian and one to set the modes at each call; rows
+    without signals, so that no row's evaluation comes in between)."""
+    _, sc = _clip_smib(5.0)
+    bare = {"method": "radau", "voltages": False, "signals": False}    # no rows evaluated
+    tracked = simulate(_clip_smib(100.0)[0], sc, **bare)
+    untracked = simulate(_clip_smib(np.inf)[0], sc, **bare)
+    for k in ("steps", "rejected", "jacobians"):
+        assert tracked.stats[k][0] == untracked.stats[k][0]
+    assert tracked.stats["switches"][0] == 0 and tracked.stats["steps"][0] > 20
+    extra = int(tracked.stats["evaluations"][0] - untracked.stats["evaluations"][0])
+    assert extra <= 2 * int(tracked.stats["jacobians"][0]) + 3      # 3 calls (2 events)
+    assert np.array_equal(tracked.delta, untracked.delta)
+
+
+def test_breaks_continue_the_starting_guess():
+    """Each element keeps its last step's collocation polynomial across a break
+    (docs/theory.md §13.2): the chapter-5 OC1 run (Table 5.2 synergetic controllers)
+    with a break every 10 ms costs at most a quarter more evaluations and no more
+    rejected steps than without breaks (from a zero guess at every break: 70 % more
+    evaluations, 18 rejected steps against 17)."""
+    from synergrid.learning.plant import machine_models, operating_condition, \
+        table52_controllers
+
+    case = operating_condition("oc1")
+    system = build(case, controllers=table52_controllers(),
+                   models=machine_models(case, "one_axis"))
+    sc = load_scenario(scenario_path("kundur")).until(1.0).with_dt(0.01)
+    breaks = tuple(np.round(np.arange(0.01, 1.0, 0.01), 10))
+    whole = simulate(system, sc, method="radau", voltages=False)
+    cut = Simulation(system, sc, method="radau", breaks=breaks, voltages=False) \
+        .advance().result()
+    assert np.abs(cut.delta - whole.delta).max() < 1e-4
+    assert cut.stats["rejected"][0] <= whole.stats["rejected"][0]
+    assert cut.stats["evaluations"][0] <= 1.25 * whole.stats["evaluations"][0]

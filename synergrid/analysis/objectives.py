@@ -64,6 +64,18 @@ def reads_bus_voltages(cost, options) -> bool:
     return cost is not itae
 
 
+def reads_signals(cost, options) -> bool:
+    """Whether scoring with ``cost(result, **options)`` reads the stage's signals (V_T,
+    P_e, ...) of the rows rather than only states and ``Result.integrals`` (which method
+    radau always has): a radau run may then fill its rows without evaluating the stage
+    (``simulate(..., signals=False)``).  :func:`ise` reads them only with an angle
+    ``reference`` (its row-based path) or an ``svc_bus``, :func:`itae` never; any other
+    function is assumed to."""
+    if cost is ise:
+        return options.get("reference") is not None or options.get("svc_bus") is not None
+    return cost is not itae
+
+
 def ise(result, *, weights: Sequence[float] = ISE_WEIGHTS, t_final: float | None = T_FINAL,
         machines: Sequence[int] | None = None, reference: int | str | None = ANGLE_REFERENCE,
         svc_bus: int | None = None, svc_weight: float = SVC_WEIGHT, per_machine: bool = False,

@@ -44,7 +44,7 @@ from synergrid.devices import exciters, machines
 from synergrid.devices.exciters import smpexc
 from synergrid.engine.integrator import (_check, _copy, _record, _record_devices,
                                          _record_voltages, element)
-from synergrid.engine.protocol import EFD, NSIG, PE, VT, StatusCode
+from synergrid.engine.protocol import EFD, NSIG, PE, VT, Out, StatusCode
 from synergrid.engine.result import INTEGRALS
 from synergrid.engine.stage import evaluate
 from synergrid.errors import SimulationError
@@ -102,8 +102,9 @@ MAX_FACTOR, MIN_FACTOR = 10.0, 0.2
 #: Relative step of the forward differences of the Jacobian.
 FD_STEP = 1.5e-8
 #: Statistics columns of :attr:`Memory.stats`.
-STATS = ("steps", "rejected", "jacobians", "evaluations", "forced", "switches")
-STEPS, REJECTED, JACOBIANS, EVALUATIONS, FORCED, SWITCHES = range(6)
+STATS = ("steps", "rejected", "jacobians", "evaluations", "forced", "switches",
+         "factorizations")
+STEPS, REJECTED, JACOBIANS, EVALUATIONS, FORCED, SWITCHES, FACTORIZATIONS = range(7)
 #: The shortest step (s) the error control and Newton may ask for: a step of this length
 #: that still fails is taken by explicit Euler and counted as ``forced`` (a discontinuous
 #: stage, such as a law that divides by a current crossing its guard, docs/theory.md §13.3).
@@ -154,8 +155,8 @@ class Memory(NamedTuple):
     - ``jac``: (B, nx, nx) the Jacobian of the stage.
     - ``jac_ok``: (B,) whether ``jac`` may be used (0: refresh it before the next step).
     - ``limits``: (B,) a signature of the states sitting on a limit.
-    - ``stats``: (B, 5) steps, rejected steps, Jacobian evaluations, stage evaluations,
-      forced steps (columns :data:`STATS`).
+    - ``stats``: (B, 7) steps, rejected steps, Jacobian evaluations, stage evaluations,
+      forced steps, located switchings and LU factorisations (columns :data:`STATS`).
     - ``qref``: (B, nmac, 3) each machine's angle, V_T and P_e at t = 0, from which the
       integrands of the objectives' integrals deviate; ``qsum``: (B, nmac, NQ) those
       integrals from t = 0 to the element's time; ``qset``: (B,) whether ``qref`` is set
@@ -169,6 +170,10 @@ class Memory(NamedTuple):
       (B, nclip, nx) the rates' derivatives in each clipped field voltage
       (docs/theory.md eq (13.12), eq (13.13); ``jac`` is the current modes' Jacobian);
       ``switched``: (B, nclip) the time of each clip's latest switching (NaN: none yet).
+    - ``poly``: (B, 3, nx) the collocation polynomial of the element's last accepted step
+      (eq (13.10)), ``poly_h``: (B,) that step's length (0: none), ``poly_s``: (B,) where
+      it ended (s = 1, or a switching's s*): the starting guess of the first step of the
+      next call (after a break), as within a call (docs/theory.md §13.2).
     """
 
     h: np.ndarray
@@ -187,6 +192,9 @@ class Memory(NamedTuple):
     garg: np.ndarray
     gefd: np.ndarray
     switched: np.ndarray
+    poly: np.ndarray
+    poly_h: np.ndarray
+    poly_s: np.ndarray
 
     @classmethod
     def empty(cls, B: int, nx: int, nmac: int = 0, nclip: int = 0) -> Memory:
@@ -198,7 +206,8 @@ class Memory(NamedTuple):
                    mode=np.full((B, nclip), UNTRACKED, np.int64), arg=np.zeros((B, nclip)),
                    mode_set=np.zeros(B, np.int64), jac_lin=np.zeros((B, nl, nl)),
                    garg=np.zeros((B, nclip, nx)), gefd=np.zeros((B, nclip, nx)),
-                   switched=np.full((B, nclip), np.nan))
+                   switched=np.full((B, nclip), np.nan), poly=np.zeros((B, 3, nx)),
+                   poly_h=np.zeros(B), poly_s=np.ones(B))
 
 
 class Tolerances(NamedTuple):
@@ -229,6 +238,11 @@ class Scratch(NamedTuple):
     LC: np.ndarray       # (nx, nx) complex LU of MU_COMPLEX/h - J
     pr: np.ndarray       # (nx,) pivots of LR
     pc: np.ndarray       # (nx,) pivots of LC
+    cols: np.ndarray     # (nx,) the nonzero columns of a pivot row (:func:`_lu`)
+    ptr_r: np.ndarray    # (2, nx + 1) the nonzero pattern of LR's factors: row pointers
+    idx_r: np.ndarray    # (2, nx nx) and columns
+    ptr_c: np.ndarray    # (2, nx + 1) those of LC
+    idx_c: np.ndarray    # (2, nx nx)
     sig: np.ndarray      # (nmac, NSIG)
     vs: np.ndarray       # (npss,)
     hold: np.ndarray     # (npss,) unused hold of PST's ordering (always off here)
@@ -256,13 +270,22 @@ class Scratch(NamedTuple):
     fa: np.ndarray       # (nclip,) switching functions at the lower end
     fb: np.ndarray       # (nclip,) at the upper end
     fl: np.ndarray       # (nx,) the rate with every clip on its linear band
+    signals: bool        # the rows evaluate the stage for its signals (else states only)
+    nan_ind: np.ndarray  # (nind, 3) NaN: the induction machines' signals of such a row
+    nan_ctl: np.ndarray  # (nctl, 2) NaN: the controllers' outputs of such a row
 
 
 # ---------------------------------------------------------------- dense linear algebra
 @njit(cache=True, _nrt=False)
-def _lu(M, piv, n) -> bool:
+def _lu(M, piv, n, cols, ptr, idx) -> bool:
     """LU factorisation of the leading ``n`` x ``n`` block of ``M`` in place, partial
-    pivoting; False if singular."""
+    pivoting; False if singular.  Only the nonzero entries of each pivot row take part in
+    the elimination (``cols`` scratch: their columns), and the factors' nonzero pattern
+    goes to ``ptr``, ``idx`` for :func:`_lu_solve` (row i of L: columns
+    ``idx[0, ptr[0, i]:ptr[0, i + 1]]``, of U above the diagonal: the same in row 1).
+    A product with an exact zero changes no sum, so the factors and the solutions are
+    those of the dense elimination, at the cost of the factors' fill (docs/theory.md
+    §13.2)."""
     for k in range(n):
         p = k
         big = abs(M[k, k].real) + abs(M[k, k].imag)     # |re| + |im|: enough to pivot
@@ -279,19 +302,40 @@ def _lu(M, piv, n) -> bool:
                 tmp = M[k, j]
                 M[k, j] = M[p, j]
                 M[p, j] = tmp
+        nnz = 0
+        for j in range(k + 1, n):
+            if M[k, j] != 0.0:
+                cols[nnz] = j
+                nnz += 1
         inv = 1.0 / M[k, k]
         for i in range(k + 1, n):
-            M[i, k] *= inv
-            m = M[i, k]
-            if m != 0.0:
-                for j in range(k + 1, n):
+            if M[i, k] != 0.0:
+                M[i, k] *= inv
+                m = M[i, k]
+                for jj in range(nnz):
+                    j = cols[jj]
                     M[i, j] -= m * M[k, j]
+    nl = nu = 0
+    for i in range(n):
+        ptr[0, i] = nl
+        ptr[1, i] = nu
+        for j in range(i):
+            if M[i, j] != 0.0:
+                idx[0, nl] = j
+                nl += 1
+        for j in range(i + 1, n):
+            if M[i, j] != 0.0:
+                idx[1, nu] = j
+                nu += 1
+    ptr[0, n] = nl
+    ptr[1, n] = nu
     return True
 
 
 @njit(cache=True, _nrt=False)
-def _lu_solve(M, piv, b, n) -> None:
-    """Solve ``M x = b`` (the leading ``n`` entries) in place with the factors of :func:`_lu`."""
+def _lu_solve(M, piv, ptr, idx, b, n) -> None:
+    """Solve ``M x = b`` (the leading ``n`` entries) in place with the factors of
+    :func:`_lu` and their nonzero pattern ``ptr``, ``idx``."""
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -300,43 +344,49 @@ def _lu_solve(M, piv, b, n) -> None:
             b[p] = tmp
     for i in range(n):
         s = b[i]
-        for j in range(i):
+        for jj in range(ptr[0, i], ptr[0, i + 1]):
+            j = idx[0, jj]
             s -= M[i, j] * b[j]
         b[i] = s
     for i in range(n - 1, -1, -1):
         s = b[i]
-        for j in range(i + 1, n):
+        for jj in range(ptr[1, i], ptr[1, i + 1]):
+            j = idx[1, jj]
             s -= M[i, j] * b[j]
         b[i] = s / M[i, i]
 
 
 @njit(cache=True, _nrt=False)
-def _factor(J, h, R: Scratch) -> bool:
+def _factor(J, h, R: Scratch, couple: bool) -> bool:
     """LR = MU_REAL/h I - J and LC = MU_COMPLEX/h I - J, factorised (docs/theory.md
     eq (13.5)), their rows and columns in the order ``R.order`` with the states that J
     leaves uncoupled (their row and column zero: padding, unused model slots, states held
     on a limit, algebraic slots) moved out: for those the matrices are diagonal, and the
-    LUs cover only the ``R.active[0]`` coupled ones (``R.act``, docs/theory.md §13.2)."""
+    LUs cover only the ``R.active[0]`` coupled ones (``R.act``, docs/theory.md §13.2).
+    ``couple``: J is new since the last call (the coupled states are found again; else
+    those of the last call are kept)."""
     n = J.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
     order, act = R.order, R.act
-    m = 0
-    k = n
-    for i in range(n):
-        oi = order[i]
-        coupled = False
-        for j in range(n):
-            if J[oi, j] != 0.0 or J[j, oi] != 0.0:
-                coupled = True
-                break
-        if coupled:
-            act[m] = oi
-            m += 1
-        else:
-            k -= 1
-            act[k] = oi
-    R.active[0] = m
+    if couple:
+        m = 0
+        k = n
+        for i in range(n):
+            oi = order[i]
+            coupled = False
+            for j in range(n):
+                if J[oi, j] != 0.0 or J[j, oi] != 0.0:
+                    coupled = True
+                    break
+            if coupled:
+                act[m] = oi
+                m += 1
+            else:
+                k -= 1
+                act[k] = oi
+        R.active[0] = m
+    m = R.active[0]
     for i in range(m):
         oi = act[i]
         for j in range(m):
@@ -344,18 +394,19 @@ def _factor(J, h, R: Scratch) -> bool:
             R.LC[i, j] = -J[oi, act[j]]
         R.LR[i, i] += mr
         R.LC[i, i] += mc
-    return _lu(R.LR, R.pr, m) and _lu(R.LC, R.pc, m)
+    return _lu(R.LR, R.pr, m, R.cols, R.ptr_r, R.idx_r) and \
+        _lu(R.LC, R.pc, m, R.cols, R.ptr_c, R.idx_c)
 
 
 @njit(cache=True, _nrt=False)
-def _solve(M, piv, R: Scratch, d, b, tmp) -> None:
+def _solve(M, piv, ptr, idx, R: Scratch, d, b, tmp) -> None:
     """Solve in place with a factorisation of :func:`_factor` (``b`` in state order; ``d``
-    the diagonal, MU/h, of the uncoupled states)."""
+    the diagonal, MU/h, of the uncoupled states; ``ptr``, ``idx`` the factors' pattern)."""
     act = R.act
     m = R.active[0]
     for i in range(m):
         tmp[i] = b[act[i]]
-    _lu_solve(M, piv, tmp, m)
+    _lu_solve(M, piv, ptr, idx, tmp, m)
     for i in range(m):
         b[act[i]] = tmp[i]
     for i in range(m, b.size):
@@ -765,8 +816,8 @@ def _newton(S, P, seg, x, h, tol, W, R: Scratch, lin, t, qref, quad) -> tuple:
             fb = TI_RADAU[2, 0] * F[0, j] + TI_RADAU[2, 1] * F[1, j] + TI_RADAU[2, 2] * F[2, j]
             R.dr[j] = fr - mr * Wt[0, j]
             R.dc[j] = complex(fa, fb) - mc * complex(Wt[1, j], Wt[2, j])
-        _solve(R.LR, R.pr, R, mr, R.dr, R.tr)
-        _solve(R.LC, R.pc, R, mc, R.dc, R.tc)
+        _solve(R.LR, R.pr, R.ptr_r, R.idx_r, R, mr, R.dr, R.tr)
+        _solve(R.LC, R.pc, R.ptr_c, R.idx_c, R, mc, R.dc, R.tc)
         for j in range(n):
             a = R.dr[j] / R.scale[j]
             b = R.dc[j].real / R.scale[j]
@@ -802,7 +853,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
     for j in range(n):
         err[j] = R.f0[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                             + E_RADAU[2] * Z[2, j]) / h
-    _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
+    _solve(R.LR, R.pr, R.ptr_r, R.idx_r, R, MU_REAL / h, err, R.tr)
     norm = _rms(err, R.scale)
     evals = 0
     if improve and norm > 1.0:
@@ -814,7 +865,7 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
         for j in range(n):
             err[j] = R.fx[j] + (E_RADAU[0] * Z[0, j] + E_RADAU[1] * Z[1, j]
                                 + E_RADAU[2] * Z[2, j]) / h
-        _solve(R.LR, R.pr, R, MU_REAL / h, err, R.tr)
+        _solve(R.LR, R.pr, R.ptr_r, R.idx_r, R, MU_REAL / h, err, R.tr)
         norm = _rms(err, R.scale)
     return norm, evals
 
@@ -833,6 +884,27 @@ def _row(k: int, b: int, S, P, net, W, R: Scratch, O) -> None:
     _record_devices(k, b, R.xs, W.ind_sig, W.ctl.out, P.svc, S.svc_ret, S.offsets.svc,
                     S.offsets.ind, S.rec, O)
     _record_voltages(k, b, W.E, W.Vr, W.Vb, net.sparse, net.lu, net.R, net.R2, O)
+
+
+@njit(cache=True, _nrt=False)
+def _row_states(k: int, b: int, x, S, P, R: Scratch, O) -> None:
+    """Row ``k`` of element ``b`` without the stage's signals (``simulate(...,
+    signals=False)``): what the state ``x`` gives (angles, speeds, the states recorded as
+    device outputs, the SVCs' susceptances, the induction machines' slips), every signal
+    NaN; no evaluation of the stage (docs/theory.md §13.4)."""
+    out_m = O.machine
+    for i in range(out_m.shape[2]):
+        for c in range(out_m.shape[3]):
+            out_m[k, b, i, c] = np.nan
+        out_m[k, b, i, Out.DELTA] = x[machines.NS * i + machines.DELTA]
+        out_m[k, b, i, Out.OMEGA] = x[machines.NS * i + machines.OMEGA]
+        O.pm[k, b, i] = np.nan
+    for q in range(O.pss.shape[2]):
+        O.pss[k, b, q] = np.nan
+    for r in range(O.V.shape[2]):
+        O.V[k, b, r] = complex(np.nan, np.nan)
+    _record_devices(k, b, x, R.nan_ind, R.nan_ctl, P.svc, S.svc_ret, S.offsets.svc,
+                    S.offsets.ind, S.rec, O)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -866,6 +938,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
     tiny = 1e-12 * max(1.0, abs(t1))
     Z, Q, xn = R.Z, R.Q, R.xn
     quad = lin is None and O.quad.shape[3] > 0     # the objectives' integrals kept
+    signals = R.signals
     for b in range(b_lo, b_hi):
         if not alive[b]:
             continue
@@ -911,22 +984,26 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
         if tracked:
             _clip_modes(P.exc, R, mode)
         s_end = 1.0                                 # where the step just taken ended
-        # "the step just taken" before the first: of length 0, its polynomial zero
+        # "the step just taken" before the first: of length 0 (its polynomial is read at
+        # s = 0 only); after a break the last call's last step's, for the starting guess
+        have_q = not (fresh or M.h[b] <= 0.0) and M.poly_h[b] > 0.0
+        h_old = M.poly_h[b] if have_q else h
+        if have_q:
+            s_end = M.poly_s[b]
         for j in range(nx):
             xn[j] = xb[j]
             for k in range(3):
-                Q[k, j] = 0.0
+                Q[k, j] = M.poly[b, k, j] if have_q else 0.0
         t = t_new = t0
         hs = 1.0
         r_next = 0                                  # next row to record
-        have_q = False
-        h_old = h
         jac_new = False                             # the Jacobian was taken at this step's x
         h_lu = -1.0                                 # the step length of the factorisation
         improve = True
         iters = 0
         rate = 0.0
         err = 0.0
+        reuse = False                               # R.fl is the rate at the new state
         while alive[b]:
             # ---- evaluation block: rows in [t, t_new), then the rate at the new state
             done = t1 - t_new <= tiny
@@ -937,21 +1014,27 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 s_row = (t0 + r_next * dt - t) / hs
                 if row:
                     _dense(xb, Q, s_row, R.fx)
-                    out = R.F[0]
-                    xe = R.fx
+                    if signals:
+                        st[EVALUATIONS] += 1
+                        if tracked:                 # a row: the clips as the model has them
+                            _clip_limits(P.exc, R, R.clo, R.chi)
+                        _stage(S, P, seg, R.fx, R.F[0], W, R, lin)
+                        if tracked:
+                            _clip_modes(P.exc, R, mode)
+                        reuse = False               # the work arrays hold the row's now
+                    else:
+                        for j in range(nx):         # as the stage would hold it
+                            R.fx[j] = min(max(R.fx[j], lo[j]), hi[j])
                 else:
                     for j in range(nx):             # the new state, held within its limits
                         xn[j] = min(max(xn[j], lo[j]), hi[j])
-                    out = R.f0
-                    xe = xn
-                st[EVALUATIONS] += 1
-                if tracked and row:                 # a row: the clips as the model has them
-                    _clip_limits(P.exc, R, R.clo, R.chi)
-                code = _stage(S, P, seg, xe, out, W, R, lin)
-                if tracked and row:
-                    _clip_modes(P.exc, R, mode)
-                if code < 0 and not row:
-                    failed = True
+                    if reuse:                       # the clips' check evaluated it (13.14)
+                        _copy(R.f0, R.fl)
+                    else:
+                        st[EVALUATIONS] += 1
+                        if _stage(S, P, seg, xn, R.f0, W, R, lin) < 0:
+                            failed = True
+                    reuse = False
                 if quad and not row and not failed:
                     if M.qset[b] == 0:              # t = 0: the references of the integrands
                         for i in range(nmac):
@@ -969,7 +1052,10 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                     _integrand(t_new, R.xs, R.sig, qref, R.G0)
                 if lin is None and (row or (done and record_end)):
                     k_row = k0 + (r_next if row else nrec)
-                    _row(k_row, b, S, P, net, W, R, O)
+                    if signals:
+                        _row(k_row, b, S, P, net, W, R, O)
+                    else:
+                        _row_states(k_row, b, R.fx if row else xn, S, P, R, O)
                     if quad:
                         _quad_row(O.quad[k_row, b], qsum, s_row if row else 0.0, hs, R.G0,
                                   R.G)
@@ -1032,7 +1118,8 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                     jac_new = True
                     h_lu = -1.0
                 if hs != h_lu:
-                    if not _factor(J, hs, R):
+                    st[FACTORIZATIONS] += 1
+                    if not _factor(J, hs, R, h_lu < 0.0):
                         h = 0.5 * hs
                         h_lu = -1.0
                         continue
@@ -1112,7 +1199,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
             if tracked:
                 # a clip's switching inside the step: the step ends there (eq (13.14))
                 st[EVALUATIONS] += 1
-                if _clip_stage(S, P, seg, xn, R.fx, W, R, lin, R.cneg, R.cpos, R.gb) < 0:
+                if _clip_stage(S, P, seg, xn, R.fl, W, R, lin, R.cneg, R.cpos, R.gb) < 0:
                     alive[b] = False
                     status[b] = StatusCode.NETWORK_FAILED
                     t_stop[b] = t
@@ -1159,9 +1246,20 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                     _mode_jacobian(M.jac_lin[b], J, M.garg[b], M.gefd[b], mode, arg, R)
                     h_lu = -1.0
                 _clip_modes(P.exc, R, mode)
+                # the check's evaluation is the new state's rate where it ended the step
+                # and every tracked clip is on its band (whose limits it was taken with)
+                reuse = s_end >= 1.0
+                for c in range(R.clip_exc.size):
+                    if R.on[c] and mode[c] != LINEAR:
+                        reuse = False
         if tracked:
             _clip_limits(P.exc, R, R.clo, R.chi)    # the element's own limits again
         M.h[b] = h
+        M.poly_h[b] = h_old if have_q else 0.0
+        M.poly_s[b] = s_end
+        for k in range(3):
+            for j in range(nx):
+                M.poly[b, k, j] = Q[k, j]
         for j in range(R.first.size):
             vr[b, j] = R.first[j]
 
@@ -1187,9 +1285,11 @@ def clip_sites(system) -> np.ndarray:
                      and int(system.exc_mac[k]) not in driven], dtype=np.int64)
 
 
-def scratch(system, tol: Tolerances, clips: np.ndarray | None = None) -> Scratch:
-    """One thread's scratch arrays for ``system``, with the tolerances ``tol`` and the
-    tracked clips ``clips`` (:func:`clip_sites`; None: none)."""
+def scratch(system, tol: Tolerances, clips: np.ndarray | None = None,
+            signals: bool = True) -> Scratch:
+    """One thread's scratch arrays for ``system``, with the tolerances ``tol``, the
+    tracked clips ``clips`` (:func:`clip_sites`; None: none) and whether the rows record
+    the stage's signals (``signals``; False: states and integrals only, no evaluation)."""
     nx = system.n_states
     clips = np.zeros(0, np.int64) if clips is None else clips
     nc = clips.size
@@ -1198,7 +1298,10 @@ def scratch(system, tol: Tolerances, clips: np.ndarray | None = None) -> Scratch
                    xn=np.zeros(nx), err=np.zeros(nx), scale=np.ones(nx), dr=np.zeros(nx),
                    dc=np.zeros(nx, dtype=np.complex128), LR=np.zeros((nx, nx)),
                    LC=np.zeros((nx, nx), dtype=np.complex128), pr=np.zeros(nx, np.int64),
-                   pc=np.zeros(nx, np.int64), sig=np.zeros((system.models.size, NSIG)),
+                   pc=np.zeros(nx, np.int64), cols=np.zeros(nx, np.int64),
+                   ptr_r=np.zeros((2, nx + 1), np.int64), idx_r=np.zeros((2, nx * nx), np.int64),
+                   ptr_c=np.zeros((2, nx + 1), np.int64), idx_c=np.zeros((2, nx * nx), np.int64),
+                   sig=np.zeros((system.models.size, NSIG)),
                    vs=np.zeros(system.pss_mac.size), hold=np.zeros(system.pss_mac.size),
                    first=np.zeros(system.retained.size, dtype=np.complex128),
                    live=np.array(["unused" not in n for n in system.state_names()]),
@@ -1211,7 +1314,9 @@ def scratch(system, tol: Tolerances, clips: np.ndarray | None = None) -> Scratch
                    clo=np.zeros(nc), chi=np.zeros(nc), on=np.zeros(nc, dtype=bool),
                    cneg=np.full(nc, -np.inf), cpos=np.full(nc, np.inf), cv=np.zeros(nc),
                    ga=np.zeros(nc), gb=np.zeros(nc), gm=np.zeros(nc), fa=np.zeros(nc),
-                   fb=np.zeros(nc), fl=np.zeros(nx))
+                   fb=np.zeros(nc), fl=np.zeros(nx), signals=bool(signals),
+                   nan_ind=np.full((system.ind_bus.size, 3), np.nan),
+                   nan_ctl=np.full((len(system.controllers), 2), np.nan))
 
 
 def elimination_order(system) -> np.ndarray:
@@ -1244,7 +1349,7 @@ class RadauStepper:
     one :class:`Scratch` per thread of ``stepper`` (a
     :class:`~synergrid.simulate.threads.BatchStepper`)."""
 
-    def __init__(self, system, stepper, tol: Tolerances):
+    def __init__(self, system, stepper, tol: Tolerances, signals: bool = True):
         if system.pst_compat:
             raise SimulationError("method radau integrates the physical formulation; build "
                                   "the system without pst_compat")
@@ -1253,7 +1358,7 @@ class RadauStepper:
         self.memory = Memory.empty(system.batch_size, system.n_states, system.models.size,
                                    clips.size)
         self._stepper = stepper
-        self._scratch = [scratch(system, tol, clips) for _ in range(stepper.threads)]
+        self._scratch = [scratch(system, tol, clips, signals) for _ in range(stepper.threads)]
 
     def run(self, S, A, seg, ctl, state, O) -> None:
         """What ``BatchStepper.run`` does for the explicit methods, by this method (see

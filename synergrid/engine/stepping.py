@@ -100,7 +100,10 @@ class Simulation:
     need just the last interval: every advance must then stop at the next break.
     ``voltages=False`` does not record the bus voltages (``Result.V`` and ``theta`` are
     NaN): a run whose reader never looks at them (a tuning objective) saves the
-    nbus x nsources product of every step.
+    nbus x nsources product of every step.  ``signals=False`` (method radau only) records
+    no signals of the stage either (E_fd, V_T, P_e, ... are NaN; the states, such as
+    angles and speeds, and ``Result.integrals`` are kept): radau then fills its rows from
+    the collocation polynomial without evaluating the stage there (docs/theory.md §13.4).
     ``threads``: how many threads step the batch (None: :mod:`synergrid.engine.threads`'s
     default, the available cores); the numbers do not depend on it.
     """
@@ -109,11 +112,14 @@ class Simulation:
                  breaks=(), angle_limit: float = np.pi, progress: bool | None = None,
                  record: str = "all", threads: int | None = None, voltages: bool = True,
                  rtol: float | None = None, atol: float | None = None,
-                 h_max: float | None = None):
+                 h_max: float | None = None, signals: bool = True):
         if record not in RECORDS:
             raise SimulationError(f"record must be one of {', '.join(RECORDS)}, got {record!r}")
         if method not in METHODS:
             raise SimulationError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+        if not signals and method != "radau":
+            raise SimulationError("signals=False is an option of method radau (an explicit "
+                                  "method evaluates the stage at every row anyway)")
         self.system = system
         self.scenario = scenario
         self.method = method
@@ -152,7 +158,8 @@ class Simulation:
         # method radau (error-controlled, steps of its own; the grid is the recording's):
         # its stepper runs the same calls as the explicit methods' one
         self._radau = None if method != "radau" else \
-            radau.RadauStepper(system, self._stepper, radau.check_tolerances(rtol, atol, h_max))
+            radau.RadauStepper(system, self._stepper, radau.check_tolerances(rtol, atol, h_max),
+                               signals)
         self._runner = self._stepper if self._radau is None else self._radau
         self._S = system.static()
         self._reference = AngleReference.of(system)

@@ -34,7 +34,7 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
              angle_limit: float = np.pi, ignore: tuple[str, ...] = (),
              controllers=None, torque: str | None = None, threads: int | None = None,
              voltages: bool = True, rtol: float | None = None, atol: float | None = None,
-             h_max: float | None = None) -> Result:
+             h_max: float | None = None, signals: bool = True) -> Result:
     """Simulate ``scenario`` for every batch element of a system (or of a case, built here).
 
     Parameters
@@ -63,6 +63,11 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
         available cores, :mod:`synergrid.engine.threads`); the result does not depend on it.
     voltages : record the bus voltages (``Result.V``, ``theta``); False leaves them NaN and
         saves their computation at every step, for callers that never read them.
+    signals : record the stage's signals (E_fd, V_T, P_e, Q_e, P_m, the PSS, controller
+        and induction-machine outputs); False (method radau only) leaves them and the bus
+        voltages NaN and fills the rows from the states alone (angles, speeds, recorded
+        states, SVC susceptances, slips), without an evaluation of the stage at each row:
+        for callers that read only those and ``Result.integrals`` (J, ITAE).
     """
     from synergrid.dynamics import System, build
 
@@ -93,8 +98,12 @@ def simulate(system_or_case, scenario: Scenario | None = None, *, method: str = 
     if method != "radau" and (rtol, atol, h_max) != (None, None, None):
         raise SimulationError(f"rtol, atol and h_max are options of method radau, not of "
                               f"{method!r}")
+    if not signals and method != "radau":
+        raise SimulationError(f"signals=False is an option of method radau, not of "
+                              f"{method!r}")
     return _run(system, scenario, method, progress, angle_limit, threads, voltages,
-                dict(rtol=rtol, atol=atol, h_max=h_max) if method == "radau" else {})
+                dict(rtol=rtol, atol=atol, h_max=h_max, signals=signals)
+                if method == "radau" else {})
 
 
 def _run(system, scenario: Scenario, method: str, progress: bool | None,

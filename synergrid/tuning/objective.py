@@ -232,15 +232,18 @@ class SimulationObjective:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """(n,) costs of the (n, p) parameter vectors ``X``."""
-        from synergrid.analysis.objectives import reads_bus_voltages
+        from synergrid.analysis.objectives import reads_bus_voltages, reads_signals
 
         cost = self._cost_fn()
-        return cost(self.simulate(X, voltages=reads_bus_voltages(cost, self.options)),
+        return cost(self.simulate(X, voltages=reads_bus_voltages(cost, self.options),
+                                  signals=reads_signals(cost, self.options)),
                     **self.options)
 
-    def simulate(self, X: np.ndarray | None, voltages: bool = True):
+    def simulate(self, X: np.ndarray | None, voltages: bool = True, signals: bool = True):
         """The batched Result of the rows of ``X`` (None: the case as it is, B = 1);
-        ``voltages=False`` leaves the bus voltages unrecorded (NaN)."""
+        ``voltages=False`` leaves the bus voltages unrecorded (NaN), ``signals=False`` the
+        stage's signals too where the method is radau (its rows then cost no evaluation;
+        the states and ``Result.integrals`` are kept)."""
         from synergrid.dynamics import build
         from synergrid.simulate import simulate
 
@@ -250,7 +253,8 @@ class SimulationObjective:
                                  **self.build_options)
         params = None if X is None else self.space.params(X, self.case)
         return simulate(self._system, self.scenario, method=self.method, params=params,
-                        progress=False, voltages=voltages, rtol=self.rtol)
+                        progress=False, voltages=voltages, rtol=self.rtol,
+                        signals=signals or self.method != "radau")
 
     def score_case(self) -> float:
         """J of the case's own parameter values (nothing overridden): the untuned reference."""
