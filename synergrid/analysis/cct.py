@@ -37,6 +37,10 @@ from synergrid.errors import SimulationError
 #: stability limits of the methods on the negative real axis (RK4 2.785, Heun 2).
 MAX_DT = 0.01
 STEP_FACTOR = {"rk4": 2.0, "heun": 1.4}
+#: The integrators a search runs: the explicit ones of :data:`STEP_FACTOR` and radau
+#: (error-controlled: ``dt`` is then only the spacing of the rows, :data:`MAX_DT` unless
+#: given).
+METHODS = (*STEP_FACTOR, "radau")
 
 
 @dataclass(frozen=True)
@@ -142,6 +146,8 @@ class CCTResult:
     seconds: float
     case: str = ""
     controllers: list[str] = field(default_factory=list)
+    #: radau's relative tolerance (None: its default, or an explicit method)
+    rtol: float | None = None
 
     def to_pandas(self):
         """One row per fault: bracket, CCT, runs and the search settings."""
@@ -159,7 +165,7 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
                            method: str = "rk4", candidates: int = 16,
                            angle_limit: float = math.pi, controllers=(),
                            models: dict | None = None, progress: bool | None = None,
-                           checkpoint=None) -> CCTResult:
+                           checkpoint=None, rtol: float | None = None) -> CCTResult:
     """The critical clearing time of every fault in ``faults`` (Fault objects or CLI strings).
 
     Parameters
@@ -169,8 +175,10 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
     tol : width (s) the bracket [t_stable, t_unstable] is narrowed to.
     t_max : longest clearing time tried (s).
     horizon : simulated time from the fault inception (s), at least t_max + 1 s.
-    dt, method : requested step (s; None: :func:`automatic_step`) and integrator (``heun``
-        or ``rk4``).
+    dt, method : requested step (s; None: :func:`automatic_step`) and integrator (``heun``,
+        ``rk4`` or ``radau``, :data:`METHODS`; radau: ``dt`` is the spacing of the rows,
+        None: :data:`MAX_DT`).
+    rtol : radau's relative tolerance (None: its default; radau only).
     candidates : clearing times per fault per batched run (1 = serial bisection).
     angle_limit : rotor-angle distance from the centre of inertia (rad) that counts as
         loss of synchronism.
@@ -209,10 +217,13 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
         base = build(case, models=models, controllers=controllers)
     if base.batch_size != 1:
         raise SimulationError(f"cct: the system has {base.batch_size} parameter sets; give one")
-    if method not in STEP_FACTOR:
-        raise SimulationError(f"cct: method {method!r}; one of {', '.join(STEP_FACTOR)}")
+    if method not in METHODS:
+        raise SimulationError(f"cct: method {method!r}; one of {', '.join(METHODS)}")
+    if rtol is not None and (method != "radau" or not rtol > 0):
+        raise SimulationError(f"cct: rtol must be > 0 and goes with method radau (got "
+                              f"rtol={rtol} with {method})")
     if dt is None:
-        dt = automatic_step(base, method)
+        dt = MAX_DT if method == "radau" else automatic_step(base, method)
     for f in faults:  # every fault checked against the case before any run
         Scenario(t_end=horizon, dt=dt, events=f.events(0.5 * t_max)).validate(base.case)
     model_names = {int(n): mac.MODEL_NAMES[int(m)]
@@ -233,7 +244,8 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
     settings = {"case": base.case.name, "faults": [f.describe() for f in faults], "tol": tol,
                 "t_max": t_max, "horizon": horizon, "dt": dt, "method": method,
                 "candidates": candidates, "angle_limit": angle_limit,
-                "controllers": [c.key for c in base.controllers]}
+                "controllers": [c.key for c in base.controllers],
+                **({} if rtol is None else {"rtol": rtol})}
     state = _resume(checkpoint, settings, len(faults), t_max)
     lo, hi, hi_tested, found = state["lo"], state["hi"], state["hi_tested"], state["found"]
     unstable_at, monotone = state["unstable_at"], state["monotone"]
@@ -257,7 +269,7 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
         if bar is not None:
             bar.reset(total=horizon)
         outcome = simulate_each(batch_system(len(scenarios)), scenarios, method=method,
-                                angle_limit=angle_limit, progress=bar)
+                                angle_limit=angle_limit, progress=bar, rtol=rtol)
         runs += 1
         times, owner = np.array(times), np.array(owner)
         for k in open_:
@@ -293,7 +305,7 @@ def critical_clearing_time(system_or_case, faults, *, tol: float = 1e-3,
     return CCTResult(faults=rows, criterion=criterion, horizon=horizon, dt=dt, method=method,
                      tol=tol, candidates=candidates, runs=runs,
                      seconds=time.perf_counter() - started, case=base.case.name,
-                     controllers=[c.key for c in base.controllers])
+                     controllers=[c.key for c in base.controllers], rtol=rtol)
 
 
 _STATE = {"lo": float, "hi": float, "hi_tested": bool, "found": bool, "unstable_at": float,

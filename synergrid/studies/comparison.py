@@ -29,7 +29,7 @@ from synergrid.studies import describe as D
 from synergrid.studies.describe import Description
 from synergrid.studies.figures import save_both
 from synergrid.studies.reproduce.result import RATIO_TOLERANCE, VERDICTS, StudyResult, claim
-from synergrid.tuning.objective import DT, METHOD
+from synergrid.tuning.objective import chosen
 
 #: Points per plotted line, about (the fine-step runs have far more).
 PLOT_POINTS = 2000
@@ -93,11 +93,14 @@ def describe(cases, scenarios, configurations: Mapping[str, Configuration],
     """The :class:`~synergrid.studies.describe.Description` of a comparison: the
     ``cases`` and ``scenarios`` it runs on both plants (``models``), at the integrator and
     step every comparison runs (:func:`run_configuration`: those of the tuning objective,
-    :data:`~synergrid.tuning.objective.METHOD` at :data:`~synergrid.tuning.objective.DT`,
-    whatever step the scenario file requests), and each of the ``configurations`` on
+    :data:`~synergrid.tuning.objective.METHOD` at :data:`~synergrid.tuning.objective.DT`
+    whatever step the scenario file requests, or the one ``reproduce --method`` imposes:
+    :func:`~synergrid.tuning.objective.chosen`), and each of the ``configurations`` on
     ``case`` (its own case where it names one)."""
+    run = chosen()
     return Description(
-        D.system(cases, models), D.scenarios([sc.with_dt(DT) for sc in scenarios], METHOD),
+        D.system(cases, models),
+        D.scenarios([sc.with_dt(run.dt) for sc in scenarios], run.method, run.rtol),
         D.configurations((c.label, configuration_case(case, c), c.controllers)
                          for c in configurations.values()))
 

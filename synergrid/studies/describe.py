@@ -48,20 +48,21 @@ def system(cases: Iterable, models: Sequence = ()) -> str:
     return "; ".join(texts) + (f"; machine models: {plants}" if plants else "")
 
 
-def scenario(sc, method: str | None = None) -> str:
-    """A scenario on one line: its name, horizon and events, and its step (method radau:
-    its tolerance and the spacing of the rows, since it takes steps of its own)."""
-    from synergrid.engine.radau import DEFAULT_RTOL
+def scenario(sc, method: str | None = None, rtol: float | None = None) -> str:
+    """A scenario on one line: its name, horizon and events, and the integrator at its
+    step (:meth:`synergrid.tuning.objective.Integrator.describe`; method radau: its
+    tolerance ``rtol``, None for its default, and the spacing of the rows, since it takes
+    steps of its own)."""
+    from synergrid.tuning.objective import Integrator
 
     head, *events = sc.describe().splitlines()
-    step = (f"radau (rtol {DEFAULT_RTOL:g}), rows every {sc.dt:g} s" if method == "radau"
-            else f"{method} at {sc.dt:g} s" if method else f"step {sc.dt:g} s")
+    step = Integrator(method, sc.dt, rtol).describe() if method else f"step {sc.dt:g} s"
     return f"{head} ({'; '.join(e.strip() for e in events)}), {step}"
 
 
-def scenarios(scs: Iterable, method: str | None = None) -> str:
+def scenarios(scs: Iterable, method: str | None = None, rtol: float | None = None) -> str:
     """Several scenarios, each once, separated by " / "."""
-    return " / ".join(dict.fromkeys(scenario(sc, method) for sc in scs))
+    return " / ".join(dict.fromkeys(scenario(sc, method, rtol) for sc in scs))
 
 
 def controller(c) -> str:

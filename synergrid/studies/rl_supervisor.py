@@ -100,6 +100,16 @@ CEILING_BUDGET, CEILING_SEED, CEILING_METHOD, CEILING_DT = (6, 5), 1, "rk4", 2e-
 FIG513_K_RANGE = (0.4, 1.0)
 
 
+def _integrator(step: float = STEP):
+    """The integrator of the study's runs: :data:`METHOD` with rows ``step`` apart, or the
+    one ``reproduce --method`` imposes (:func:`synergrid.tuning.objective.chosen`; an
+    explicit one at :data:`~synergrid.studies.demo.SYNERGETIC_DT`, the step at which rk4
+    follows the synergetic loop)."""
+    from synergrid.tuning.objective import chosen
+
+    return chosen(METHOD, step, explicit_dt=SYNERGETIC_DT)
+
+
 @dataclass
 class Chapter5Run:
     """One configuration on one plant: status, indices and the plotted traces."""
@@ -155,9 +165,10 @@ def describe(scenario: str, quick: bool = False) -> D.Description:
 
     oc, sc = _scenario(scenario)
     case = operating_condition(oc, with_pss=True)
+    run = _integrator()
     return D.Description(
         D.system([case], PLANTS),
-        f"{D.scenario(sc.with_dt(STEP), METHOD)}, every configuration",
+        f"{D.scenario(sc.with_dt(run.dt), run.method, run.rtol)}, every configuration",
         D.configurations((label, *_setup(case, label)) for label in CONFIGURATIONS)
         + "; one Q-learning supervisor agent per controller (SupervisorConfig) in " + ", ".join(
             f"{label} ({', '.join(f'{k} = {v}' for k, v in options.items()) or 'defaults'})"
@@ -300,22 +311,23 @@ def ceiling(case, scenario, plant: str, step: float, fixed: Chapter5Run) -> Ceil
     from synergrid.analysis.objectives import itae
     from synergrid.learning.plant import machine_models
     from synergrid.tuning import pso
-    from synergrid.tuning.objective import ParameterSpace, SimulationObjective
+    from synergrid.tuning.objective import ParameterSpace, SimulationObjective, chosen
 
     bare, controllers = _setup(case, CONFIGURATIONS[2])
     space = ParameterSpace({f"{c.key}.{g}": (BOX[0] * getattr(c, g), BOX[1] * getattr(c, g))
                             for c in controllers for g in ("alpha", "K")})
 
-    def objective(method, dt):
+    def objective(run):
         return SimulationObjective(bare, scenario, space, "itae",
                                    {"machines": list(CONTROLLED), "case": case},
                                    controllers=controllers, models=machine_models(case, plant),
-                                   dt=dt, method=method)
+                                   dt=run.dt, method=run.method, rtol=run.rtol)
 
     particles, iterations = CEILING_BUDGET
-    res = pso(objective(CEILING_METHOD, CEILING_DT), space.bounds, particles=particles,
-              tmax=iterations, seed=CEILING_SEED, progress=False, names=space.names)
-    best = objective(METHOD, step).simulate(np.asarray(res.x, dtype=float)[None])
+    res = pso(objective(chosen(CEILING_METHOD, CEILING_DT, own=True)), space.bounds,
+              particles=particles, tmax=iterations, seed=CEILING_SEED, progress=False,
+              names=space.names)
+    best = objective(_integrator(step)).simulate(np.asarray(res.x, dtype=float)[None])
     J = float(itae(best, t_final=None, machines=list(CONTROLLED), case=case)[0])
     ok = bool(best.status[0].ok)
     if fixed.ok and not (ok and J < fixed.itae):    # the Table 5.2 gains are in the box too
@@ -418,16 +430,18 @@ def _run_one(case, scenario, plant: str, label: str, synergetic_dt: float = STEP
         dataclasses.replace(c, sigma=variant.sigma, output_limit=variant.output_limit, **off)
         for c in controllers), case)
     system = build(case_run, models=machine_models(case, plant), controllers=controllers)
-    sc = scenario.with_dt(synergetic_dt if controllers else STEP)
+    run = _integrator(synergetic_dt if controllers else STEP)
+    sc = scenario.with_dt(run.dt)
     supervised = None
     if label in SUPERVISORS:
         config = SupervisorConfig(**SUPERVISORS[label])
-        supervised = run_supervised(system, sc, method=METHOD, progress=False,
-                                    config=config) if episodes == 1 else \
-            train(system, sc, episodes=episodes, config=config, method=METHOD).last
+        supervised = run_supervised(system, sc, method=run.method, rtol=run.rtol,
+                                    progress=False, config=config) if episodes == 1 else \
+            train(system, sc, episodes=episodes, config=config, method=run.method,
+                  rtol=run.rtol).last
         result = supervised.result
     else:
-        result = simulate(system, sc, method=METHOD, progress=False)
+        result = simulate(system, sc, method=run.method, rtol=run.rtol, progress=False)
     status = result.status[0]
     traces = _traces(result, case, scenario, supervised)
     return Chapter5Run(plant=plant, label=label, status=status.kind,

@@ -8,7 +8,9 @@ only its own seven constants (:data:`ROBUST_RANGES`: ``bound``, ``out_low``, ``o
 ``track``, ``v_fault``, ``q_damp``, ``q_time``) are new, and their defaults were tuned once
 by the PSO on the comparisons' objective (eq 3.76) over :data:`TUNING` at once
 (:func:`tune`), never per study.  Every run uses the objectives'
-integrator and step (RK4 at :data:`synergrid.tuning.objective.DT` = 0.5 ms).
+integrator and step (:data:`synergrid.tuning.objective.METHOD` at
+:data:`~synergrid.tuning.objective.DT`, or the one ``reproduce --method`` imposes), the CCT
+searches too (:func:`cct_integrator`).
 
 Three kinds of row go into ``summary.csv`` (:data:`COLUMNS`), one per (study, plant,
 scenario, controller):
@@ -37,7 +39,7 @@ import numpy as np
 from synergrid._io import write_csv
 from synergrid.studies import comparison as C
 from synergrid.studies.reproduce.result import StudyResult, shown_table
-from synergrid.tuning.objective import DT, METHOD
+from synergrid.tuning.objective import DT, METHOD, chosen
 
 #: summary.csv's columns.
 COLUMNS = ("study", "plant", "scenario", "controller", "outcome", "J", "cct_ms", "damping")
@@ -236,8 +238,10 @@ def stability_rows(name: str, plant: str, quick: bool, controllers=CONTROLLERS,
         system = build(base, models=C.one_axis(base, C.PLANTS[plant]),
                        controllers=cfg.controllers)
         em = smallsignal._least_damped(modes(system))
-        cct = critical_clearing_time(system, [smallsignal.MAIN_FAULT[name]], dt=DT,
-                                     method=METHOD, progress=False, **settings)
+        run = cct_integrator()
+        cct = critical_clearing_time(system, [smallsignal.MAIN_FAULT[name]], dt=run.dt,
+                                     method=run.method, rtol=run.rtol, progress=False,
+                                     **settings)
         f = cct.faults[0]
         found[key] = cct
         rows.append({"study": f"smallsignal-{name}", "plant": plant,
@@ -247,6 +251,15 @@ def stability_rows(name: str, plant: str, quick: bool, controllers=CONTROLLERS,
                      "lost_at_s": math.nan, "mode_Hz": float(em.frequency[0]),
                      "mode_kind": em.kind[0]})
     return rows, found
+
+
+def cct_integrator():
+    """The integrator of the CCT searches: the comparisons' (:func:`chosen`), with rows
+    :data:`synergrid.analysis.cct.MAX_DT` apart under radau (its steps are its own, and a
+    search records only whether each clearing time keeps synchronism)."""
+    from synergrid.analysis.cct import MAX_DT
+
+    return chosen(METHOD, MAX_DT if METHOD == "radau" else DT, explicit_dt=DT, rows=MAX_DT)
 
 
 #: The scenarios the defaults are tuned on (study, scenario, plant): one of each system,
@@ -401,7 +414,7 @@ def describe(quick: bool = False):
                     for n in CCT_CASES)
     return D.Description(
         D.system(cases, tuple(C.PLANTS.values())),
-        f"{text.scenario}; {cct}; every run RK4 at {1e3 * DT:g} ms",
+        f"{text.scenario}; {cct}, by {cct_integrator().describe()}",
         f"exciter only, PSS, the faithful synergetic controllers and the robust variant "
         f"with the same gains (defaults {_defaults()}); {text.controllers}")
 
@@ -672,14 +685,16 @@ def _cct_figure(out, stem, name, plant, found, traces) -> list[Path]:
 
     f = found["robust"].faults[0]
     t_clear = f.t_unstable if math.isfinite(f.t_unstable) else f.t_stable
-    sc = Scenario(t_end=3.0, dt=DT, events=parse_fault(smallsignal.MAIN_FAULT[name])
+    run = chosen()
+    sc = Scenario(t_end=3.0, dt=run.dt, events=parse_fault(smallsignal.MAIN_FAULT[name])
                   .events(t_clear))
     case = smallsignal.load(name)
     lines_a, lines_e = [], []
     for key, cfg in stability_configurations(name).items():
         base = C.configuration_case(case, cfg)
         r = simulate(build(base, models=C.one_axis(base, C.PLANTS[plant]),
-                           controllers=cfg.controllers), sc, method=METHOD, progress=False)
+                           controllers=cfg.controllers), sc, method=run.method,
+                     rtol=run.rtol, progress=False)
         d = np.degrees(r.delta[:, 0] - r.delta[0, 0])
         lines_a.append((key, r.t, spread(r)))
         worst = int(np.argmax(np.nan_to_num(np.abs(d)).max(axis=0)))

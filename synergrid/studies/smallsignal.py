@@ -45,6 +45,8 @@ CASES = tuple(MAIN_FAULT)
 #: CCT search settings: full and quick (report drafts, tests).
 FULL = {"tol": 1e-3, "horizon": 5.0, "t_max": 1.0}
 QUICK = {"tol": 1e-2, "horizon": 5.0, "t_max": 0.6}
+#: The integrator of the CCT searches (at analysis.cct.automatic_step's step).
+CCT_METHOD = "rk4"
 #: Damping lines of the s-plane figure.
 DAMPING_LINES = (0.05, 0.10)
 
@@ -107,13 +109,28 @@ def describe(case: str, quick: bool = False) -> D.Description:
         f"{name}: the linearisation at the operating point, and the critical clearing time "
         f"of the fault {parse_fault(MAIN_FAULT[name]).describe()} (line tripped), searched "
         f"to {1e3 * settings['tol']:g} ms up to {settings['t_max']:g} s, each run "
-        f"{settings['horizon']:g} s, rk4 at the step analysis.cct.automatic_step takes from "
-        f"the fastest mode of the configuration (at most {MAX_DT:g} s; dt_s of its CCT "
-        f"claim)" for name in names)
+        f"{settings['horizon']:g} s, {_step_text()}" for name in names)
     return D.Description(
         D.system([load(n) for n in names], ("one_axis",)), faults,
         "; ".join(D.configurations((c.label, _case_run(n, c), c.controllers)
                                    for c in configurations(n)) for n in names))
+
+
+def cct_integrator():
+    """The integrator of the CCT searches: :data:`CCT_METHOD` at the automatic step
+    (dt None), or the one ``reproduce --method`` imposes
+    (:func:`synergrid.tuning.objective.chosen`; radau with rows :data:`MAX_DT` apart)."""
+    from synergrid.tuning.objective import chosen
+
+    return chosen(CCT_METHOD, None, rows=MAX_DT)
+
+
+def _step_text() -> str:
+    run = cct_integrator()
+    if run.method != "radau" and run.dt is None:
+        return (f"{run.method} at the step analysis.cct.automatic_step takes from the fastest "
+                f"mode of the configuration (at most {MAX_DT:g} s; dt_s of its CCT claim)")
+    return run.describe()
 
 
 def _names(case: str) -> tuple:
@@ -171,7 +188,9 @@ def analyse(name: str, cfg: Configuration, settings: dict) -> None:
     models = uniform_models(case, "one_axis")
     system = build(case, models=models, controllers=cfg.controllers)
     cfg.modal = modes(system)
-    cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], progress=False, **settings)
+    run = cct_integrator()
+    cfg.cct = critical_clearing_time(system, [MAIN_FAULT[name]], progress=False,
+                                     method=run.method, dt=run.dt, rtol=run.rtol, **settings)
     cfg.dt = cfg.cct.dt
     cfg.saturation = field_saturation(system, cfg.cct, cfg.dt)
 
@@ -188,7 +207,7 @@ def field_saturation(system, cct, dt: float) -> dict[int, float]:
     f = cct.faults[0]
     t_clear = f.t_unstable if math.isfinite(f.t_unstable) else f.t_stable
     sc = Scenario(t_end=min(cct.horizon, t_clear + 1.0), dt=dt, events=f.fault.events(t_clear))
-    r = simulate(system, sc, method=cct.method, progress=False)
+    r = simulate(system, sc, method=cct.method, rtol=cct.rtol, progress=False)
     after = r.t >= t_clear
     out = {}
     for k, i in enumerate(system.exc_mac):

@@ -17,7 +17,9 @@ each run keeps the three unweighted integrals
 studies, :data:`~synergrid.analysis.objectives.ISE_WEIGHTS`, taken on the evidence of the
 sensitivity table c3-smib writes (``weights.csv``, over the runs of both systems): the
 root-mean-square log10 ratio of our J to every reported number, per candidate weighting.
-All runs use the objectives' integrator and step (:data:`synergrid.tuning.objective.DT`).
+All runs use the objectives' integrator and step (:data:`synergrid.tuning.objective.METHOD`
+at :data:`~synergrid.tuning.objective.DT`), or the one ``reproduce --method`` imposes
+(:func:`~synergrid.tuning.objective.chosen`).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from synergrid.studies.figures import save_both
 from synergrid.studies.reproduce.result import (StudyResult, claim, under, value_verdict,
                                                 write_traces)
 from synergrid.studies.reproduce.retune import Retuning, Target, with_gains
-from synergrid.tuning.objective import DT, METHOD
+from synergrid.tuning.objective import chosen
 
 #: The dissertation's J (3.70) of the SMIB (§9.3), in :data:`SMIB_CONTROLLERS` order.
 SMIB_REPORTED = (2.276, 0.1865, 0.116)
@@ -121,7 +123,7 @@ def _scenario(name: str, fault: Fault):
             moved["at"] = fault.at
         events.append(dataclasses.replace(ev, **moved))
     return dataclasses.replace(sc, events=tuple(events),
-                               source=f"{name}.toml ({fault.label})").with_dt(DT)
+                               source=f"{name}.toml ({fault.label})").with_dt(chosen().dt)
 
 
 def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Fault,
@@ -130,8 +132,9 @@ def _simulate(case, controllers, plant: Plant, scenario, label: str, fault: Faul
     from synergrid.simulate import simulate
 
     models = None if plant.model is None else uniform_models(case, plant.model)
+    run = chosen()
     r = simulate(build(case, controllers=controllers, models=models), scenario,
-                 method=METHOD, progress=False)
+                 method=run.method, rtol=run.rtol, progress=False)
     status = r.status[0]
     ok = bool(status.ok)
     terms = objectives.ise_terms(r, t_final=T_FINAL)[0] if ok else \
@@ -336,7 +339,7 @@ def _readings(system: str, plants: Sequence[Plant], faults: Sequence[Fault]) -> 
     models = dict.fromkeys(p.model for p in plants)
     return D.Description(
         D.system(used, models),
-        D.scenario(_scenario(system, faults[0]), METHOD)
+        D.scenario(_scenario(system, faults[0]), chosen().method, chosen().rtol)
         + f"; fault readings: {', '.join(f.label for f in faults)}", "")
 
 

@@ -24,6 +24,9 @@ executors run its parts side by side.
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -182,6 +185,97 @@ def controller_device(name: str) -> ParamKey:
 #: (PST's default) gives 0.414 instead of 0.350 for the synergetic controller and loses
 #: synchronism with the SVC (tests/test_tuning_objective.py).
 METHOD, DT = "rk4", 5e-4
+#: The integrators a run may be given (:func:`synergrid.simulate.simulate`'s methods).
+METHODS = ("pst", "rk4", "heun", "radau")
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """The integrator of a run: ``method``, radau's relative tolerance ``rtol`` (None: its
+    default, :data:`synergrid.engine.radau.DEFAULT_RTOL`; radau only) and ``dt``: the step
+    of an explicit method, the spacing of the recorded rows for radau (which takes steps
+    of its own; None: the run's automatic choice, e.g. the CCT search's)."""
+
+    method: str
+    dt: float | None
+    rtol: float | None = None
+
+    def describe(self) -> str:
+        """The integrator in words, as the study descriptions name it."""
+        step = "the automatic step" if self.dt is None else f"{self.dt:g} s"
+        if self.method != "radau":
+            return f"{self.method} at {step}"
+        from synergrid.engine.radau import DEFAULT_RTOL
+
+        return (f"radau (rtol {self.rtol if self.rtol is not None else DEFAULT_RTOL:g}), "
+                f"rows every {step.replace('the automatic step', 'the default spacing')}")
+
+    def as_dict(self) -> dict:
+        """Plain data (what a study's result.json records)."""
+        return {"method": self.method, "dt": None if self.dt is None else float(self.dt),
+                "rtol": None if self.rtol is None else float(self.rtol)}
+
+
+#: What :func:`integrator` imposes (method, rtol, dt; None: each run's own) and the list
+#: it records the integrators of the runs in.
+_CHOSEN: ContextVar[tuple | None] = ContextVar("synergrid_integrator", default=None)
+
+
+@contextmanager
+def integrator(method: str | None = None, rtol: float | None = None,
+               dt: float | None = None):
+    """Record, and with ``method`` impose, the integrators of the runs inside the block.
+
+    Every run that would take its default integrator (the objectives' :data:`METHOD`,
+    the chapter-5 studies', the CCT searches') asks :func:`chosen`; within the block it
+    takes ``method`` instead (``synergrid reproduce --method``), with ``rtol`` (radau
+    only) and at ``dt`` (None: the run's own step for that method).  A run that keeps an
+    integrator of its own (a search's cheaper one) still asks, with ``own=True``.  Yields
+    the list of every :class:`Integrator` the runs took, each once, in order: what a
+    study's result records.
+    """
+    check_integrator(method, rtol, dt)
+    used: list[Integrator] = []
+    token = _CHOSEN.set((method, rtol, dt, used))
+    try:
+        yield used
+    finally:
+        _CHOSEN.reset(token)
+
+
+def check_integrator(method: str | None, rtol: float | None = None,
+                     dt: float | None = None) -> None:
+    """A :class:`~synergrid.tuning.errors.TuningError` naming the option unless ``method``
+    is one of :data:`METHODS` (or None), ``rtol`` goes with radau and ``dt`` with a method,
+    each > 0."""
+    if method is not None and method not in METHODS:
+        raise TuningError(f"unknown method {method!r}; one of {', '.join(METHODS)}")
+    if rtol is not None and (method != "radau" or not rtol > 0):
+        raise TuningError(f"--rtol must be > 0, and is an option of --method radau (got "
+                          f"--rtol {rtol:g} with --method {method or 'of the study'})")
+    if dt is not None and (method is None or not dt > 0):
+        raise TuningError(f"--dt must be > 0, and goes with --method (got --dt {dt:g})")
+
+
+def chosen(method: str = METHOD, dt: float | None = DT, rtol: float | None = None, *,
+           explicit_dt: float | None = None, rows: float | None = None,
+           own: bool = False) -> Integrator:
+    """The integrator of a run whose default is ``method`` at ``dt`` (with ``rtol``):
+    that one, unless :func:`integrator` imposes another.  An imposed method without a
+    step of its own runs at the run's own ``explicit_dt`` if it is explicit, with its
+    rows ``rows`` apart if it is radau (either None: ``dt``).  ``own``: the run keeps its
+    own integrator whatever is imposed (it is only recorded)."""
+    state = _CHOSEN.get()
+    run = Integrator(method, dt, rtol)
+    if state is None:
+        return run
+    m, r, step, used = state
+    if m is not None and not own:
+        base = rows if m == "radau" else explicit_dt
+        run = Integrator(m, step if step is not None else base if base is not None else dt, r)
+    if run not in used:
+        used.append(run)
+    return run
 
 
 class SimulationObjective:
@@ -198,10 +292,12 @@ class SimulationObjective:
         The angle reference of ``"ise"`` is that of every comparison
         (:data:`synergrid.analysis.objectives.ANGLE_REFERENCE`, own angles).
     method, pst_compat : integrator and formulation of :func:`~synergrid.simulate.simulate`;
-        :data:`METHOD` by default, the integrator of the comparisons.
+        None: :data:`METHOD`, the integrator of the comparisons, or the one
+        :func:`integrator` imposes (:func:`chosen`; its rtol and step then replace
+        ``rtol`` and ``dt``).
     rtol : radau's relative tolerance (None: its default; method radau only).
-    dt : step in s, replacing the scenario's; :data:`DT` by default (None: the
-        scenario's own step).
+    dt : step in s (radau: the spacing of the rows), replacing the scenario's; :data:`DT`
+        by default (None: the scenario's own step).
     controllers : controllers of :mod:`synergrid.control` attached to every run (their
         gains are the starting values; ``space`` names such as ``"syn1.alpha"`` vary them).
     models : machine model per machine number (``"one_axis"``, ...), as in ``build``.
@@ -210,7 +306,8 @@ class SimulationObjective:
     """
 
     def __init__(self, case, scenario, space: ParameterSpace, cost: str | Callable = "ise",
-                 options: Mapping | None = None, method: str = METHOD, pst_compat: bool = False,
+                 options: Mapping | None = None, method: str | None = None,
+                 pst_compat: bool = False,
                  controllers: Sequence = (), models: Mapping[int, str] | None = None,
                  dt: float | None = DT, build_options: Mapping | None = None,
                  rtol: float | None = None):
@@ -218,6 +315,11 @@ class SimulationObjective:
         self.build_options = dict(build_options or {})
         self.controllers = tuple(controllers)
         self.models = dict(models) if models else None
+        if method is None:                  # the objectives' default, or the one imposed
+            run = chosen(METHOD, scenario.dt if dt is None else dt, rtol)
+            changed = run.dt != (scenario.dt if dt is None else dt)
+            method, rtol = run.method, run.rtol
+            dt = run.dt if dt is not None or changed else None
         self.scenario = (scenario if dt is None else scenario.with_dt(dt)).validate(case)
         self.space = space
         self.cost = cost

@@ -34,7 +34,12 @@ class Study:
     declaration ignores ``--retune``.  ``describe`` names the module's function
     ``describe(*args)`` that returns the study's
     :class:`~synergrid.studies.describe.Description` (system, scenario, controllers) from
-    its inputs, without running it: the one the study's result carries.
+    its inputs, without running it: the one the study's result carries.  ``method``
+    is the integrator the study's runs take when ``reproduce`` is given none
+    (:func:`synergrid.tuning.objective.integrator`; None: its modules' own, the
+    objectives' :data:`~synergrid.tuning.objective.METHOD` and the chapter-5 studies'),
+    chosen per study where it meets the accuracy target with the same verdicts
+    (docs/theory.md §13.6, "Defaults").
     """
 
     name: str
@@ -48,6 +53,7 @@ class Study:
     retuning: str | None = None
     no_retune: str = "it compares no tuned gains"
     describe: str = "describe"
+    method: str | None = None
 
     def load(self) -> Callable:
         """The study's ``run(*, out_dir, quick, progress, gains=None)``."""
@@ -71,8 +77,11 @@ class Study:
 
     def description(self):
         """The study's :class:`~synergrid.studies.describe.Description`, from its inputs
-        (at the seed's gains and the full settings)."""
-        return getattr(self._module(), self.describe)(*self.args)
+        (at the seed's gains, the full settings and its default integrator)."""
+        from synergrid.tuning.objective import integrator
+
+        with integrator(self.method):
+            return getattr(self._module(), self.describe)(*self.args)
 
     def _module(self):
         try:

@@ -61,7 +61,10 @@ class StudyResult:
     written.  ``system``, ``scenario`` and ``controllers`` describe the study for the
     report, derived from the objects it ran (:mod:`synergrid.studies.describe`);
     ``seconds`` is its wall time; ``retuned`` what ``--retune`` did; ``shown`` the tables
-    the report prints in full (:func:`shown_table`).
+    the report prints in full (:func:`shown_table`); ``integrator`` the integrator
+    ``--method`` asked for (``requested``: method, rtol, dt; None for the studies' own)
+    and every one its runs took (``ran``, each once:
+    :meth:`synergrid.tuning.objective.Integrator.as_dict` with its ``text``).
 
     A study with more to hand back (its runs, a table of them) subclasses this type;
     ``result.json`` holds the fields of this class only (:data:`SAVED`).
@@ -82,6 +85,7 @@ class StudyResult:
     error: str = ""
     retuned: dict = field(default_factory=dict)
     shown: list = field(default_factory=list)
+    integrator: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """The fields of ``result.json`` (:data:`SAVED`) as plain JSON values."""
