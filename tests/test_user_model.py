@@ -1,5 +1,6 @@
-"""The user model library: an exciter declared in this file, outside the package, joins
-through ``synergrid.devices.register(spec)`` without an edit to synergrid, and runs.
+"""The user model library: an exciter, a stabiliser and a governor declared in this file,
+outside the package, join through ``synergrid.devices.register(spec)`` without an edit
+to synergrid, and run.
 
 The model, "LAGD": the transducer, then a regulator lag with a field-voltage droop,
 
@@ -28,6 +29,8 @@ from synergrid.devices import catalog, exciters
 from synergrid.devices.blocks import nonwindup
 from synergrid.devices.exciters import HEAD, KA, TA, VREF, VRMAX, VRMIN
 from synergrid.devices.exciters.base import common
+from synergrid.devices.governors import PREF, tgov1
+from synergrid.devices.governors.columns import TG_CON
 from synergrid.devices.spec import ModelSpec, Param
 from synergrid.dynamics import build
 from synergrid.errors import CaseFormatError
@@ -214,3 +217,97 @@ def test_an_unregistered_stabiliser_is_refused_by_the_build():
 
     with pytest.raises(SimulationError, match="PSS type 100 is not supported"):
         build(smib_pss(PSS_CODE))
+
+
+# ---------------------------------------------------------------------------------------
+# A user governor, "STEAM1": TGOV1's equations written out here, outside the package, in
+# tg_con's TGOV1 columns (1/R, T_1 in Ts, V_max in Tmax, V_min, T_2 in T3, T_3 in Tc, D_t):
+#
+#     T_1 dv/dt = P_ref - (w - 1)/R - v,   v non-windup in [V_min, V_max]
+#     P_m = ((1 + s T_2)/(1 + s T_3)) v - D_t (w - 1)
+#
+# the built-in TGOV1 (tg_con type 2, docs/models.md "TGOV1") is the same model.
+
+TG_CODE = 100
+TGC = TG_CON.names
+RINV, TS, VMAX, VMIN, TLEAD, TLAG, DT = (TGC[n] for n in ("R_inv", "Ts", "Tmax", "Vmin",
+                                                          "T3", "Tc", "Dt"))
+
+
+def tg_kernel(p, x, dx, o, w):
+    dw = w - 1.0
+    v = x[o]
+    dx[o] = nonwindup(v, (p[PREF] - dw * p[RINV] - v) / p[TS], p[VMIN], p[VMAX])
+    a = p[TLEAD] / p[TLAG]
+    dx[o + 1] = ((1.0 - a) * v - x[o + 1]) / p[TLAG]
+    return a * v + x[o + 1] - p[DT] * dw
+
+
+def tg_initialise(p, pm0):
+    """At rated speed: the valve at P_m0, the lead-lag's state (1 - T_2/T_3) P_m0."""
+    p[..., PREF] = pm0
+    return np.stack([pm0, (1.0 - p[..., TLEAD] / p[..., TLAG]) * pm0], axis=-1)
+
+
+def tg_limits(p, lo, hi):
+    lo[..., 0], hi[..., 0] = p[..., VMIN], p[..., VMAX]
+
+
+TG_SPEC = ModelSpec(
+    "STEAM1", "governor", "tg_con", TG_CODE, "TGOV1's equations, as a user model",
+    (Param("R_inv", "pu", "1/R", nonnegative=True), Param("Ts", "s", "valve lag T_1",
+                                                           positive=True),
+     Param("Tmax", "pu", "valve upper limit"), Param("Vmin", "pu", "valve lower limit"),
+     Param("T3", "s", "turbine lead T_2", nonnegative=True),
+     Param("Tc", "s", "turbine lag T_3", positive=True), Param("Dt", "pu", "turbine damping")),
+    states=("valve", "turbine"), initialise=tg_initialise, kernel=tg_kernel, limits=tg_limits)
+
+
+@pytest.fixture
+def registered_tg():
+    devices.register(TG_SPEC)
+    yield TG_SPEC
+    catalog.unregister(TG_SPEC)
+
+
+def smib_governor(code: int, band: float | None):
+    """smib with a TGOV1-style governor of type ``code``: 1/R = 25, T_1 = 0.1 s, T_2 =
+    0.3 s, T_3 = 0.5 s, D_t = 0.1, the valve within P_m0 -+ ``band`` (None: +-10 pu)."""
+    case = cases.load("smib")
+    tg = case.tg_con.array.copy()
+    pm0 = build(case, pst_compat=False).tg_p[0, 0, PREF]
+    lo, hi = (-10.0, 10.0) if band is None else (pm0 - band, pm0 + band)
+    for name, value in (("type", code), ("R_inv", 25.0), ("Ts", 0.1), ("Tmax", hi),
+                        ("Vmin", lo), ("T3", 0.3), ("Tc", 0.5), ("Dt", 0.1)):
+        tg[:, TGC[name]] = value
+    return case.with_table("tg_con", tg)
+
+
+def test_a_registered_governor_runs_as_the_built_in_it_equals(registered_tg):
+    """STEAM1 against the built-in TGOV1 through the fault, the valve within +-0.05 pu of
+    P_m0: the limits bind (the run differs from the unlimited one by far more than the
+    tolerance) and the two agree within 1e-9; its states are named from its declaration
+    and held by its limits."""
+    user = fault_run(smib_governor(TG_CODE, 0.05))
+    built_in = fault_run(smib_governor(tgov1.CODE, 0.05))
+    free = fault_run(smib_governor(tgov1.CODE, None))
+    pm, pm_free = np.asarray(built_in.extra["Pm"])[:, 0, 0], np.asarray(free.extra["Pm"])[:, 0, 0]
+    assert np.max(np.abs(pm - pm_free)) > 1e-2                  # the valve limits bind
+    for name in ("delta", "omega", "Efd", "Vt"):
+        a, b = np.asarray(getattr(user, name)), np.asarray(getattr(built_in, name))
+        assert np.nanmax(np.abs(a - b)) < 1e-9, name
+    np.testing.assert_allclose(np.asarray(user.extra["Pm"])[:, 0, 0], pm, rtol=0, atol=1e-9)
+    system = build(smib_governor(TG_CODE, 0.05), pst_compat=False)
+    names = [n for n in system.state_names() if n.startswith("tg")]
+    assert names[:2] == ["tg1.valve", "tg1.turbine"]
+    k = system.offsets.tg
+    pm0 = system.tg_p[0, 0, PREF]
+    assert system.lo[0, k] == pytest.approx(pm0 - 0.05) and system.hi[0, k] == \
+        pytest.approx(pm0 + 0.05)
+
+
+def test_an_unregistered_governor_is_refused_by_the_build():
+    from synergrid.errors import SimulationError
+
+    with pytest.raises(SimulationError, match="turbine-governor type 100 is not supported"):
+        build(smib_governor(TG_CODE, 0.05))

@@ -37,8 +37,15 @@ def register(spec):
     V_s`` (``pss.USER_SIGNATURE``: speed, electrical power on the machine base, terminal
     voltage), which writes the rates of its slots from ``o`` on.
 
-    Governor kinds are read by the DYR reader and the tables but not run (their compiled
-    dispatch has no user branch yet).  Returns ``spec``."""
+    A governor (kind "governor", table ``tg_con``, a type code from
+    ``governors.USER_FIRST`` = 100 on) gives ``params`` stored in ``tg_con``'s named
+    columns (its parameter row is that row, then P_ref: :mod:`synergrid.devices.governors.
+    columns`), at most ``governors.NS`` ``states``, ``initialise(p, pm0)`` -> its states
+    (B, ns) holding the mechanical power ``pm0`` (B,) at rated speed, setting
+    ``p[..., governors.PREF]`` (p: its rows, (B, NP)), ``kernel(p, x, dx, o, w) -> P_m``
+    (``governors.USER_SIGNATURE``: the rotor speed; P_m on the machine base), which
+    writes the rates of its slots from ``o`` on, and optionally ``limits(p, lo, hi)``
+    (its non-windup states' bounds, lo and hi (B, governors.NS)).  Returns ``spec``."""
     from synergrid.devices import catalog
 
     return catalog.register(spec)

@@ -61,10 +61,11 @@ def by_code(table: str, code: int) -> ModelSpec | None:
 
 def register(spec: ModelSpec) -> ModelSpec:
     """Add a model declared outside the package to the catalogue (and so to the DYR
-    reader, the table layouts and, for an exciter or a stabiliser, the build and the
-    stage: see :mod:`synergrid.devices.exciters`, "user exciters", and
-    :mod:`synergrid.devices.pss`, "user stabilisers").  Its table type code must be
-    free and its DYR name new; registering the same declaration again is a no-op."""
+    reader, the table layouts, the build and the stage: see
+    :mod:`synergrid.devices.exciters`, "user exciters", :mod:`synergrid.devices.pss`,
+    "user stabilisers", and :mod:`synergrid.devices.governors`, "user governors").  Its
+    table type code must be free and its DYR name new; registering the same declaration
+    again is a no-op."""
     if spec in _USER:
         return spec
     if spec.kind not in KINDS or spec.table != KINDS[spec.kind]:
@@ -81,6 +82,8 @@ def register(spec: ModelSpec) -> ModelSpec:
         exciters.register(spec)
     elif spec.kind == "pss":
         pss.register(spec)
+    elif spec.kind == "governor":
+        governors.register(spec)
     _USER.append(spec)
     _GENERATION += 1
     return spec
@@ -95,6 +98,8 @@ def unregister(spec: ModelSpec) -> None:
         exciters.unregister(spec)
     elif spec.kind == "pss":
         pss.unregister(spec)
+    elif spec.kind == "governor":
+        governors.unregister(spec)
 
 
 def column_index(spec: ModelSpec, name: str) -> int:

@@ -217,6 +217,7 @@ class System:
             pst_compat=bool(self.pst_compat), ctl=C if C.kind.size else None,
             psse_models=True if self._has_psse_models() else None,
             user_exc=exciters.user_kernels(self.exc_p), user_pss=pss.user_kernels(self.pss_p),
+            user_tg=governors.user_kernels(self.tg_p),
             exc_kinds=exciters.kinds_present(self.exc_p[0, :, exciters.TYPE]),
             exc_ifd=True if exciters.field_current_types(self.exc_p[0]).any() else None)
 

@@ -49,8 +49,8 @@ Offsets = registry.offsets_type()
 
 _STATIC_HEAD = ("models", "exc_mac", "exc_pss", "pss_mac", "tg_mac", "offsets", "salient")
 _STATIC_TAIL = ("bus_inputs", "inj_state", "inj_ret", "rec", "n_ind", "nc_tolerance",
-                "pst_compat", "ctl", "psse_models", "user_exc", "user_pss", "exc_kinds",
-                "exc_ifd")
+                "pst_compat", "ctl", "psse_models", "user_exc", "user_pss", "user_tg",
+                "exc_kinds", "exc_ifd")
 _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch element
 (:meth:`System.static`; nmac machines, s salient sources, nsvc SVCs).  Its fields
 ``<name>_ret`` follow the registry's bus device types (:func:`static_type`).
@@ -78,6 +78,8 @@ _STATIC_DOC = """What :func:`evaluate` reads that is the same for every batch el
   their float type codes), None without (docs/architecture.md, "A user model library").
 - ``user_pss``: the same for the user stabiliser types (``pss.user_kernels``, of
   ``pss.USER_SIGNATURE``), None without.
+- ``user_tg``: the same for the user governor types (``governors.user_kernels``, of
+  ``governors.USER_SIGNATURE``), None without.
 - ``exc_kinds``: for each built-in exciter module (``exciters.KINDS``) True if an
   exciter of the case runs on it, else None (``exciters.kinds_present``): the modules
   no exciter uses are not compiled.

@@ -127,7 +127,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     for k in range(tg_mac.size):
         i = tg_mac[k]
         sig[i, PM] = governors.evaluate(tg_p[k], x, dx, off_tg + governors.NS * k,
-                                        x[machines.NS * i + machines.OMEGA], psse)
+                                        x[machines.NS * i + machines.OMEGA], psse, S.user_tg)
     for i in range(nmac):
         p = mac_p[i]
         mpot = p[machines.MPOT]

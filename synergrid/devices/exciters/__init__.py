@@ -30,11 +30,8 @@ for PST's own types (docs/models.md, "PST 3.0 behaviours") and leaves PSS/E's al
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from numba import cfunc, njit, types
-from numba.core.types import WrapperAddressProtocol
+from numba import njit, types
 
 from synergrid._jitcache import kernel
 from synergrid.devices.blocks import lag
@@ -45,6 +42,7 @@ from synergrid.devices.exciters.base import (COMMON_COLUMNS, COMPAT, EFD, HEAD, 
                                               read_columns, where)
 from synergrid.devices.parameters import fill_columns, padded_state_names
 from synergrid.devices.spec import ModelSpec
+from synergrid.devices.user import UserKernel, check, kernels_among
 from synergrid.errors import SimulationError
 
 __all__ = ["NS", "NP", "VTR", "LL", "VR", "EFD", "RF", "TYPE", "COMPAT", "VREF", "TR", "KA",
@@ -111,31 +109,6 @@ _A = types.Array(types.float64, 1, "A")
 #: rates of its own slots from 1 on (slot 0 is the transducer, E-1).
 USER_SIGNATURE = types.float64(_A, _A, _A, types.intp, types.float64, types.float64,
                                types.float64)
-# numba marks first-class functions experimental; the engine relies on them only for
-# user exciters, and tests/test_user_model.py runs one.
-warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
-
-
-class UserKernel(WrapperAddressProtocol):
-    """A user kernel compiled as a cfunc of one fixed ``signature`` (an exciter's
-    :data:`USER_SIGNATURE`, a stabiliser's ``pss.USER_SIGNATURE``), as numba passes a
-    first-class function (its type is the signature, so the callers' cache holds)."""
-
-    def __init__(self, func, signature=USER_SIGNATURE):
-        py = getattr(func, "py_func", func)
-        self.sig = signature
-        try:     # numba's own cache, by the function's file (a stale entry is recompiled)
-            self.cfunc = cfunc(signature, cache=True)(py)
-        except RuntimeError:    # defined where numba cannot cache (no source file)
-            self.cfunc = cfunc(signature)(py)
-
-    def __wrapper_address__(self) -> int:
-        return self.cfunc.address
-
-    def signature(self):
-        return self.sig
-
-
 class _UserModule:
     """What the exciter registry reads of a module, for a registered ModelSpec: its
     columns 10 on are read into the slots from HEAD on, in its parameters' order."""
@@ -143,10 +116,7 @@ class _UserModule:
     USES_FIELD_CURRENT = False
 
     def __init__(self, spec: ModelSpec):
-        if spec.kernel is None or spec.initialise is None:
-            raise ValueError(f"{spec.name}: a user exciter needs a kernel and an initialise")
-        if spec.code < USER_FIRST:
-            raise ValueError(f"{spec.name}: user exciter type codes start at {USER_FIRST}")
+        check(spec, "exciter", USER_FIRST)
         if len(spec.states) > NS or spec.states[:1] != ("V_TR",):
             raise ValueError(f"{spec.name}: an exciter has at most {NS} states, the first "
                              "the transducer V_TR")
@@ -154,7 +124,7 @@ class _UserModule:
         self.SLOTS = column_slots(spec.params)
         self.NP = HEAD + len(self.SLOTS)
         self.STATE_NAMES = padded_state_names(tuple(spec.states), NS)
-        self.kernel = UserKernel(spec.kernel)
+        self.kernel = UserKernel(spec.kernel, USER_SIGNATURE)
 
     def parameters(self, case, p, rows, overrides) -> None:
         read_columns(p, case, rows, self.LAYOUT, self.SLOTS, overrides)
@@ -190,10 +160,7 @@ def user_kernels(p: np.ndarray):
     """``Static.user_exc``: (kernels, codes) of the user exciter types among the rows of
     ``p`` (B, nexc, NP), or None where the case has none (the branch is then not
     compiled)."""
-    codes = sorted({int(c) for c in p[0, :, TYPE]} & {c for c in MODULES if c >= USER_FIRST})
-    if not codes:
-        return None
-    return (tuple(MODULES[c].kernel for c in codes), np.array(codes, dtype=np.float64))
+    return kernels_among(MODULES, p[0, :, TYPE], USER_FIRST)
 
 
 def exciter_parameters(case, overrides: dict, batch: int, pst_compat: bool) -> np.ndarray:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import types
 
 from synergrid._jitcache import kernel
-from synergrid.devices.exciters import UserKernel
+from synergrid.devices.user import UserType, enter, kernels_among, leave
 from synergrid.devices.parameters import fill_columns, padded_state_names
 from synergrid.devices.spec import ModelSpec
 from synergrid.devices.pss import conventional, ieeest, st2cut, stab2a
@@ -73,23 +73,13 @@ USER_SIGNATURE = types.float64(_A, _A, _A, types.intp, types.float64, types.floa
                                types.float64)
 
 
-class _UserType:
-    """What the PSS registry reads of a type, for a registered ModelSpec: its states, its
-    checks (none beyond its parameters' ranges), its initial states
-    (``spec.initialise(row, pe0, vt0)`` -> (B, ns), the output 0 at rest) and its kernel."""
+class _UserType(UserType):
+    """What the PSS registry reads of a type, for a registered ModelSpec
+    (:class:`~synergrid.devices.user.UserType`) and its initial states
+    (``spec.initialise(row, pe0, vt0)`` -> (B, ns), the output 0 at rest)."""
 
     def __init__(self, spec: ModelSpec):
-        if spec.kernel is None or spec.initialise is None:
-            raise ValueError(f"{spec.name}: a user PSS needs a kernel and an initialise")
-        if spec.code < USER_FIRST:
-            raise ValueError(f"{spec.name}: user PSS type codes start at {USER_FIRST}")
-        if not 0 < len(spec.states) <= NS:
-            raise ValueError(f"{spec.name}: a PSS has 1 to {NS} states")
-        self.SPEC, self.NS, self.STATE_NAMES = spec, len(spec.states), tuple(spec.states)
-        self.kernel = UserKernel(spec.kernel, USER_SIGNATURE)
-
-    def problems(self, row):
-        return ()
+        super().__init__(spec, "PSS", USER_SIGNATURE, USER_FIRST, NS)
 
     def init(self, row, pe0, vt0):
         return self.SPEC.initialise(row, pe0, vt0)
@@ -97,23 +87,17 @@ class _UserType:
 
 def register(spec: ModelSpec) -> None:
     """Run the stabiliser of ``spec`` (called by :func:`synergrid.devices.register`)."""
-    TYPES[spec.code] = _UserType(spec)
-    _NAMES[spec.code] = spec.name
-    STATE_NAMES[spec.code] = state_names(spec.code)
+    enter(spec, _UserType(spec), TYPES, _NAMES, STATE_NAMES, NS)
 
 
 def unregister(spec: ModelSpec) -> None:
-    for table in (TYPES, _NAMES, STATE_NAMES):
-        table.pop(spec.code, None)
+    leave(spec, TYPES, _NAMES, STATE_NAMES)
 
 
 def user_kernels(p: np.ndarray):
     """``Static.user_pss``: (kernels, codes) of the user PSS types among the rows of ``p``
     (B, npss, NP), or None where the case has none (the branch is then not compiled)."""
-    codes = sorted({int(c) for c in p[0, :, TYPE]} & {c for c in TYPES if c >= USER_FIRST})
-    if not codes:
-        return None
-    return (tuple(TYPES[c].kernel for c in codes), np.array(codes, dtype=np.float64))
+    return kernels_among(TYPES, p[0, :, TYPE], USER_FIRST)
 
 
 def pss_parameters(case, overrides: dict, batch: int) -> np.ndarray:
