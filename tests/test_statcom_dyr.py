@@ -7,7 +7,9 @@ RAW + DYR case is the run of the same case given the PST-style table row by hand
 bit; the record's fields land in the columns PSS/E's order gives them (each a different
 value, so a shifted order cannot pass); a short record, a malformed number, a value out of
 range, a function the engine leaves out, a remote bus, a missing or series FACTS device
-are each refused in one line naming the file and line.
+are each refused in one line naming the file and line.  The STATCOM bus has no generator:
+the FACTS device itself holds its voltage in the load flow, as PSS/E solves it, and the
+STATCOM starts from that reactive power.
 """
 
 from __future__ import annotations
@@ -33,7 +35,6 @@ x = 0.2
 0 / END OF LOAD DATA, BEGIN FIXED SHUNT DATA
 0 / END OF FIXED SHUNT DATA, BEGIN GENERATOR DATA
 1,'1', 0.0, 0.0, 999.0, -999.0, 1.0, 0, 100.0, 0.0, 0.001, 0.0, 0.0, 1.0, 1, 100.0, 999.0, -999.0
-2,'1', 0.0, 0.0, 40.0, -40.0, 1.02, 0, 50.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1, 100.0, 0.0, 0.0
 0 / END OF GENERATOR DATA, BEGIN BRANCH DATA
 1, 2,'1', 0.0, 0.2, 0.0, 100.0, 100.0, 100.0, 0.0, 0.0, 0.0, 0.0, 1, 1, 0.0
 0 / END OF BRANCH DATA, BEGIN TRANSFORMER DATA
@@ -169,3 +170,41 @@ def test_a_device_out_of_service_is_left_out_and_the_thresholds_are_named(tmp_pa
     assert any(m.startswith(f"{tmp_path / 't.dyr'}:2: SVSMO3T2 of FACTS device 'STAT1'")
                and "UV1 = 0.0001" in m and "Vemax = 10" in m for m in text)
     assert len(case.table("statcom_con")) == 1
+
+
+def test_the_facts_device_holds_its_bus_in_the_load_flow_and_starts_the_statcom(tmp_path):
+    """Bus 2 has no generator: the in-service shunt FACTS device STAT1 makes it a PV bus at
+    its VSET (1.02) within +-SHMX (40 Mvar), the series TCSC1 and the out-of-service OFF1
+    stay out (the series one with a warning); the DYR reader warns of no generator without
+    a machine model, the STATCOM takes the load flow's reactive power at its bus, I_q0 =
+    Q_2/V_2 = (V_2 - V_1 cos theta) V_2/x, and an undisturbed run stays flat."""
+    (tmp_path / "t.raw").write_text(RAW)
+    (tmp_path / "t.dyr").write_text(GENCLS + record())
+    with pytest.warns(UserWarning) as said:
+        case = read_psse(tmp_path / "t.raw", tmp_path / "t.dyr")
+    text = [str(w.message) for w in said]
+    assert not any("no machine model" in m or "negative load" in m for m in text), text
+    assert any("series FACTS device 'TCSC1' (buses 1-2) left out" in m for m in text), text
+    bus = case.bus.array[case.bus.number == 2][0]
+    assert (bus[9], bus[1], bus[10], bus[11]) == (2.0, 1.02, 0.4, -0.4)
+    system = build(case)
+    v = system.op.V[system.op.bus_index(2)]
+    theta = system.op.theta[system.op.bus_index(2)] - system.op.theta[system.op.bus_index(1)]
+    q = (v * v - v * 1.0 * np.cos(theta)) / 0.2                # system base, into the line
+    assert v == pytest.approx(1.02, abs=1e-9)
+    k = system.offsets.statcom + statcom.IQ
+    assert system.x0[0, k] == pytest.approx(q / v, rel=1e-6)
+    r = simulate(system, Scenario(t_end=0.3, dt=1e-3), method="rk4")
+    i = r.extra["I_statcom"][:, 0, 0]
+    assert np.max(np.abs(i - i[0])) < 1e-9
+
+
+def test_a_facts_device_without_a_dynamic_model_is_named(tmp_path):
+    """STAT1 in the load flow but no SVSMO3T2 record: its reactive power becomes a negative
+    load, and the reader says so naming it."""
+    (tmp_path / "t.raw").write_text(RAW)
+    (tmp_path / "t.dyr").write_text(GENCLS)
+    with pytest.warns(UserWarning) as said:
+        case = read_psse(tmp_path / "t.raw", tmp_path / "t.dyr")
+    assert any("no dynamic model for FACTS device(s) 'STAT1'" in str(w.message) for w in said)
+    assert not case.has("statcom_con")

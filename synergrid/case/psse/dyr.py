@@ -491,6 +491,13 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
         warnings.warn(f"{file}: no machine model for generator(s) "
                       f"{', '.join(f'{b} {i!r}' for b, i in missing)}; their output enters the "
                       "simulation as a negative load", stacklevel=2)
+    named = {rec.device for rec in data.records if rec.device}
+    bare = [name for name, (_, j, mode, _) in info.facts.items()
+            if j == 0 and mode != 0 and name not in named]
+    if bare:
+        warnings.warn(f"{file}: no dynamic model for FACTS device(s) "
+                      f"{', '.join(repr(n) for n in bare)}; their load-flow reactive power "
+                      "enters the simulation as a negative load", stacklevel=2)
     return case
 
 

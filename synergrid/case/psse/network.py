@@ -81,7 +81,8 @@ class PsseNetwork:
     ``star_buses`` maps three-winding transformers to the star bus added for them;
     ``generators`` lists the in-service generators by ``(bus, ID)``; ``facts`` the FACTS
     devices by name (v32: by number) as ``(I, J, MODE, line)``, which the DYR record of a
-    FACTS model names (they take no part in the load flow).  ``dyr`` is filled by the DYR
+    FACTS model names (a shunt device in service holds its bus voltage in the load flow:
+    ``_Converter.facts``).  ``dyr`` is filled by the DYR
     reader (:mod:`synergrid.case.psse.dyr`).
     """
 
@@ -283,7 +284,15 @@ class _Converter:
             np.add.at(self.bus[:, 8], rows[use], tab.num("BINIT", 0.0)[use] / self.sbase)
 
     def facts(self) -> None:
-        """The FACTS devices by name (v32: number), for the DYR records that name them."""
+        """The FACTS devices by name (v32: number), for the DYR records that name them.
+
+        A shunt device in service (J = 0, MODE not 0) takes part in the load flow as PSS/E
+        solves it: it holds its bus at VSET (the bus becomes a PV bus unless a generator
+        there already regulates it) within +-SHMX (Mvar at unity voltage) of reactive
+        power, added to the bus's limits, so the load flow's reactive generation at its
+        bus is its own (a STATCOM's initial current, docs/models.md "STATCOMs").  A
+        series device is left out with a warning (the engine has no series FACTS
+        model); so is the remote regulation of a shunt one (REMOT), as a generator's."""
         tab = self.raw.sections.get("facts")
         if tab is None or not len(tab):
             return
@@ -293,6 +302,27 @@ class _Converter:
         for k, name in enumerate(names):
             self.info.facts[name.strip()] = (int(i[k]), int(j[k]), int(mode[k]),
                                              int(tab.lines[k]))
+        on = mode != 0
+        for k in np.flatnonzero(on & (j != 0)).tolist():
+            warnings.warn(f"{self.file}:{tab.lines[k]}: series FACTS device "
+                          f"{names[k].strip()!r} (buses {i[k]}-{j[k]}) left out of the load "
+                          "flow and the simulation (not modelled)", stacklevel=3)
+        shunt = on & (j == 0)
+        rows = self._rows(tab, on=shunt)
+        use = np.flatnonzero(rows >= 0)
+        remote = tab.int("REMOT", 0)
+        for k in use[(remote[use] != 0) & (remote[use] != i[use])].tolist():
+            warnings.warn(f"{self.file}:{tab.lines[k]}: FACTS device {names[k].strip()!r} at "
+                          f"bus {i[k]} regulates bus {remote[k]}; remote regulation is not "
+                          "modelled, its set point is held at its own bus", stacklevel=3)
+        shmx = tab.num("SHMX", 9999.0) / self.sbase
+        vset = tab.num("VSET", 1.0)
+        for k in use.tolist():
+            r = rows[k]
+            if self.bus[r, 9] == 3.0:                     # a load bus: the device holds it
+                self.bus[r, 9], self.bus[r, 1] = 2.0, vset[k]
+            self.bus[r, 10] += shmx[k]
+            self.bus[r, 11] -= shmx[k]
 
     def generators(self) -> None:
         tab = self.raw.sections["generator"]
