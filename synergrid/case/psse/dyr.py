@@ -549,7 +549,7 @@ def attach_dyr(case: Case, text: str, file: str, unsupported: str = "error") -> 
         warnings.warn(f"{file}: no machine model for generator(s) "
                       f"{', '.join(f'{b} {i!r}' for b, i in missing)}; their output enters the "
                       "simulation as a negative load", stacklevel=2)
-    named = {rec.device for rec in data.records if rec.device}
+    named = {rec.device for rec in devices}
     bare = [name for name, (_, j, mode, _) in info.facts.items()
             if j == 0 and mode != 0 and name not in named]
     if bare:
