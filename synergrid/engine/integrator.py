@@ -26,9 +26,13 @@ are recorded and it is no longer integrated; its outputs stay NaN from then on.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 from numba import njit
-from numba.extending import overload
+from numba.core import types
+from numba.core.imputils import lower_builtin
+from numba.core.typing.templates import AbstractTemplate, infer_global, signature
 
 from synergrid._jitcache import kernel
 from synergrid.devices import exciters, induction, machines, svc
@@ -158,20 +162,52 @@ def _copy(dst: np.ndarray, src: np.ndarray) -> None:
 
 def element(A, b: int):
     """Batch element ``b`` of the ``BatchParams`` ``A`` (what ``System.element(b)``
-    gives), for compiled code, which calls it without leaving it: the overload below
-    writes the ``Element`` of ``A``'s fields out, one field per registry device type
-    (``protocol.batch_params_type``)."""
+    gives), for compiled code, which calls it without leaving it: its typing and
+    lowering below write the ``Element`` of ``A``'s fields out in the caller, one field
+    per registry device type (``protocol.batch_params_type``), with no function of its
+    own to compile (an overload was one more compilation at every cold start)."""
     cls = type(A).element
     return cls(**{f: getattr(A, f) if f in SHARED else getattr(A, f)[b] for f in cls._fields})
 
 
-@overload(element, jit_options={"_nrt": False})
-def _element_compiled(A, b):
+def _element_parts(typing, A, b):
+    """Per field of ``Element``: its position in ``A`` and the signature of ``A.f[b]``
+    (None for a field every element shares); and the Element's numba type."""
     cls = A.instance_class.element
-    args = ", ".join(f"A.{f}" if f in SHARED else f"A.{f}[b]" for f in cls._fields)
-    scope = {"Element": cls}
-    exec(f"def impl(A, b):\n    return Element({args})\n", scope)     # noqa: S102
-    return scope["impl"]
+    names = A.instance_class._fields
+    parts, fields = [], []
+    for f in cls._fields:
+        t = A.types[names.index(f)]
+        sig = None if f in SHARED else typing.resolve_function_type(operator.getitem, (t, b), {})
+        parts.append((names.index(f), sig))
+        fields.append(t if sig is None else sig.return_type)
+    return parts, types.NamedTuple(fields, cls)
+
+
+@infer_global(element)
+class _ElementTyping(AbstractTemplate):
+    def generic(self, args, kws):
+        A, b = args
+        if not (isinstance(A, types.NamedTuple) and hasattr(A.instance_class, "element")
+                and isinstance(b, types.Integer)):
+            return None
+        return signature(_element_parts(self.context, A, b)[1], A, b)
+
+
+@lower_builtin(element, types.NamedTuple, types.Integer)
+def _element_lowered(context, builder, sig, args):
+    A, b = sig.args
+    parts, out = _element_parts(context.typing_context, A, b)
+    values = []
+    for (k, get), ty in zip(parts, out.types):
+        field = builder.extract_value(args[0], k)
+        if get is None:
+            if context.enable_nrt:
+                context.nrt.incref(builder, ty, field)
+            values.append(field)
+        else:
+            values.append(context.get_function(operator.getitem, get)(builder, (field, args[1])))
+    return context.make_tuple(builder, out, values)
 
 
 def run_segment(S: Static, A, seg: SegmentData, ctl: StepControl, state: BatchState, W: Work,

@@ -20,7 +20,7 @@ from synergrid.devices import exciters, governors, induction, machines, pss, sta
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
                                        VEX0, VQ, VT, Element, Network, Static, Work)
-from synergrid.network.reduction import solve_network, solve_sources
+from synergrid.network.reduction import solve_currents, solve_network, sparse_sources
 
 
 @kernel(_nrt=False)
@@ -72,7 +72,8 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     _induction_sources(nind, off_ind, x, E, nmac)
     iterations = 0
     if Vr.size == 0:
-        solve_sources(net, net.lu, E, sal, sal_c, dirs, I, W.M, W.rhs, W.Vb)
+        if not sparse_sources(net.lu, net, E, sal, sal_c, dirs, I, W.M, W.rhs, W.Vb):
+            solve_currents(net.Y, E, sal, sal_c, dirs, I, W.M, W.rhs)
     else:
         iterations = _retained_solve(S.nc_tolerance, S, net, E, sal, sal_c, dirs, x, P, W)
         if iterations < 0:

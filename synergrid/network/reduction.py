@@ -51,7 +51,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from synergrid._jitcache import kernel
+from synergrid._jitcache import guard, kernel
 from synergrid.case.model import Case
 from synergrid.errors import SimulationError
 from synergrid.network.topology import Topology
@@ -550,19 +550,20 @@ def add_columns(A: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
             out[r] += A[r, j] * vj
 
 
-@kernel(_nrt=False)
-def solve_sources(net: Network, lu, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
-                  dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
-                  V: np.ndarray) -> None:
-    """Source currents of a network without retained buses by the network's own solve:
-    :func:`solve_currents` (dense) or :func:`solve_sparse` (which also leaves the bus
-    voltages in ``V``).  ``lu`` is ``net.lu``: None (a dense network) prunes the sparse
-    solve at compile time (:class:`Network`)."""
-    if lu is not None:
-        if net.sparse:
-            solve_sparse(net, E, sal, c, dirs, I, M, rhs, V)
-            return
-    solve_currents(net.Y, E, sal, c, dirs, I, M, rhs)
+@guard(False)
+def sparse_sources(lu, net: Network, E: np.ndarray, sal: np.ndarray, c: np.ndarray,
+                   dirs: np.ndarray, I: np.ndarray, M: np.ndarray, rhs: np.ndarray,
+                   V: np.ndarray) -> bool:
+    """Source currents of a network without retained buses by its sparse solve
+    (:func:`solve_sparse`, which also leaves the bus voltages in ``V``), where the network
+    is a sparse one; False (nothing done) for a dense one, whose caller then solves with
+    :func:`solve_currents`.  ``lu`` is ``net.lu``: None (a dense network) makes the call
+    the constant False when the caller compiles (a ``_jitcache.guard``: the sparse solve
+    is not compiled, and the dense path has no level of its own)."""
+    if net.sparse:
+        solve_sparse(net, E, sal, c, dirs, I, M, rhs, V)
+        return True
+    return False
 
 
 @kernel(_nrt=False)
