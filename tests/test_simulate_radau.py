@@ -517,3 +517,27 @@ def test_breaks_continue_the_starting_guess():
     assert np.abs(cut.delta - whole.delta).max() < 1e-4
     assert cut.stats["rejected"][0] <= whole.stats["rejected"][0]
     assert cut.stats["evaluations"][0] <= 1.25 * whole.stats["evaluations"][0]
+
+
+def _late_clearing():
+    """The SMIB (K_A = 100) with its fault cleared at 0.7 s: it loses synchronism."""
+    import dataclasses
+
+    from synergrid.simulate.scenario.events import TripLine
+
+    base = load_scenario(scenario_path("smib")).until(3.0)
+    sc = dataclasses.replace(base, events=tuple(
+        dataclasses.replace(e, t=0.7) if isinstance(e, TripLine) else e
+        for e in base.events if isinstance(e, TripLine) or e.t < 0.25))
+    return build(cases.load("smib")).with_params({"exc_con.KA": np.full(1, 100.0)}), sc
+
+
+def test_loss_of_synchronism_is_located_on_the_step():
+    """The time at which an angle leaves the limit is bracketed on the step's polynomial
+    (docs/theory.md §13.3): within rk4 at 1e-5 s's step of its stop time (rk4 stops at the
+    end of the step in which it happens); at the end of radau's step it was 2.7 ms late."""
+    system, sc = _late_clearing()
+    ref = simulate(system, sc.with_dt(1e-5), method="rk4", voltages=False).status[0]
+    r = simulate(system, sc.with_dt(0.01), method="radau", voltages=False).status[0]
+    assert not ref.ok and not r.ok and "lost synchronism" in str(r)
+    assert ref.t - 1.5e-5 <= r.t <= ref.t + 5e-6

@@ -871,6 +871,26 @@ def _error(S, P, seg, x, h, improve, W, R: Scratch, lin) -> tuple:
 
 
 @njit(cache=True, _nrt=False)
+def _loss_time(x, Q, s_end: float, h: float, nmac: int, ref: int, weights, angle_limit: float,
+               buf) -> float:
+    """Where on the step just taken (from ``x``, polynomial ``Q``, ending at ``s_end``,
+    length ``h``) the angles first leave ``angle_limit``: s = (t_loss - t_n)/h, bracketed
+    on the collocation polynomial (13.10) to EVENT_TOL (the check of :func:`_check`,
+    which held at s = 0 and fails at ``s_end``; docs/theory.md §13.3)."""
+    lo, hi = 0.0, s_end
+    for _ in range(EVENT_MAXITER):
+        if (hi - lo) * h <= EVENT_TOL:
+            break
+        mid = 0.5 * (lo + hi)
+        _dense(x, Q, mid, buf)
+        if _check(buf, nmac, ref, weights, angle_limit) == StatusCode.LOST_SYNCHRONISM:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@njit(cache=True, _nrt=False)
 def _dense(x, Q, s, out) -> None:
     """The collocation polynomial at s = (t - t_n)/h (docs/theory.md eq (13.10))."""
     for j in range(x.size):
@@ -1062,6 +1082,11 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                 if not row:
                     break
                 r_next += 1
+            t_loss = t_new
+            if lin is None and t_new > t and _check(xn, nmac, ref, weights, angle_limit) == \
+                    StatusCode.LOST_SYNCHRONISM:     # where on the step it was lost
+                t_loss = t + hs * _loss_time(xb, Q, s_end, hs, nmac, ref, weights,
+                                             angle_limit, R.err)
             _copy(xb, xn)
             t = t_new
             if failed:
@@ -1078,7 +1103,7 @@ def _advance(S, A, seg, ctl, state, W, b_lo: int, b_hi: int, O, M: Memory, R: Sc
                     if code != StatusCode.RUNNING:
                         alive[b] = False
                         status[b] = code
-                        t_stop[b] = t
+                        t_stop[b] = t_loss if code == StatusCode.LOST_SYNCHRONISM else t
                         break
                 sig = _limit_signature(xb, lo, hi)
                 if sig != M.limits[b]:
