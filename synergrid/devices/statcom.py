@@ -36,8 +36,9 @@ import warnings
 import numpy as np
 from numba import njit
 
+from synergrid._jitcache import guard
 from synergrid.devices.blocks import T_MIN, nonwindup
-from synergrid.devices.spec import NOT_STORED, Column, ModelSpec, Param, TableSpec
+from synergrid.devices.spec import NOT_STORED, Column, DeviceOutput, ModelSpec, Param, TableSpec
 from synergrid.errors import SimulationError
 
 TABLE = "statcom_con"
@@ -195,14 +196,14 @@ def evaluate(p: np.ndarray, x: np.ndarray, dx: np.ndarray, o: int, v: float,
     dx[o + IQ] = (order - x[o + IQ]) / p[TO]
 
 
-@njit(cache=True, _nrt=False)
+@guard()
 def stage(ret, p: np.ndarray, x: np.ndarray, dx: np.ndarray, off: int, Vr: np.ndarray,
           u_bus: np.ndarray, u0: int) -> None:
     """Every STATCOM's rates (``ret``: ``Static.statcom_ret``, None without STATCOMs, when
-    nothing is compiled); STATCOM ``k`` reads input ``u_bus[u0 + k]``."""
-    if ret is not None:
-        for k in range(ret.size):
-            evaluate(p[k], x, dx, off + NS * k, abs(Vr[ret[k]]), u_bus[u0 + k])
+    nothing is compiled: a guard, inlined into the stage); STATCOM ``k`` reads input
+    ``u_bus[u0 + k]``."""
+    for k in range(ret.size):
+        evaluate(p[k], x, dx, off + NS * k, abs(Vr[ret[k]]), u_bus[u0 + k])
 
 
 #: SVSMO3T2's record: 20 ICONs, then 44 CONs (PSS/E Model Library 35, "SVSMO3T2", CON(J)
@@ -261,9 +262,9 @@ def _dyr_row(values: dict) -> dict:
 
 
 #: The STATCOM's one declaration: its parameters (unit, range, default, ``statcom_con``
-#: column, SVSMO3T2 name), the SVSMO3T2 record order, states, equations and functions
-#: (its recorded signal, I_q, is its registry line's ``DeviceOutput``).  The DYR record
-#: names a FACTS device of the RAW file (``ModelSpec.dyr_facts``), not a generator.
+#: column, SVSMO3T2 name), the SVSMO3T2 record order, states, equations, functions and
+#: recorded signal (its current I_q).  The DYR record names a FACTS device of the RAW
+#: file (``ModelSpec.dyr_facts``), not a generator.
 _IN_RECORD = {p.dyr_name for p in _STORED}
 SPEC = ModelSpec(
     "SVSMO3 (core)", "statcom", TABLE, 0,
@@ -271,7 +272,8 @@ SPEC = ModelSpec(
     params=(*_STORED, *(_off(n) for n in (*ICONS, *CONS) if n not in _IN_RECORD)),
     states=STATE_NAMES, equations="docs/models.md S-3...S-6, N-4",
     dyr="SVSMO3T2", dyr_record=(*ICONS, *CONS), dyr_facts=True, dyr_row=_dyr_row,
-    parameters=parameters, initialise=initialise, kernel=evaluate)
+    parameters=parameters, initialise=initialise, kernel=evaluate,
+    outputs=(DeviceOutput("I_statcom", "states", IQ, "pu (system base, capacitive > 0)"),))
 
 #: The ``statcom_con`` layout: number and bus, then :data:`SPEC`'s parameters in order.
 TABLE_SPEC = TableSpec(
