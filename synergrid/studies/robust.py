@@ -684,7 +684,9 @@ def braking_note(runs: dict, t_event: float, case) -> str:
         vals = np.interp(at, r.t, braking(r, case))
         parts.append(f"{key} " + ", ".join(f"{v:+.3g}" for v in vals))
     times = ", ".join(["the last event", *(f"+{d:g} s" for d in BRAKING_AFTER)])
-    return f"net braking ∫Σ(P_e − P_m) dt (pu·s) at {times}: " + "; ".join(parts)
+    return (f"net braking ∫Σ(ΔP_e − ΔP_m) dt (pu·s; negative: the momentum the "
+            f"disturbance left, back to 0 when the electrical power has taken it back) at "
+            f"{times}: " + "; ".join(parts))
 
 
 def _entry(study: str, scenario: str) -> Entry:
