@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from synergrid._jitcache import kernel
+from synergrid._jitcache import guard, kernel
 from synergrid.devices import exciters, governors, induction, machines, pss, statcom, svc
 from synergrid.engine import controllers as ctlhost
 from synergrid.engine.protocol import (EFD, ID, IND_P, IND_Q, IND_TE, IQ, PE, PM, QE, VD, VEX,
@@ -48,7 +48,8 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     """
     models, exc_mac, exc_pss, pss_mac, tg_mac = S.models, S.exc_mac, S.exc_pss, S.pss_mac, \
         S.tg_mac
-    sal, svc_ret, nind, C, psse = S.salient, S.svc_ret, S.n_ind, S.ctl, S.psse_models
+    sal, svc_ret, nind, C, psse, sub = S.salient, S.svc_ret, S.n_ind, S.ctl, S.psse_models, \
+        S.subtransient
     mac_p, exc_p, pss_p, tg_p, svc_p, ind_p = P.mac, P.exc, P.pss, P.tg, P.svc, P.ind
     lo, hi, sal_c, u_exc, u_svc = P.lo, P.hi, P.salient_c, P.u_exc, P.u_svc
     E, I, dirs, Vr, ind_sig, CW = W.E, W.I, W.dirs, W.Vr, W.ind_sig, W.ctl
@@ -62,7 +63,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
             elif x[k] < lo[k]:
                 x[k] = lo[k]
     for i in range(nmac):
-        ed, eq = machines.source(models[i], mac_p[i], x, i, psse)
+        ed, eq = machines.source(models[i], mac_p[i], x, i, psse, sub)
         sig[i, VD] = ed         # kept for the terminal voltage below (one source per stage)
         sig[i, VQ] = eq
         d = x[machines.NS * i + machines.DELTA]
@@ -111,7 +112,7 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
         v = (vs[q] if q >= 0 else 0.0) + u_exc[k]
         v_vex = (vs_hold[q] + u_exc[k]) if (q >= 0 and use_hold) else v
         p = exc_p[k]
-        ifd = _field_current(S.exc_ifd, p, models[i], mac_p[i], x, i, sig[i, ID], psse)
+        ifd = _field_current(S.exc_ifd, p, models[i], mac_p[i], x, i, sig[i, ID], psse, sub)
         efd, vex = exciters.evaluate(p, x, dx, o=off_exc + exciters.NS * k, vt=sig[i, VT],
                                      vs=v, vs_vex=v_vex, vd=sig[i, VD], vq=sig[i, VQ],
                                      idg=sig[i, ID], iqg=sig[i, IQ], ifd=ifd,
@@ -127,13 +128,13 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
     for k in range(tg_mac.size):
         i = tg_mac[k]
         sig[i, PM] = governors.evaluate(tg_p[k], x, dx, off_tg + governors.NS * k,
-                                        x[machines.NS * i + machines.OMEGA], psse)
+                                        x[machines.NS * i + machines.OMEGA], psse, S.user_tg)
     for i in range(nmac):
         p = mac_p[i]
         mpot = p[machines.MPOT]
         te = sig[i, PE] * mpot + p[machines.RA] * (sig[i, ID] ** 2 + sig[i, IQ] ** 2)
         machines.rates(models[i], p, x, dx, i, sig[i, ID], sig[i, IQ], te, sig[i, VEX],
-                       sig[i, PM] + dpm[i], psse)
+                       sig[i, PM] + dpm[i], psse, sub)
     _svc_rates(svc_ret, svc_p, x, dx, off_svc, Vr, u_svc)
     _induction_rates(nind, ind_p, x, dx, off_ind, I, nmac, ind_sig)
     statcom.stage(S.statcom_ret, P.statcom, x, dx, off.statcom, Vr, u_svc, S.bus_inputs.statcom)
@@ -141,34 +142,33 @@ def evaluate(S: Static, P: Element, net: Network, dpm: np.ndarray, x: np.ndarray
 
 
 # The device types a case may lack, each behind an argument that is None when it does
-# (Static): numba prunes the ``is None`` branch at compile time, so a case without them
-# compiles none of their kernels.
+# (Static): each is a ``guard``, whose body is chosen by that argument's type when
+# evaluate compiles and inlined into it, so a case without them compiles none of their
+# kernels and no dispatcher of their own.
 
-@kernel(_nrt=False)
+@guard(0.0)
 def _field_current(on, p: np.ndarray, model: int, mp: np.ndarray, x: np.ndarray, i: int,
-                   idg: float, psse) -> float:
+                   idg: float, psse, sub) -> float:
     """The field current machine ``i``'s exciter (parameter row ``p``) feeds on, 0 for a
     type that does not; ``on`` (``Static.exc_ifd``) None: no exciter of the case does,
     and the field-current kernels are not compiled."""
-    if on is None:
-        return 0.0
     if exciters.uses_field_current(p):
         # PST's field-current reading only for PST's own exciter types (their COMPAT
         # slot is set under pst_compat), never for a PSS/E exciter.
-        return machines.field_current(model, mp, x, i, idg, p[exciters.COMPAT] != 0.0, psse)
+        return machines.field_current(model, mp, x, i, idg, p[exciters.COMPAT] != 0.0, psse,
+                                      sub)
     return 0.0
 
 
-@kernel(_nrt=False)
+@guard()
 def _induction_sources(nind, off_ind: int, x: np.ndarray, E: np.ndarray, nmac: int) -> None:
     """The induction machines' emfs, sources ``nmac`` on, from their states."""
-    if nind is not None:
-        for k in range(nind):
-            o = off_ind + induction.NS * k
-            E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
+    for k in range(nind):
+        o = off_ind + induction.NS * k
+        E[nmac + k] = complex(x[o + induction.VDP], x[o + induction.VQP])
 
 
-@kernel(_nrt=False)
+@guard(0)
 def _retained_solve(tolerance, S: Static, net: Network, E: np.ndarray, sal: np.ndarray,
                     sal_c: np.ndarray, dirs: np.ndarray, x: np.ndarray, P: Element,
                     W: Work) -> int:
@@ -177,8 +177,6 @@ def _retained_solve(tolerance, S: Static, net: Network, E: np.ndarray, sal: np.n
     eq. N-4) at their buses, then the source currents ``W.I`` and the retained-bus
     voltages ``W.Vr``.  Returns the iterations, or -1 if it failed; without retained buses
     (``tolerance`` None) nothing is compiled."""
-    if tolerance is None:
-        return 0
     _svc_shunts(S.svc_ret, P.svc, x, S.offsets.svc, W.Bsh)
     _injections(S.inj_state, S.inj_ret, x, W.Iq)
     return solve_network(net, E, sal, sal_c, dirs, W.Bsh, W.Iq, P.SP, P.SI, P.ylv, W.Vr, W.I,
@@ -207,37 +205,33 @@ def _injections(inj_state, inj_ret, x: np.ndarray, Iq: np.ndarray) -> None:
             Iq[inj_ret[k]] += x[inj_state[k]]
 
 
-@kernel(_nrt=False)
+@guard(False)
 def _controllers(C, p: np.ndarray, x: np.ndarray, dx: np.ndarray, sig: np.ndarray,
                  mac_p: np.ndarray, svc_p: np.ndarray, net: Network, W: Work,
                  u_exc: np.ndarray, u_svc: np.ndarray) -> bool:
     """The controllers' stage (:func:`~synergrid.engine.controllers.run`) and whether
     there was one; ``C`` None (no controllers) compiles to ``False``, so a case without
     controllers never compiles the host."""
-    if C is None:
-        return False
     ctlhost.run(C, p, x, dx, sig, mac_p, svc_p, net, W, u_exc, u_svc)
     return True
 
 
-@kernel(_nrt=False)
+@guard()
 def _svc_rates(svc_ret, svc_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_svc: int,
                Vr: np.ndarray, u_svc: np.ndarray) -> None:
     """The SVCs' state rates, if the case has SVCs (``svc_ret`` not None)."""
-    if svc_ret is not None:
-        for k in range(svc_ret.size):
-            svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
+    for k in range(svc_ret.size):
+        svc.evaluate(svc_p[k], x, dx, off_svc + svc.NS * k, abs(Vr[svc_ret[k]]), u_svc[k])
 
 
-@kernel(_nrt=False)
+@guard()
 def _induction_rates(nind, ind_p: np.ndarray, x: np.ndarray, dx: np.ndarray, off_ind: int,
                      I: np.ndarray, nmac: int, ind_sig: np.ndarray) -> None:
     """The induction machines' state rates and signals, if the case has any (``nind``
     not None)."""
-    if nind is not None:
-        for k in range(nind):
-            te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k,
-                                         I[nmac + k])
-            ind_sig[k, IND_TE] = te
-            ind_sig[k, IND_P] = pm
-            ind_sig[k, IND_Q] = qm
+    for k in range(nind):
+        te, pm, qm = induction.rates(ind_p[k], x, dx, off_ind + induction.NS * k,
+                                     I[nmac + k])
+        ind_sig[k, IND_TE] = te
+        ind_sig[k, IND_P] = pm
+        ind_sig[k, IND_Q] = qm
