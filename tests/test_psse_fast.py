@@ -259,6 +259,8 @@ def test_dyr_records_are_stored_by_model_and_read_as_records(data_dir, monkeypat
         counted[r.model] = counted.get(r.model, 0) + 1
     assert data.counts() == counted
     assert fast != slow[:-1] and fast != slow[::-1]
+    with pytest.raises(ValueError):
+        fast.columns[0].values[0, 0] = 1.0          # records are views: immutable
 
 
 def test_dyr_spellings_the_fast_path_groups_as_the_record_reader_does(monkeypatch):

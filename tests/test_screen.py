@@ -265,6 +265,16 @@ def test_a_torn_last_line_is_run_again_and_a_damaged_one_is_an_error(case39, cle
     assert [t["task"] for t in resumed.timings] == [2]
 
 
+def test_a_checkpoint_that_cannot_be_written_is_a_one_line_error(case39, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    path = blocker / "cp.json"                 # a folder that is a file
+    with pytest.raises(SimulationError) as info:
+        screen(case39, **_RESUME, checkpoint=path)
+    assert str(info.value).startswith(f"{path}: cannot write the checkpoint: ")
+    assert "\n" not in str(info.value)
+
+
 def _bytes_written() -> int:
     """What this process has passed to write() so far (Linux's /proc/self/io ``wchar``)."""
     with open("/proc/self/io") as fh:

@@ -610,10 +610,13 @@ class Journal:
     def append(self, task: int, rows: list) -> None:
         """Add one completed task to the journal (one write, flushed to disk)."""
         line = (json.dumps({"task": task, "rows": rows}) + "\n").encode("utf-8")
-        with open(self.path, "ab") as fh:
-            fh.write(line)
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            with open(self.path, "ab") as fh:
+                fh.write(line)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise self._unwritable(exc) from None
         self.written += len(line)
 
     def rewrite(self, done: dict) -> None:
@@ -623,6 +626,13 @@ class Journal:
         lines += [json.dumps({"task": int(k), "rows": done[k]})
                   for k in sorted(done, key=int)]
         text = "\n".join(lines) + "\n"
-        with atomic_file(self.path) as fh:
-            fh.write(text)
+        try:
+            with atomic_file(self.path) as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise self._unwritable(exc) from None
         self.written += len(text.encode("utf-8"))
+
+    def _unwritable(self, exc: OSError) -> SimulationError:
+        return SimulationError(f"{self.path}: cannot write the checkpoint: "
+                               f"{exc.strerror or exc}")

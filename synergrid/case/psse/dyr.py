@@ -425,9 +425,11 @@ def _fast_records(text: str, file: str) -> DyrRecords | None:
     columns = []
     for b, (_, model_, rows, values) in enumerate(groups):
         which[rows], row[rows] = b, np.arange(rows.size)
-        columns.append(DyrColumns(model_, flat[at[rows]].astype(np.int64),
-                                  list(map(sys.intern, ids[rows].tolist())), values,
-                                  lines[rows], file))
+        bus, at_line = flat[at[rows]].astype(np.int64), lines[rows]
+        for array in (bus, values, at_line):
+            array.flags.writeable = False      # the records are views: immutable
+        columns.append(DyrColumns(model_, bus, list(map(sys.intern, ids[rows].tolist())),
+                                  values, at_line, file))
     return DyrRecords(columns, which, row)
 
 
