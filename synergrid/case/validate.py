@@ -108,12 +108,12 @@ def _check_references(case: Case) -> None:
     for table, column, target, key in _REFERENCES:
         if not case.has(table):
             continue
-        known = set(case.table(target)[key].tolist())
-        for row, value in enumerate(case.table(table)[column]):
-            if value not in known:
-                kind = "bus" if target == "bus" else target
-                raise _fail(case, table, row, f"{column} {value:g} is not a known {kind} "
-                            f"(not in {target} column {key})")
+        values = np.asarray(case.table(table)[column])
+        for row in np.flatnonzero(~np.isin(values, case.table(target)[key]))[:1]:
+            value = values[row]
+            kind = "bus" if target == "bus" else target
+            raise _fail(case, table, int(row), f"{column} {value:g} is not a known {kind} "
+                        f"(not in {target} column {key})")
     if "ibus_con" in case.tables:
         flags = case.tables["ibus_con"].ravel()
         if flags.size > len(case.mac_con):
@@ -157,23 +157,19 @@ def _check_load_fractions(case: Case) -> None:
 
 
 def _check_connected(case: Case) -> None:
-    """Every bus must reach a swing bus through the branches (breadth-first search)."""
+    """Every bus must reach a swing bus through the branches (SciPy's connected
+    components of the branch graph)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     numbers = case.bus.number
-    index = {b: k for k, b in enumerate(numbers.tolist())}
-    neighbours: list[list[int]] = [[] for _ in numbers]
-    line = case.line
-    for f, t in zip(line.from_bus.tolist(), line.to_bus.tolist()):
-        neighbours[index[f]].append(index[t])
-        neighbours[index[t]].append(index[f])
-    seen = np.zeros(len(numbers), dtype=bool)
-    frontier = list(np.flatnonzero(case.bus.type == 1))
-    seen[frontier] = True
-    while frontier:
-        k = frontier.pop()
-        for j in neighbours[k]:
-            if not seen[j]:
-                seen[j] = True
-                frontier.append(j)
+    order = np.argsort(numbers, kind="stable")
+    ends = [order[np.searchsorted(numbers, b, sorter=order)]
+            for b in (case.line.from_bus, case.line.to_bus)]
+    n = len(numbers)
+    graph = coo_matrix((np.ones(ends[0].size), (ends[0], ends[1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    seen = np.isin(label, label[case.bus.type == 1])
     if not seen.all():
         island = np.flatnonzero(~seen)
         listed = ", ".join(f"{numbers[k]:g}" for k in island[:20])
